@@ -9,7 +9,7 @@ import pytest
 
 from loadersim.cablog import read_log
 from loadersim.cli import main
-from loadersim.ride import generate
+from loadersim.ride import diagnose, generate
 
 
 def run(argv, capsys):
@@ -23,6 +23,11 @@ def test_generate_default_scenario_reads_back_bit_for_bit(tmp_path, capsys, monk
     code, out, err = run(["generate", "-o", "ride.csv"], capsys)
     assert code == 0, err
     assert "wrote 36000 samples" in out
+    # The share of samples with each wheel off the ground, as diagnose() counts it.
+    frac = 100 * diagnose().lift_off_fraction
+    assert (
+        f"front left {frac[0]:.1f} %, front right {frac[1]:.1f} %, rear axle {frac[2]:.1f} %" in out
+    )
     back = read_log(tmp_path / "ride.csv")
     ref = generate()  # the default scenario
     assert np.array_equal(back.t, ref.t)
@@ -53,6 +58,8 @@ def test_generate_options(tmp_path, capsys):
     assert code == 0, err
     summary = json.loads(out)
     assert summary["samples"] == 2500 and summary["terrain_class"] == "C"
+    # Class C at 2 m/s: gentle enough that no wheel leaves the ground.
+    assert summary["lift_off_fraction"] == {"front_left": 0.0, "front_right": 0.0, "rear": 0.0}
     log = read_log(p)
     assert log.rate == pytest.approx(500.0)
     ref = generate(5, 500, "C", 2, 7)

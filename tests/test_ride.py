@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from loadersim.errors import InputError
 from loadersim.ride import (
@@ -13,7 +14,9 @@ from loadersim.ride import (
     G,
     RideModel,
     RideParameters,
+    _contacts,
     _matrices,
+    diagnose,
     generate,
     generate_chunks,
     natural_frequencies,
@@ -41,24 +44,111 @@ def test_natural_frequencies_in_the_expected_bands():
     assert np.all((f[3:] > 4.0) & (f[3:] < 15.0)), f
 
 
-def test_modal_recursion_equals_plain_state_recursion():
-    m = RideModel(P, 200.0)
+def _lifting_input(n, fs, amplitude=0.05):
+    """A random road that lifts each contact off the ground 20-30 % of the time.
+
+    (Much rougher roads keep the machine airborne, where the gravity terms of its
+    rotations about centres below the mass centre amplify round-off from step to
+    step; this one stays in the default ride's regime.)
+    """
     rng = np.random.default_rng(4)
-    u = np.cumsum(rng.standard_normal((6, 3000)), axis=1) * 1e-3
-    y, _ = m.simulate(u)
+    r = np.cumsum(rng.standard_normal((3, n)), axis=1) * amplitude / np.sqrt(fs)
+    return np.vstack([r, np.gradient(r, 1 / fs, axis=1)])
+
+
+def test_compiled_loop_equals_plain_state_recursion():
+    m = RideModel(P, 200.0)
+    u = _lifting_input(3000, 200.0)
+    y, _, off = m.simulate(u)
+    assert np.all(off > 0)  # the test exercises the lift-off branch on every contact
     y_ref = m.simulate_reference(u)
-    # Same discrete system, two round-off paths (cond(V) ~ 100): 1e-9 of the peak.
-    np.testing.assert_allclose(y, y_ref, atol=1e-9 * np.abs(y_ref).max())
+    # Same discrete system, same operations in another order (compiled loops against
+    # NumPy matrix products): rounding, which the machine's unstable airborne
+    # rotations amplify between landings; measured 1.4e-12 of the peak, bound 1e-10.
+    np.testing.assert_allclose(y, y_ref, rtol=0, atol=1e-10 * np.abs(y_ref).max())
 
 
 def test_simulation_restarts_exactly_from_its_state():
     m = RideModel(P, 200.0)
-    rng = np.random.default_rng(5)
-    u = rng.standard_normal((6, 1000)) * 1e-3
-    y, _ = m.simulate(u)
-    y1, w = m.simulate(u[:, :400])
-    y2, _ = m.simulate(u[:, 400:], w)
-    np.testing.assert_allclose(np.hstack([y1, y2]), y, rtol=0, atol=1e-12)
+    u = _lifting_input(1000, 200.0)
+    y, _, off = m.simulate(u)
+    y1, x, off1 = m.simulate(u[:, :400])
+    y2, _, off2 = m.simulate(u[:, 400:], x)
+    # One recursion carried through its state: the same operations, the same bits.
+    assert np.array_equal(np.hstack([y1, y2]), y)
+    assert np.array_equal(off1 + off2, off)
+
+
+def _continuous_reference(p, r, rd, t_end):
+    """The continuous model with one-sided tyres, integrated by SciPy's DOP853."""
+    M, C, K, Bk, Bc, *_ = _matrices(p)
+    g, k, c, load = _contacts(p)
+    Mi = np.linalg.inv(M)
+
+    def rhs(t, x):
+        q, qd = x[:6], x[6:]
+        rt, rdt = r(t), rd(t)
+        spring = load + k * (rt - g.T @ q)
+        f = spring + c * (rdt - g.T @ qd)
+        # Force of a Kelvin-Voigt tyre that only pushes and only where it touches.
+        lift = np.where((spring > 0) & (f > 0), 0.0, -f)
+        qdd = Mi @ (-K @ q - C @ qd + Bk @ rt + Bc @ rdt + g @ lift)
+        return np.concatenate([qd, qdd])
+
+    # max_step: the contact force has kinks where a wheel lifts or lands, which an
+    # adaptive step would straddle; 0.5 ms steps resolve them far below the
+    # discretization errors measured against it (>= 1e-4).
+    sol = solve_ivp(rhs, (0, t_end), np.zeros(12), "DOP853", dense_output=True,
+                    rtol=1e-10, atol=1e-12, max_step=5e-4)  # fmt: skip
+    return sol.sol
+
+
+def test_lift_off_converges_to_the_continuous_model():
+    # One 0.2 m bump, 0.3 s long, under the front-left tyre only: the machine is
+    # thrown, the front-right wheel leaves the ground, the machine lands again.
+    # The sampled model (each contact configuration exact for a held input, a sample
+    # in which a contact switches taken again in 16 sub-steps) must converge to an
+    # accurate integration of the continuous equations.
+    h, tau = 0.2, 0.3
+
+    def r(t):
+        z = h / 2 * (1 - np.cos(2 * np.pi * t / tau)) if t < tau else 0.0
+        return np.array([z, 0.0, 0.0])
+
+    def rd(t):
+        v = h / 2 * 2 * np.pi / tau * np.sin(2 * np.pi * t / tau) if t < tau else 0.0
+        return np.array([v, 0.0, 0.0])
+
+    t_end = 3.0
+    ref = _continuous_reference(P, r, rd, t_end)
+    errors = []
+    for fs in (200.0, 400.0, 800.0):
+        m = RideModel(P, fs)
+        t = np.arange(round(t_end * fs)) / fs
+        # A held input is best sampled at mid-step (midpoint rule): O(h^2) error,
+        # so what remains is the first-order error of the explicit lift-off force.
+        tm = t + 0.5 / fs
+        u = np.vstack([np.array([r(s) for s in tm]).T, np.array([rd(s) for s in tm]).T])
+        y, _, off = m.simulate(u)
+        assert off[0] > 0 and off[1] > 0  # both front wheels leave the ground
+        x_ref = ref(t)
+        phi_dot = x_ref[8] + x_ref[11]  # machine + cab roll rate
+        errors.append(np.abs(y[0] - phi_dot).max() / np.abs(phi_dot).max())
+    rate = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    # At least first order (a switch is placed within a sub-step), measured 1.8 and
+    # 2.4; 0.56 % of the peak roll rate at the generator's 200 Hz for this violent
+    # bump (0.05 % for a 0.08 m one), well under what would show in the statistics.
+    # (At 1.6 kHz the error, 2.8e-4, stops falling: the reference's own accuracy.)
+    assert np.all(rate > 0.8), (errors, rate)
+    assert errors[0] < 0.01, errors
+
+
+def test_gentle_ride_never_leaves_the_ground():
+    # Class B at 2 m/s: the dynamic tyre force stays well inside the static load, so
+    # the one-sided contact never acts and the model is linear.
+    off = np.zeros(3, dtype=np.int64)
+    list(generate_chunks(30.0, 200.0, "B", 2.0, seed=6, lift_off=off))
+    assert np.all(off == 0)
 
 
 def test_static_tilt_reads_gravity_in_the_accelerometer():
@@ -70,7 +160,7 @@ def test_static_tilt_reads_gravity_in_the_accelerometer():
     n = int(80 * fs)
     u = np.zeros((6, n))
     u[0] = 0.05  # 5 cm under the front-left tyre
-    y, _ = m.simulate(u)
+    y, _, _ = m.simulate(u)
     _, _, K, Bk, *_ = _matrices(P)
     q = np.linalg.solve(K, Bk @ np.array([0.05, 0.0, 0.0]))  # statics: K q = Bk r
     phi, theta = q[2] + q[5], q[1] + q[4]
@@ -95,15 +185,13 @@ def test_reproducible_from_the_seed():
     assert not np.array_equal(a.omega, c.omega)
 
 
-def test_chunking_changes_only_rounding():
+def test_chunking_changes_nothing():
     ref = generate(10.0, 200.0, seed=3)
     parts = list(generate_chunks(10.0, 200.0, seed=3, chunk=333))
-    omega = np.concatenate([p[1] for p in parts])
-    acc = np.concatenate([p[2] for p in parts])
+    # The state is carried across chunk edges: the same bits.
     assert np.array_equal(np.concatenate([p[0] for p in parts]), ref.t)
-    # The modal recursions restart at chunk edges: rounding, ~1e-16 relative.
-    np.testing.assert_allclose(omega, ref.omega, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(acc, ref.acc, rtol=0, atol=1e-12)
+    assert np.array_equal(np.concatenate([p[1] for p in parts]), ref.omega)
+    assert np.array_equal(np.concatenate([p[2] for p in parts]), ref.acc)
 
 
 def test_rate_changes_the_grid_not_the_ride():
@@ -150,25 +238,26 @@ def test_default_scenario_is_rough_site():
 # docs/cab-motion.md: a regression pin, so that a change of the model or of its
 # parameters shows here and the table is updated with it.
 DEFAULT_TABLE = {
-    "max_abs_omega_x": 1.279,
-    "max_abs_omega_y": 0.675,
-    "max_abs_a_x": 4.078,
-    "max_abs_a_y": 7.293,
-    "roll_range_deg": 11.880,
-    "pitch_range_deg": 8.154,
-    "content_hz": 5.479,
+    "max_abs_omega_x": 1.395,
+    "max_abs_omega_y": 0.6143,
+    "max_abs_a_x": 4.627,
+    "max_abs_a_y": 8.444,
+    "roll_range_deg": 16.87,
+    "pitch_range_deg": 8.536,
+    "content_hz": 4.110,
 }
 
 _WHY = (
-    "terrain-driven linear ride cannot reach the paper's ratio of peak rate to angle "
-    "range (a 6.5 Hz rocking centred on the sensor; docs/cab-motion.md, 'What does "
-    "not match')"
+    "no plausible ride reaches the paper's peak rates (4.5 rad/s of roll needs the "
+    "front hubs to move apart vertically at 9.9 m/s, or the cab mounts to deflect "
+    "+-36-58 mm at 5-8 Hz), and the calibration closest to them misses this row "
+    "(docs/cab-motion.md, 'What does not match')"
 )
 KNOWN_MISSES = {
     "max_abs_omega_x",
     "max_abs_omega_y",
     "max_abs_a_y",
-    "pitch_range_deg",
+    "roll_range_deg",
     "content_hz",
 }
 
@@ -197,3 +286,49 @@ def test_default_scenario_reproduces_its_table(default_stats):
 def test_default_scenario_within_20_percent_of_the_paper(default_stats, key):
     # Acceptance of issue 4: each figure within +-20 % of the paper's (section 4).
     assert getattr(default_stats, key) == pytest.approx(PAPER_STATS[key], rel=0.20)
+
+
+def test_states_are_kept_without_changing_the_output():
+    m = RideModel(P, 200.0)
+    u = _lifting_input(500, 200.0)
+    y, x_end, off = m.simulate(u)
+    y2, x_end2, off2, xs = m.simulate(u, states=True)
+    assert np.array_equal(y, y2) and np.array_equal(x_end, x_end2)
+    assert np.array_equal(off, off2)
+    # The state kept at sample k is the state a run over the first k samples ends in.
+    _, x_k, _ = m.simulate(u[:, :300])
+    assert np.array_equal(xs[:, 300], x_k)
+
+
+@pytest.fixture(scope="module")
+def default_diagnostics():
+    return diagnose()
+
+
+def test_diagnostics_agree_with_the_generated_ride(default_diagnostics):
+    d = default_diagnostics
+    off = np.zeros(3, dtype=np.int64)
+    parts = list(generate_chunks(lift_off=off))
+    n = sum(p[0].size for p in parts)
+    # The same road and recursion: the same contact losses, sample for sample.
+    np.testing.assert_array_equal(d.lift_off_fraction, off / n)
+    # The cab's rate is the frame's plus its own on the mounts (triangle inequality).
+    omega = np.abs(np.concatenate([p[1] for p in parts])[:, :2]).max(axis=0)
+    assert np.all(omega <= d.machine_rate_max + d.cab_relative_rate_max + 1e-12)
+
+
+# What the default ride does inside (docs/cab-motion.md, "What does not match"):
+# a regression pin for the figures the argument quotes.
+DEFAULT_DIAGNOSTICS = {
+    "machine_rate_max": (1.164, 0.5261),
+    "cab_relative_rate_max": (0.3661, 0.1848),
+    "mount_deflection_max": 0.01316,
+    "tyre_deflection_max": 0.1252,
+    "lift_off_fraction": (0.2859, 0.2597, 0.07261),
+}
+
+
+def test_default_diagnostics_reproduce_the_docs(default_diagnostics):
+    for key, value in DEFAULT_DIAGNOSTICS.items():
+        # 4 significant figures, as printed in the docs.
+        np.testing.assert_allclose(getattr(default_diagnostics, key), value, rtol=5e-4)

@@ -12,6 +12,11 @@ positive pitch lowers the nose and a positive roll lifts the left side):
   mean of its two tracks. The machine pitches about a point at height
   ``pitch_centre_height`` and rolls about an axis at height ``roll_centre_height``
   (where the tyres' horizontal compliance puts them; see :class:`RideParameters`).
+* **Tyre contact** is one-sided: a tyre pushes but cannot pull. When the dynamic
+  force of a contact would take away more than its static load, the wheel leaves the
+  ground and that contact carries nothing until it lands (on rough ground at speed
+  a loader's front wheels do leave the ground; a linear model would have the tyres
+  pull the machine down instead).
 * **Cab** on four rubber isolators at the corners of its floor: its own heave, pitch
   and roll relative to the frame, vertical mount springs and dampers (shear taken as
   stiff, so the cab rocks about its mount plane).
@@ -21,10 +26,15 @@ positive pitch lowers the nose and a positive roll lifts the left side):
 
 Equations of motion M q'' + C q' + K q = F(road), q = (z, theta, phi, z_c, theta_c,
 phi_c); M from the velocity Jacobians of the two bodies, K with the destabilising
-gravity terms of bodies rotating about centres below their mass centres. The state
-model is discretized exactly for a zero-order hold on the road input (matrix
-exponential) and run as a set of decoupled first-order modal recursions, which is what
-makes an hour at 1 kHz take seconds.
+gravity terms of bodies rotating about centres below their mass centres. Each of
+the eight configurations of tyres on the ground is a linear system (a lifted
+contact loses its spring and damper and the static load it carried), discretized
+exactly for a zero-order hold on the road input (matrix exponential); the
+configuration is chosen at the start of each step from the contacts, and a step in
+which a contact lifts off or lands is taken again in sub-steps, so that those
+instants are placed within 1/16 of a step. The
+recursion runs as one compiled loop (Numba), which is what makes an hour at 1 kHz
+take seconds.
 
 Output: the cab's angular velocity (omega_x = phi' + phi_c', omega_y = theta' +
 theta_c', omega_z = 0: the model has no yaw) and, at the sensor point P1, the
@@ -50,10 +60,12 @@ from .terrain import TrackGenerator, gd_n0
 
 __all__ = [
     "DEFAULT_SCENARIO",
+    "RideDiagnostics",
     "RideModel",
     "RideParameters",
     "Scenario",
     "default_scenario",
+    "diagnose",
     "generate",
     "generate_chunks",
     "natural_frequencies",
@@ -99,12 +111,12 @@ class RideParameters:
     cg_height : float [m]
         Height of the mass centre above ground, 1.3 m (1.2-1.4 m for the class).
     pitch_centre_height : float [m]
-        Height of the point the machine pitches about, 1.3 m = the mass centre
-        (*calibrated*, range 0-1.3 m: ground level if the tyres were rigid
+        Height of the point the machine pitches about, 1.12 m, a little below the
+        mass centre (*calibrated*, range 0-1.3 m: ground level if the tyres were rigid
         longitudinally, the mass centre if they were free; large OTR tyres are
         about as compliant longitudinally as vertically, so the centre lies high).
     roll_centre_height : float [m]
-        Height of the roll axis at the mass centre, 1.3 m (*calibrated*, range
+        Height of the roll axis at the mass centre, 1.18 m (*calibrated*, range
         0-1.3 m). Kinematically the axis runs from the front tyre contacts to the
         rear axle pivot (about 0.5 m at the mass centre), but the tyres' lateral
         compliance lets the body sway as it rolls, which moves the effective
@@ -113,11 +125,11 @@ class RideParameters:
         Vertical stiffness of one 23.5-25 tyre: about 1.1 MN/m (rated load about
         100 kN at roughly 90 mm deflection at 0.3-0.35 MPa; 0.9-1.4 MN/m).
     tyre_damping : float [N s/m]
-        Vertical damping of one tyre, 10 kN s/m (*calibrated*; about 0.07 of
-        critical for the machine's bounce; 0.05-0.15 is usual for large bias-ply
-        tyres, 6-20 kN s/m).
+        Vertical damping of one tyre, 7.08 kN s/m (*calibrated*, range 6-20 kN s/m;
+        0.05 of critical for the machine's bounce, 0.04 in pitch and roll;
+        0.05-0.15 is usual for large bias-ply tyres).
     tyre_contact_length : float [m]
-        Length of the contact patch, 0.42 m (*calibrated*, range 0.35-0.6 m:
+        Length of the contact patch, 0.352 m (*calibrated*, range 0.35-0.6 m:
         radius 0.8 m and about 90 mm deflection give a chord of 2 sqrt(2 r d) =
         0.76 m; the loaded patch of a flat-profile OTR tyre is shorter).
     cab_mass : float [kg]
@@ -137,12 +149,14 @@ class RideParameters:
         Half spacing of the four isolators, longitudinal 0.6 m and lateral 0.55 m
         (a cab floor about 1.3 m by 1.2 m).
     mount_stiffness : float [N/m]
-        Vertical stiffness of one isolator, 0.75 MN/m (*calibrated*, range
-        0.4-1.5 MN/m): the cab's roll and pitch modes at 5.7-5.9 Hz and its bounce
-        at 10 Hz, within the 5-15 Hz of rubber cab mounts of earth-moving machines.
+        Vertical stiffness of one isolator, 0.856 MN/m (*calibrated*, range
+        0.58-1.5 MN/m, i.e. cab rocking at 5-8 Hz): the cab's roll and pitch modes at
+        6.1-6.3 Hz and its bounce at 10.7 Hz, within the 5-15 Hz of rubber cab mounts
+        of earth-moving machines.
     mount_damping : float [N s/m]
-        Vertical damping of one isolator, 1.2 kN s/m (*calibrated*; about 0.08 of
-        critical in the rocking modes; rubber 0.05-0.15).
+        Vertical damping of one isolator, 2.3 kN s/m (*calibrated*, range 2.3-7 kN
+        s/m: 0.05-0.15 of critical in the rocking modes, usual for rubber; 0.053 here,
+        0.09 in bounce).
     sensor : tuple of 3 float [m]
         Position of the IMU (the paper's Crossbow block at P1) relative to the centre
         of the cab mount plane, in cab axes. The paper's Fig. 3 gives it, but the
@@ -159,11 +173,11 @@ class RideParameters:
     track: float = 2.2
     cg_to_front_axle: float = 0.55 * 3.2
     cg_height: float = 1.3
-    pitch_centre_height: float = 1.3
-    roll_centre_height: float = 1.3
+    pitch_centre_height: float = 1.12
+    roll_centre_height: float = 1.18
     tyre_stiffness: float = 1.1e6
-    tyre_damping: float = 10.0e3
-    tyre_contact_length: float = 0.42
+    tyre_damping: float = 7.08e3
+    tyre_contact_length: float = 0.352
     cab_mass: float = 800.0
     cab_pitch_inertia: float = 301.0
     cab_roll_inertia: float = 283.0
@@ -172,8 +186,8 @@ class RideParameters:
     cab_floor_height: float = 1.8
     mount_dx: float = 0.6
     mount_dy: float = 0.55
-    mount_stiffness: float = 0.75e6
-    mount_damping: float = 1.2e3
+    mount_stiffness: float = 0.856e6
+    mount_damping: float = 2.3e3
     sensor: tuple[float, float, float] = (0.0, 0.0, 0.05)
     coherence_beta: float = 0.25
 
@@ -319,13 +333,56 @@ def _matrices(p: RideParameters):
     return M, C, K, Bk, Bc, js, ws
 
 
+def _contacts(p: RideParameters):
+    """Tyre contacts: Jacobians G (6, 3), stiffness, damping and static loads (3,).
+
+    Columns: front left, front right, rear axle (its two tyres at the pivot). The
+    deflection of contact i beyond the static one is ``r_i - G[:, i] . q``; the static
+    loads share the weight of machine and cab between the axles by moments about the
+    machine's mass centre (the cab sits ``cab_x`` from it).
+    """
+    a = p.cg_to_front_axle
+    b = p.wheel_base - a
+    g = np.zeros((NQ, 3))
+    g[:3, 0] = (1.0, -a, p.track / 2)
+    g[:3, 1] = (1.0, -a, -p.track / 2)
+    g[:3, 2] = (1.0, b, 0.0)
+    k = np.array([1.0, 1.0, 2.0]) * p.tyre_stiffness
+    c = np.array([1.0, 1.0, 2.0]) * p.tyre_damping
+    m_total = p.machine_mass + p.cab_mass
+    x_cg = p.cab_mass * p.cab_x / m_total  # combined mass centre, forward of the machine's
+    weight = m_total * G
+    front = weight * (b + x_cg) / p.wheel_base
+    load = np.array([front / 2, front / 2, weight - front])
+    return g, k, c, load
+
+
+#: Contact configurations: bit i set when contact i (front left, front right, rear)
+#: touches the ground. All eight are discretized exactly in advance.
+N_CONFIG = 8
+#: Sub-steps of a sample in which a contact lifts off or lands.
+N_SUB = 16
+
+
 class RideModel:
     """The discretized machine/cab model at sample rate ``fs``.
+
+    Linear while all tyres touch the ground. A tyre cannot pull: when the force of a
+    contact (static load plus the dynamic part) would become tension, the wheel
+    leaves the ground and the contact carries nothing until the tyre is compressed
+    again (it lands when it reaches the ground, not before). Each of
+    the eight configurations of contacts in touch is a linear system of its own,
+    discretized exactly for inputs held over a step (zero-order hold); the
+    configuration is chosen at the start of each step, and a step in which it
+    changes is taken again in ``N_SUB`` sub-steps.
 
     Attributes
     ----------
     A, B : ndarray
-        Continuous state model x' = A x + B u, x = (q, q'), u = (r, r').
+        Continuous state model x' = A x + B u of all contacts in touch, x = (q, q'),
+        u = (r, r').
+    Ad, Bd : ndarray, shape (12, 12), (12, 6)
+        Its exact discretization.
     """
 
     def __init__(self, params: RideParameters, fs: float) -> None:
@@ -334,83 +391,127 @@ class RideModel:
         self.params = params
         self.fs = float(fs)
         M, C, K, Bk, Bc, js, ws = _matrices(params)
+        g, self._k, self._c, self._load = _contacts(params)
+        self._g = g
         Mi = np.linalg.inv(M)
         n = 2 * NQ
-        A = np.zeros((n, n))
-        A[:NQ, NQ:] = np.eye(NQ)
-        A[NQ:, :NQ] = -Mi @ K
-        A[NQ:, NQ:] = -Mi @ C
-        B = np.zeros((n, NU))
-        B[NQ:, :3] = Mi @ Bk
-        B[NQ:, 3:] = Mi @ Bc
-        self.A, self.B = A, B
-        # Outputs: omega_x, omega_y (cab), specific force at the sensor (3).
-        Cy = np.zeros((5, n))
-        Dy = np.zeros((5, NU))
-        Cy[0, NQ:] = ws[0]
-        Cy[1, NQ:] = ws[1]
-        # acceleration = js q'' = js (A[NQ:] x + B[NQ:] u)
-        Cy[2:5] = js @ A[NQ:]
-        Dy[2:5] = js @ B[NQ:]
-        # specific force: f = a - g in cab axes, linearized (module docstring).
-        Cy[2, 1] -= G
-        Cy[2, 4] -= G  # a_x - g theta_tot
-        Cy[3, 2] += G
-        Cy[3, 5] += G  # a_y + g phi_tot
-        self.C, self.D = Cy, Dy
         dt = 1.0 / self.fs
-        aug = np.zeros((n + NU, n + NU))
-        aug[:n, :n] = A * dt
-        aug[:n, n:] = B * dt
-        e = expm(aug)
-        self.Ad, self.Bd = e[:n, :n], e[:n, n:]
-        lam, V = np.linalg.eig(self.Ad)
-        self._lam = lam
-        self._V = V
-        self._Ub = np.linalg.solve(V, self.Bd)
+        self._step = tuple(np.empty((N_CONFIG, *shape)) for shape in ((n, n), (n, NU), (n,)))
+        self._sub = tuple(np.empty((N_CONFIG, *shape)) for shape in ((n, n), (n, NU), (n,)))
+        self._out = tuple(np.empty((N_CONFIG, *shape)) for shape in ((5, n), (5, NU), (5,)))
+        for conf in range(N_CONFIG):
+            Ks, Cs, Bks, Bcs = K.copy(), C.copy(), Bk.copy(), Bc.copy()
+            force = np.zeros(NQ)  # constant generalized force
+            for i in range(3):
+                if not conf >> i & 1:
+                    # Contact i off the ground: its spring and damper act no more,
+                    # and the static load it carried is missing.
+                    gi = g[:, i]
+                    Ks -= self._k[i] * np.outer(gi, gi)
+                    Cs -= self._c[i] * np.outer(gi, gi)
+                    Bks[:, i] = 0.0
+                    Bcs[:, i] = 0.0
+                    force -= self._load[i] * gi
+            A = np.zeros((n, n))
+            A[:NQ, NQ:] = np.eye(NQ)
+            A[NQ:, :NQ] = -Mi @ Ks
+            A[NQ:, NQ:] = -Mi @ Cs
+            B = np.zeros((n, NU + 1))
+            B[NQ:, :3] = Mi @ Bks
+            B[NQ:, 3:NU] = Mi @ Bcs
+            B[NQ:, NU] = Mi @ force
+            # Outputs: omega_x, omega_y (cab), specific force at the sensor (3):
+            # acceleration = js q'' = js (A[NQ:] x + B[NQ:] (u, 1)).
+            Cy = np.zeros((5, n))
+            Cy[0, NQ:] = ws[0]
+            Cy[1, NQ:] = ws[1]
+            Cy[2:5] = js @ A[NQ:]
+            # specific force: f = a - g in cab axes, linearized (module docstring).
+            Cy[2, 1] -= G
+            Cy[2, 4] -= G  # a_x - g theta_tot
+            Cy[3, 2] += G
+            Cy[3, 5] += G  # a_y + g phi_tot
+            D = np.zeros((5, NU + 1))
+            D[2:5] = js @ B[NQ:]
+            for mats, h in ((self._step, dt), (self._sub, dt / N_SUB)):
+                aug = np.zeros((n + NU + 1, n + NU + 1))
+                aug[:n, :n] = A * h
+                aug[:n, n:] = B * h
+                e = expm(aug)
+                mats[0][conf], mats[1][conf], mats[2][conf] = e[:n, :n], e[:n, n:-1], e[:n, -1]
+            self._out[0][conf], self._out[1][conf], self._out[2][conf] = Cy, D[:, :NU], D[:, NU]
+            if conf == N_CONFIG - 1:
+                self.A, self.B = A, B[:, :NU]
+        self.Ad, self.Bd = self._step[0][-1], self._step[1][-1]
 
     def natural_frequencies(self) -> np.ndarray:
-        """Undamped natural frequencies [Hz], sorted (eigenvalues of M^-1 K)."""
+        """Undamped natural frequencies [Hz] with all tyres on the ground, sorted."""
         M, _, K, *_ = _matrices(self.params)
         w2 = np.linalg.eigvals(np.linalg.solve(M, K)).real
         return np.sort(np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi))
 
     def initial_state(self) -> np.ndarray:
-        """Modal state at rest (zeros), shape (12,) complex."""
-        return np.zeros(2 * NQ, dtype=complex)
+        """State at rest in static equilibrium (zeros), shape (12,)."""
+        return np.zeros(2 * NQ)
 
-    def simulate(self, u: np.ndarray, w0: np.ndarray | None = None):
-        """Run the model on input ``u`` (6, n); return outputs (5, n) and the final state.
+    def _configuration(self, x: np.ndarray, u: np.ndarray) -> int:
+        """Which contacts touch the ground at state ``x`` and input ``u`` (bit mask)."""
+        d = u[:3] - self._g.T @ x[:NQ]
+        dd = u[3:] - self._g.T @ x[NQ:]
+        spring = self._load + self._k * d
+        # In touch: compressed beyond its free length, and pushing (a wheel that
+        # springs back faster than its damper allows carries nothing either).
+        touch = (spring > 0.0) & (spring + self._c * dd > 0.0)
+        return int(touch @ (1 << np.arange(3)))
 
-        The state is x[k+1] = Ad x[k] + Bd u[k] from x[0] given by ``w0`` (modal
-        coordinates); output y[k] = C x[k] + D u[k].
+    def simulate(self, u: np.ndarray, x0: np.ndarray | None = None, *, states: bool = False):
+        """Run the model on input ``u`` (6, n) from state ``x0`` (compiled loop).
+
+        With ``states=True`` the state at each sample, shape (12, n), is returned too
+        (a fourth element).
+
+        Returns
+        -------
+        y : ndarray, shape (5, n)
+            omega_x, omega_y [rad/s] and the specific force at the sensor [m/s^2]
+            (without the static +g of a_z).
+        x_end : ndarray, shape (12,)
+            State after the last sample, to continue from.
+        off : ndarray of int, shape (3,)
+            Samples with the front-left, front-right and rear contacts lost.
         """
-        u = np.asarray(u, dtype=float)
-        w0 = self.initial_state() if w0 is None else w0
-        g = self._Ub @ u  # (12, n) complex
-        w = np.empty_like(g)
-        w_end = np.empty_like(w0)
-        for i, lam in enumerate(self._lam):
-            # w[k] = lam w[k-1] + g[k-1], w[0] = w0
-            shifted = np.empty_like(g[i])
-            shifted[0] = w0[i]
-            shifted[1:] = g[i, :-1]
-            zi = np.zeros(1, dtype=complex)
-            w[i], _ = lfilter([1.0], [1.0, -lam], shifted, zi=zi)
-            # Fold the initial state in: w[k] includes lam^k w0 through shifted[0].
-            w_end[i] = lam * w[i, -1] + g[i, -1]
-        x = (self._V @ w).real
-        y = self.C @ x + self.D @ u
-        return y, w_end
+        u = np.ascontiguousarray(u, dtype=float)
+        x = (self.initial_state() if x0 is None else np.array(x0, dtype=float)).copy()
+        y = np.empty((5, u.shape[1]))
+        off = np.zeros(3, dtype=np.int64)
+        xs = np.empty((2 * NQ, u.shape[1] if states else 0))
+        from ._ride_kernel import contact_loop  # compiled; imported on first use
+
+        contact_loop(
+            self._step, self._sub, N_SUB, self._out,
+            self._g, self._k, self._c, self._load, u, x, y, off, xs,
+        )  # fmt: skip
+        return (y, x, off, xs) if states else (y, x, off)
 
     def simulate_reference(self, u: np.ndarray) -> np.ndarray:
-        """Clear, slow reference of :meth:`simulate` (a plain state recursion)."""
+        """Clear, slow reference of :meth:`simulate` (a plain switched recursion)."""
         u = np.asarray(u, dtype=float)
         x = np.zeros(2 * NQ)
         y = np.empty((5, u.shape[1]))
+        (Ad, Bd, ed), (As, Bs, es), (Cy, Dy, cy) = self._step, self._sub, self._out
         for k in range(u.shape[1]):
-            y[:, k] = self.C @ x + self.D @ u[:, k]
-            x = self.Ad @ x + self.Bd @ u[:, k]
+            uk = u[:, k]
+            s = self._configuration(x, uk)
+            y[:, k] = Cy[s] @ x + Dy[s] @ uk + cy[s]
+            xn = Ad[s] @ x + Bd[s] @ uk + ed[s]
+            if self._configuration(xn, uk) != s:
+                # A contact lifts off or lands during the sample: take it again in
+                # sub-steps, each with the configuration at its start.
+                xn = x
+                for _ in range(N_SUB):
+                    c = self._configuration(xn, uk)
+                    xn = As[c] @ xn + Bs[c] @ uk + es[c]
+            x = xn
         return y
 
 
@@ -445,13 +546,13 @@ def generate_chunks(
     params: RideParameters | None = None,
     *,
     chunk: int = 65536,
+    lift_off: np.ndarray | None = None,
 ) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Generate a ride chunk by chunk: yields ``(t, omega, acc)`` per chunk.
 
-    Memory stays bounded whatever the duration, so long rides stream to disk. With
-    the default ``chunk`` the concatenated chunks equal :func:`generate` bit for
-    bit (both use it); another ``chunk`` changes the result only by rounding
-    (about 1e-16 relative: the modal recursions restart at chunk boundaries).
+    Memory stays bounded whatever the duration, so long rides stream to disk. The
+    state is carried from chunk to chunk, so the concatenated chunks equal
+    :func:`generate` bit for bit whatever ``chunk`` is.
 
     Parameters
     ----------
@@ -466,6 +567,9 @@ def generate_chunks(
     params : RideParameters, optional
     chunk : int
         Samples per chunk.
+    lift_off : ndarray of int, shape (3,), optional
+        If given, the number of output samples during which the front-left, the
+        front-right and the rear contact are off the ground is added to it.
 
     Yields
     ------
@@ -478,9 +582,32 @@ def generate_chunks(
     _check_ride(duration, rate, terrain_class, speed)
     p = params or RideParameters()
     fs = float(rate)
-    n_total = round(duration * fs)
-    ds = speed / fs
     model = RideModel(p, fs)
+    x = model.initial_state()
+    t_index = 0
+    for u, recorded in _road(p, fs, round(duration * fs), terrain_class, speed, seed, chunk):
+        y, x, off = model.simulate(u, x)
+        if recorded:
+            m = u.shape[1]
+            if lift_off is not None:
+                lift_off += off
+            t = (t_index + np.arange(m)) / fs
+            t_index += m
+            omega = np.zeros((m, 3))
+            omega[:, :2] = y[:2].T
+            accel = np.ascontiguousarray(y[2:5].T)
+            accel[:, 2] += G
+            yield t, omega, accel
+
+
+def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
+    """The road at the contacts, chunk by chunk: yields ``(u, recorded)``.
+
+    ``u`` (6, m) is the height under the front-left, front-right wheels and the mean
+    under the rear axle [m], then their rates [m/s]; ``recorded`` is False for the
+    warm-up chunks that precede the record.
+    """
+    ds = speed / fs
     tracks = TrackGenerator(terrain_class, ds, p.track, seed, beta=p.coherence_beta)
     # Rear wheels run over the same tracks one wheel base later.
     delay = round(p.wheel_base / ds)
@@ -492,10 +619,8 @@ def generate_chunks(
     # plus 20 s of settling so that the record starts in steady state.
     warm = delay + round(20.0 * fs)
     history = np.zeros((2, 0))
-    w = model.initial_state()
     prev = None
     produced = -warm
-    t_index = 0
     while produced < n_total:
         m = min(chunk, n_total - produced) if produced >= 0 else min(chunk, -produced)
         raw = tracks.next(m)
@@ -514,17 +639,80 @@ def generate_chunks(
         last = r[:, :1] if prev is None else prev
         rdot = np.diff(np.concatenate([last, r], axis=1), axis=1) * fs
         prev = r[:, -1:]
-        u = np.vstack([r, rdot])
-        y, w = model.simulate(u, w)
-        if produced >= 0:
-            t = (t_index + np.arange(m)) / fs
-            t_index += m
-            omega = np.zeros((m, 3))
-            omega[:, :2] = y[:2].T
-            accel = np.ascontiguousarray(y[2:5].T)
-            accel[:, 2] += G
-            yield t, omega, accel
+        yield np.vstack([r, rdot]), produced >= 0
         produced += m
+
+
+@dataclass(frozen=True)
+class RideDiagnostics:
+    """What the machine and its parts did during a generated ride (SI units).
+
+    The figures by which to judge whether a ride is physically plausible: how fast
+    the machine itself rolled and pitched, how far the cab's isolators had to
+    deflect, and how often each wheel left the ground.
+
+    Attributes
+    ----------
+    machine_rate_max : ndarray, shape (2,) [rad/s]
+        Largest |roll rate| and |pitch rate| of the machine's frame.
+    cab_relative_rate_max : ndarray, shape (2,) [rad/s]
+        Largest |roll rate| and |pitch rate| of the cab relative to the frame.
+    mount_deflection_max : float [m]
+        Largest dynamic deflection of any of the four isolators.
+    tyre_deflection_max : float [m]
+        Largest dynamic compression of any front tyre beyond its static one.
+    lift_off_fraction : ndarray, shape (3,) [-]
+        Share of the samples with the front-left, front-right and rear contact off
+        the ground.
+    """
+
+    machine_rate_max: np.ndarray
+    cab_relative_rate_max: np.ndarray
+    mount_deflection_max: float
+    tyre_deflection_max: float
+    lift_off_fraction: np.ndarray
+
+
+def diagnose(
+    duration: float = DEFAULT_SCENARIO.duration,
+    rate: float = DEFAULT_SCENARIO.rate,
+    terrain_class: str = DEFAULT_SCENARIO.terrain_class,
+    speed: float = DEFAULT_SCENARIO.speed,
+    seed: int = DEFAULT_SCENARIO.seed,
+    params: RideParameters | None = None,
+) -> RideDiagnostics:
+    """Run the ride of :func:`generate` (same arguments) and report its internals.
+
+    The same road and the same recursion as :func:`generate`, keeping the state of
+    each chunk to take maxima over the record; memory stays bounded.
+    """
+    _check_ride(duration, rate, terrain_class, speed)
+    p = params or RideParameters()
+    fs = float(rate)
+    model = RideModel(p, fs)
+    g = model._g
+    x = model.initial_state()
+    rates = np.zeros(2)
+    rel = np.zeros(2)
+    mount = 0.0
+    tyre = 0.0
+    off_total = np.zeros(3, dtype=np.int64)
+    n = 0
+    corners = np.array(
+        [(1.0, -sx * p.mount_dx, sy * p.mount_dy) for sx in (1, -1) for sy in (1, -1)]
+    )
+    for u, recorded in _road(p, fs, round(duration * fs), terrain_class, speed, seed, 65536):
+        _, x, off, xs = model.simulate(u, x, states=True)
+        if not recorded:
+            continue
+        q, qd = xs[:NQ], xs[NQ:]
+        rates = np.maximum(rates, np.abs(qd[[2, 1]]).max(axis=1))
+        rel = np.maximum(rel, np.abs(qd[[5, 4]]).max(axis=1))
+        mount = max(mount, float(np.abs(corners @ q[3:]).max()))
+        tyre = max(tyre, float((u[:2] - g[:, :2].T @ q).max()))
+        off_total += off
+        n += u.shape[1]
+    return RideDiagnostics(rates, rel, mount, tyre, off_total / max(n, 1))
 
 
 def generate(

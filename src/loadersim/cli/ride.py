@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 
 from .._files import write_atomic
@@ -52,7 +53,7 @@ def generate(
         typer.Option("--terrain-class", help="ISO 8608 road class A-H; default E."),
     ] = None,
     speed: Annotated[
-        float | None, typer.Option("--speed", help="Travel speed [m/s]; default 3.")
+        float | None, typer.Option("--speed", help="Travel speed [m/s]; default 4.2.")
     ] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Random seed; default 2014.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Replace OUTPUT if it exists.")] = False,
@@ -78,7 +79,10 @@ def generate(
         raise InputError(f"--duration must be > 0 s, got {duration:g}")
     n_total = round(duration * rate) if math.isfinite(rate) and rate > 0 else 0
     source = ride_source(duration, rate, terrain_class, speed, seed)
-    chunks = generate_chunks(duration, rate, terrain_class, speed, seed, d.params)
+    lift_off = np.zeros(3, dtype=np.int64)
+    chunks = generate_chunks(
+        duration, rate, terrain_class, speed, seed, d.params, lift_off=lift_off
+    )
     with (
         LogWriter(output, source=source, overwrite=force) as w,
         tqdm(
@@ -102,12 +106,26 @@ def generate(
         "terrain_class": terrain_class.upper(),
         "speed_m_s": speed,
         "seed": seed,
+        # Share of the samples with each contact off the ground (front left, front
+        # right, rear axle): the wheels of a loader on rough ground do leave it.
+        "lift_off_fraction": dict(
+            zip(
+                ("front_left", "front_right", "rear"),
+                (lift_off / max(w.rows, 1)).tolist(),
+                strict=True,
+            )
+        ),
     }
     if json:
         echo_json(summary)
         return
     print(f"wrote {w.rows} samples ({duration:g} s at {rate:g} Hz) to {output}")
     print(f"source: {source}")
+    fl, fr, rear = 100 * lift_off / max(w.rows, 1)
+    print(
+        f"wheels off the ground: front left {fl:.1f} %, front right {fr:.1f} %, "
+        f"rear axle {rear:.1f} % of the time"
+    )
 
 
 @app.command()

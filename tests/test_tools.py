@@ -1,0 +1,36 @@
+"""The calibration script behind the ride generator's defaults runs (smoke test)."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+from loadersim import ride
+
+SCRIPT = Path(__file__).resolve().parents[1] / "tools" / "calibrate_ride.py"
+
+
+def _load():
+    spec = importlib.util.spec_from_file_location("calibrate_ride", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_calibration_script_runs_and_starts_from_the_defaults(capsys):
+    cal = _load()
+    # The defaults lie inside the ranges the script searches (each bound is the
+    # plausible range of RideParameters' docstring).
+    base = ride.RideParameters()
+    for name, lo, hi in cal.FREE:
+        assert lo <= getattr(base, name) <= hi, name
+    cal.main(["--maxfev", "3", "--starts", "1"])
+    out = capsys.readouterr().out
+    assert "optimum:" in out and "seed 2014:" in out
+    # The objective is the sum of squared log-ratios over the two seeds.
+    z = np.full(len(cal.FREE), 0.5)
+    p = cal._params(z)
+    expected = sum(np.sum(cal.deviations(p, s) ** 2) for s in cal.SEEDS)
+    assert cal.objective(z) == expected
