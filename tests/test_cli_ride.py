@@ -35,6 +35,19 @@ def test_generate_default_scenario_reads_back_bit_for_bit(tmp_path, capsys, monk
     assert np.array_equal(back.acc, ref.acc)
 
 
+def test_generate_refuses_a_ride_beyond_the_model(tmp_path, capsys):
+    out = tmp_path / "ride.csv"
+    out.write_text("what the user had\n")
+    argv = ["generate", "--terrain-class", "H", "--speed", "15", "-o", str(out), "--force"]
+    code, stdout, err = run(argv, capsys)
+    assert stdout == ""
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert "leaves the model's range" in err and "--terrain-class" in err
+    # The failed run leaves what was there, and no temporary file beside it.
+    assert out.read_text() == "what the user had\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ride.csv"]
+
+
 def test_generate_options(tmp_path, capsys):
     p = tmp_path / "r.parquet"
     pytest.importorskip("pyarrow")

@@ -14,6 +14,7 @@ from loadersim.ride import (
     G,
     RideModel,
     RideParameters,
+    RideRangeError,
     _contacts,
     _matrices,
     diagnose,
@@ -104,12 +105,12 @@ def _continuous_reference(p, r, rd, t_end):
 
 
 def test_lift_off_converges_to_the_continuous_model():
-    # One 0.2 m bump, 0.3 s long, under the front-left tyre only: the machine is
-    # thrown, the front-right wheel leaves the ground, the machine lands again.
+    # One 0.15 m bump, 0.3 s long, under the front-left tyre only: the machine is
+    # thrown (9.7 deg of roll), both front wheels leave the ground, it lands again.
     # The sampled model (each contact configuration exact for a held input, a sample
     # in which a contact switches taken again in 16 sub-steps) must converge to an
     # accurate integration of the continuous equations.
-    h, tau = 0.2, 0.3
+    h, tau = 0.15, 0.3
 
     def r(t):
         z = h / 2 * (1 - np.cos(2 * np.pi * t / tau)) if t < tau else 0.0
@@ -126,7 +127,7 @@ def test_lift_off_converges_to_the_continuous_model():
         m = RideModel(P, fs)
         t = np.arange(round(t_end * fs)) / fs
         # A held input is best sampled at mid-step (midpoint rule): O(h^2) error,
-        # so what remains is the first-order error of the explicit lift-off force.
+        # so what remains is the error of placing the switches within a sub-step.
         tm = t + 0.5 / fs
         u = np.vstack([np.array([r(s) for s in tm]).T, np.array([rd(s) for s in tm]).T])
         y, _, off = m.simulate(u)
@@ -135,10 +136,10 @@ def test_lift_off_converges_to_the_continuous_model():
         phi_dot = x_ref[8] + x_ref[11]  # machine + cab roll rate
         errors.append(np.abs(y[0] - phi_dot).max() / np.abs(phi_dot).max())
     rate = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    # At least first order (a switch is placed within a sub-step), measured 1.8 and
-    # 2.4; 0.56 % of the peak roll rate at the generator's 200 Hz for this violent
+    # At least first order (a switch is placed within a sub-step), measured 1.4 and
+    # 3.6; 0.31 % of the peak roll rate at the generator's 200 Hz for this violent
     # bump (0.05 % for a 0.08 m one), well under what would show in the statistics.
-    # (At 1.6 kHz the error, 2.8e-4, stops falling: the reference's own accuracy.)
+    # (Near 1e-4 the reference's own accuracy would take over.)
     assert np.all(rate > 0.8), (errors, rate)
     assert errors[0] < 0.01, errors
 
@@ -216,6 +217,16 @@ def test_rate_changes_the_grid_not_the_ride():
 def test_bad_ride_options(kwargs, match):
     with pytest.raises(InputError, match=match):
         next(generate_chunks(**({"duration": 1.0} | kwargs)))
+
+
+def test_a_ride_beyond_the_model_is_refused():
+    # Class H at 15 m/s throws the machine over: the generator stops where its pitch
+    # or roll first passes 15 deg and says so, instead of returning numbers that
+    # grow without bound (the tipping machine's linear model diverges).
+    with pytest.raises(RideRangeError, match="leaves the model's range") as e:
+        list(generate_chunks(60.0, 200.0, "H", 15.0))
+    assert np.deg2rad(15.0) < e.value.angle < np.deg2rad(16.0)  # within one sample
+    assert "--terrain-class" in str(e.value) and "--speed" in str(e.value)
 
 
 def test_bad_parameters():
@@ -320,6 +331,7 @@ def test_diagnostics_agree_with_the_generated_ride(default_diagnostics):
 # What the default ride does inside (docs/cab-motion.md, "What does not match"):
 # a regression pin for the figures the argument quotes.
 DEFAULT_DIAGNOSTICS = {
+    "machine_angle_max": (0.1473, 0.08178),
     "machine_rate_max": (1.164, 0.5261),
     "cab_relative_rate_max": (0.3661, 0.1848),
     "mount_deflection_max": 0.01316,

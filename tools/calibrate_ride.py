@@ -54,7 +54,10 @@ def deviations(params, seed):
 
 def objective(z):
     p = _params(z)
-    return float(sum(np.sum(deviations(p, seed) ** 2) for seed in SEEDS))
+    try:
+        return float(sum(np.sum(deviations(p, seed) ** 2) for seed in SEEDS))
+    except ride.RideRangeError:
+        return 1e3  # the machine leaves the model's range: not a candidate
 
 
 def main(argv=None):

@@ -43,7 +43,9 @@ def _advance(Ad, Bd, ed, conf, x, u, j, out):  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True)
-def contact_loop(step, sub, n_sub, out, g, k, c, load, u, x, y, off, xs):  # pragma: no cover
+def contact_loop(
+    step, sub, n_sub, out, g, k, c, load, u, x, y, off, xs, limit, stop
+):  # pragma: no cover
     """The switched recursion, compiled (see :meth:`RideModel.simulate_reference`).
 
     ``step`` and ``sub`` are the tuples ``(Ad, Bd, ed)`` of the eight contact
@@ -54,7 +56,9 @@ def contact_loop(step, sub, n_sub, out, g, k, c, load, u, x, y, off, xs):  # pra
     sub-steps, each with its own configuration, which places the instant of
     lift-off or landing within a sub-step. ``off`` counts the samples with each
     contact lost at their start. Updates ``x`` in place; if ``xs`` has a column per
-    sample, the state at each sample is stored in it.
+    sample, the state at each sample is stored in it. If the machine's pitch or roll
+    (states 1, 2) exceeds ``limit`` [rad] in magnitude (or is not finite), the loop
+    stops there and ``stop`` gets (sample, 1 or 2).
     """
     Ad, Bd, ed = step
     As, Bs, es = sub
@@ -67,6 +71,11 @@ def contact_loop(step, sub, n_sub, out, g, k, c, load, u, x, y, off, xs):  # pra
     for j in range(u.shape[1]):
         if keep:
             xs[:, j] = x
+        for i in (1, 2):
+            if not abs(x[i]) <= limit:
+                stop[0] = j
+                stop[1] = i
+                return
         conf = _configuration(g, k, c, load, x, u, j)
         for i in range(3):
             if not (conf >> i) & 1:

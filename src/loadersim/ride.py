@@ -362,6 +362,26 @@ def _contacts(p: RideParameters):
 N_CONFIG = 8
 #: Sub-steps of a sample in which a contact lifts off or lands.
 N_SUB = 16
+#: Largest pitch or roll of the machine [rad] the model is used for: 15 deg. Beyond
+#: it the small angles of the linear model fail (sin 15 deg is 1.2 % below 15 deg in
+#: rad), the rear axle of a loader is against its oscillation stops (about +-12 deg)
+#: and a machine with a wheel off the ground may be tipping over; the generator
+#: refuses such a ride rather than return numbers that mean nothing.
+MAX_MACHINE_ANGLE = np.deg2rad(15.0)
+
+
+class RideRangeError(InputError):
+    """A ride so rough that the machine leaves the range of the model."""
+
+    def __init__(self, motion: str, angle: float, sample: int, when: str = "") -> None:
+        self.motion, self.angle, self.sample = motion, angle, sample
+        super().__init__(
+            f"the ride leaves the model's range: the machine {motion} by "
+            f"{np.rad2deg(angle):.3g} deg{when} (the model holds to "
+            f"{np.rad2deg(MAX_MACHINE_ANGLE):.0f} deg: small angles, the rear axle "
+            "against its stops, a machine tipping over); choose a smoother "
+            "--terrain-class or a lower --speed"
+        )
 
 
 class RideModel:
@@ -485,12 +505,18 @@ class RideModel:
         y = np.empty((5, u.shape[1]))
         off = np.zeros(3, dtype=np.int64)
         xs = np.empty((2 * NQ, u.shape[1] if states else 0))
+        stop = np.full(2, -1, dtype=np.int64)
         from ._ride_kernel import contact_loop  # compiled; imported on first use
 
         contact_loop(
             self._step, self._sub, N_SUB, self._out,
             self._g, self._k, self._c, self._load, u, x, y, off, xs,
+            MAX_MACHINE_ANGLE, stop,
         )  # fmt: skip
+        if stop[0] >= 0:
+            # The ride leaves the model's range (MAX_MACHINE_ANGLE): refuse it.
+            motion = "pitches" if stop[1] == 1 else "rolls"
+            raise RideRangeError(motion, float(abs(x[stop[1]])), int(stop[0]))
         return (y, x, off, xs) if states else (y, x, off)
 
     def simulate_reference(self, u: np.ndarray) -> np.ndarray:
@@ -585,8 +611,15 @@ def generate_chunks(
     model = RideModel(p, fs)
     x = model.initial_state()
     t_index = 0
+    start = -_warm_up_samples(p, fs, speed)
     for u, recorded in _road(p, fs, round(duration * fs), terrain_class, speed, seed, chunk):
-        y, x, off = model.simulate(u, x)
+        try:
+            y, x, off = model.simulate(u, x)
+        except RideRangeError as e:
+            k = start + e.sample
+            when = f" at t = {k / fs:.3f} s" if k >= 0 else " before the record starts"
+            raise RideRangeError(e.motion, e.angle, k, when) from None
+        start += u.shape[1]
         if recorded:
             m = u.shape[1]
             if lift_off is not None:
@@ -598,6 +631,13 @@ def generate_chunks(
             accel = np.ascontiguousarray(y[2:5].T)
             accel[:, 2] += G
             yield t, omega, accel
+
+
+def _warm_up_samples(p: RideParameters, fs: float, speed: float) -> int:
+    """Samples run before the record: the terrain over the wheel base, so that the
+    rear axle has a road, plus 20 s of settling, so that the record starts in
+    steady state."""
+    return round(p.wheel_base / (speed / fs)) + round(20.0 * fs)
 
 
 def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
@@ -615,9 +655,7 @@ def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
     ne = 0.443 / p.tyre_contact_length
     ae = float(np.exp(-2 * np.pi * ne * ds))
     zi_env = np.zeros((2, 1))
-    # Warm-up: run the terrain over the wheel base so that the rear axle has a road,
-    # plus 20 s of settling so that the record starts in steady state.
-    warm = delay + round(20.0 * fs)
+    warm = _warm_up_samples(p, fs, speed)
     history = np.zeros((2, 0))
     prev = None
     produced = -warm
@@ -653,6 +691,9 @@ class RideDiagnostics:
 
     Attributes
     ----------
+    machine_angle_max : ndarray, shape (2,) [rad]
+        Largest |roll| and |pitch| of the machine's frame from its static pose (the
+        generator refuses rides beyond :data:`MAX_MACHINE_ANGLE`).
     machine_rate_max : ndarray, shape (2,) [rad/s]
         Largest |roll rate| and |pitch rate| of the machine's frame.
     cab_relative_rate_max : ndarray, shape (2,) [rad/s]
@@ -666,6 +707,7 @@ class RideDiagnostics:
         the ground.
     """
 
+    machine_angle_max: np.ndarray
     machine_rate_max: np.ndarray
     cab_relative_rate_max: np.ndarray
     mount_deflection_max: float
@@ -692,6 +734,7 @@ def diagnose(
     model = RideModel(p, fs)
     g = model._g
     x = model.initial_state()
+    angles = np.zeros(2)
     rates = np.zeros(2)
     rel = np.zeros(2)
     mount = 0.0
@@ -706,13 +749,14 @@ def diagnose(
         if not recorded:
             continue
         q, qd = xs[:NQ], xs[NQ:]
+        angles = np.maximum(angles, np.abs(q[[2, 1]]).max(axis=1))
         rates = np.maximum(rates, np.abs(qd[[2, 1]]).max(axis=1))
         rel = np.maximum(rel, np.abs(qd[[5, 4]]).max(axis=1))
         mount = max(mount, float(np.abs(corners @ q[3:]).max()))
         tyre = max(tyre, float((u[:2] - g[:, :2].T @ q).max()))
         off_total += off
         n += u.shape[1]
-    return RideDiagnostics(rates, rel, mount, tyre, off_total / max(n, 1))
+    return RideDiagnostics(angles, rates, rel, mount, tyre, off_total / max(n, 1))
 
 
 def generate(
