@@ -227,6 +227,11 @@ def test_a_ride_beyond_the_model_is_refused():
         list(generate_chunks(60.0, 200.0, "H", 15.0))
     assert np.deg2rad(15.0) < e.value.angle < np.deg2rad(16.0)  # within one sample
     assert "--terrain-class" in str(e.value) and "--speed" in str(e.value)
+    # Class F at 4 m/s gets there 3.27 s into the record, and the message says when:
+    # the time is that of the sample the state belongs to, at 200 Hz.
+    with pytest.raises(RideRangeError, match=r"at t = 3\.270 s") as e:
+        generate(180.0, 200.0, "F", 4.0)
+    assert e.value.sample == 654
 
 
 def test_bad_parameters():

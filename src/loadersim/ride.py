@@ -611,15 +611,8 @@ def generate_chunks(
     model = RideModel(p, fs)
     x = model.initial_state()
     t_index = 0
-    start = -_warm_up_samples(p, fs, speed)
-    for u, recorded in _road(p, fs, round(duration * fs), terrain_class, speed, seed, chunk):
-        try:
-            y, x, off = model.simulate(u, x)
-        except RideRangeError as e:
-            k = start + e.sample
-            when = f" at t = {k / fs:.3f} s" if k >= 0 else " before the record starts"
-            raise RideRangeError(e.motion, e.angle, k, when) from None
-        start += u.shape[1]
+    for u, recorded, start in _road(p, fs, round(duration * fs), terrain_class, speed, seed, chunk):
+        y, x, off = _run(model, u, x, start)
         if recorded:
             m = u.shape[1]
             if lift_off is not None:
@@ -633,6 +626,17 @@ def generate_chunks(
             yield t, omega, accel
 
 
+def _run(model: RideModel, u, x, start: int, states: bool = False):
+    """``model.simulate`` on a chunk that starts at sample ``start`` of the record
+    (negative in the warm-up), saying when a ride leaves the model's range."""
+    try:
+        return model.simulate(u, x, states=states)
+    except RideRangeError as e:
+        k = start + e.sample
+        when = f" at t = {k / model.fs:.3f} s" if k >= 0 else " before the record starts"
+        raise RideRangeError(e.motion, e.angle, k, when) from None
+
+
 def _warm_up_samples(p: RideParameters, fs: float, speed: float) -> int:
     """Samples run before the record: the terrain over the wheel base, so that the
     rear axle has a road, plus 20 s of settling, so that the record starts in
@@ -641,11 +645,12 @@ def _warm_up_samples(p: RideParameters, fs: float, speed: float) -> int:
 
 
 def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
-    """The road at the contacts, chunk by chunk: yields ``(u, recorded)``.
+    """The road at the contacts, chunk by chunk: yields ``(u, recorded, start)``.
 
     ``u`` (6, m) is the height under the front-left, front-right wheels and the mean
     under the rear axle [m], then their rates [m/s]; ``recorded`` is False for the
-    warm-up chunks that precede the record.
+    warm-up chunks that precede the record; ``start`` is the index of the chunk's
+    first sample in the record (negative in the warm-up).
     """
     ds = speed / fs
     tracks = TrackGenerator(terrain_class, ds, p.track, seed, beta=p.coherence_beta)
@@ -677,7 +682,7 @@ def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
         last = r[:, :1] if prev is None else prev
         rdot = np.diff(np.concatenate([last, r], axis=1), axis=1) * fs
         prev = r[:, -1:]
-        yield np.vstack([r, rdot]), produced >= 0
+        yield np.vstack([r, rdot]), produced >= 0, produced
         produced += m
 
 
@@ -744,8 +749,8 @@ def diagnose(
     corners = np.array(
         [(1.0, -sx * p.mount_dx, sy * p.mount_dy) for sx in (1, -1) for sy in (1, -1)]
     )
-    for u, recorded in _road(p, fs, round(duration * fs), terrain_class, speed, seed, 65536):
-        _, x, off, xs = model.simulate(u, x, states=True)
+    for u, recorded, start in _road(p, fs, round(duration * fs), terrain_class, speed, seed, 65536):
+        _, x, off, xs = _run(model, u, x, start, states=True)
         if not recorded:
             continue
         q, qd = xs[:NQ], xs[NQ:]
