@@ -187,3 +187,23 @@ def test_bad_logs_exit_2_with_one_line(tmp_path, capsys, case):
 def test_bad_option_exit_2(tmp_path, capsys):
     code, _, err = run(["generate", "--terrain-class", "Z", "-o", str(tmp_path / "r.csv")], capsys)
     assert code == 2 and "terrain class must be one of" in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["generate", "--seed", "-5", "--duration", "1"], "seed must be a whole number >= 0"),
+        (["inspect", "LOG", "--fmax", "-1"], "--fmax must be > 0 Hz"),
+        (["inspect", "LOG", "--fmax", "nan"], "--fmax must be > 0 Hz"),
+    ],
+)
+def test_bad_values_exit_2_with_one_line(tmp_path, capsys, argv, match):
+    log = tmp_path / "r.csv"
+    generate(2.0).write(log)
+    argv = [str(log) if a == "LOG" else a for a in argv]
+    code, _, err = run(
+        [*argv, "-o", str(tmp_path / "out.png" if "inspect" in argv else tmp_path / "o.csv")],
+        capsys,
+    )
+    assert code == 2 and match in err and err.count("\n") == 1 and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.csv"]  # nothing written

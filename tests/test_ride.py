@@ -212,6 +212,8 @@ def test_rate_changes_the_grid_not_the_ride():
         ({"rate": 10.0}, "rate must be >= 20 Hz"),
         ({"speed": 40.0}, "speed must be between"),
         ({"terrain_class": "K"}, "terrain class must be one of"),
+        ({"seed": -5}, "seed must be a whole number >= 0"),
+        ({"seed": 1.5}, "seed must be a whole number >= 0"),
     ],
 )
 def test_bad_ride_options(kwargs, match):

@@ -284,3 +284,5 @@ def test_other_bad_input(mech):
         simulate(mech, p, ctl, sd_initial=[np.nan, 0.0])
     with pytest.raises(InputError, match="method"):
         simulate(mech, p, ctl, method="euler")
+    with pytest.raises(InputError, match="seed must be a whole number >= 0"):
+        SensorModel(noise_s=1e-4, seed=-1)  # numpy's generator would raise inside

@@ -551,7 +551,7 @@ def natural_frequencies(params: RideParameters | None = None) -> np.ndarray:
 # ---------------------------------------------------------------------------
 
 
-def _check_ride(duration, rate, terrain_class, speed):
+def _check_ride(duration, rate, terrain_class, speed, seed):
     if not (np.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be > 0 s, got {duration!r}")
     if not (np.isfinite(rate) and rate >= 20):
@@ -561,6 +561,8 @@ def _check_ride(duration, rate, terrain_class, speed):
     if not (np.isfinite(speed) and 0.1 <= speed <= 15):
         raise InputError(f"speed must be between 0.1 and 15 m/s (loader speeds), got {speed!r}")
     gd_n0(terrain_class)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed must be a whole number >= 0, got {seed!r}")
 
 
 def generate_chunks(
@@ -605,7 +607,7 @@ def generate_chunks(
     acc : ndarray, shape (m, 3) [m/s^2]
         Specific force at the sensor point in cab axes (accelerometer reading).
     """
-    _check_ride(duration, rate, terrain_class, speed)
+    _check_ride(duration, rate, terrain_class, speed, seed)
     p = params or RideParameters()
     fs = float(rate)
     model = RideModel(p, fs)
@@ -733,7 +735,7 @@ def diagnose(
     The same road and the same recursion as :func:`generate`, keeping the state of
     each chunk to take maxima over the record; memory stays bounded.
     """
-    _check_ride(duration, rate, terrain_class, speed)
+    _check_ride(duration, rate, terrain_class, speed, seed)
     p = params or RideParameters()
     fs = float(rate)
     model = RideModel(p, fs)

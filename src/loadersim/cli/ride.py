@@ -153,6 +153,8 @@ def inspect(
     from ..comfort import comfort
     from ..spectra import compare_with_paper, format_comparison
 
+    if not (math.isfinite(fmax) and fmax > 0):
+        raise InputError(f"--fmax must be > 0 Hz (the upper end of the plots), got {fmax:g}")
     png = output if output is not None else Path(f"{log.stem}_spectra.png")
     png_output(png, "the spectra plot")
     if png.exists() and not force:
