@@ -207,3 +207,16 @@ def test_bad_values_exit_2_with_one_line(tmp_path, capsys, argv, match):
     )
     assert code == 2 and match in err and err.count("\n") == 1 and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.csv"]  # nothing written
+
+
+def test_too_short_a_log_is_refused_by_inspect_plan_and_sweep(tmp_path, capsys):
+    log = tmp_path / "short.csv"
+    generate(0.01).write(log)  # 2 samples at 200 Hz
+    for argv, match in (
+        (["inspect", str(log), "-o", str(tmp_path / "s.png")], "2 samples are too few"),
+        (["plan", str(log), "-o", str(tmp_path / "p")], "2 samples are too few to plan"),
+        (["sweep", str(log), "-o", str(tmp_path / "w")], "2 samples are too few to plan"),
+    ):
+        code, _, err = run(argv, capsys)
+        assert code == 2 and match in err and str(log) in err and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["short.csv"]

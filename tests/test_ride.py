@@ -188,11 +188,14 @@ def test_reproducible_from_the_seed():
 
 def test_chunking_changes_nothing():
     ref = generate(10.0, 200.0, seed=3)
-    parts = list(generate_chunks(10.0, 200.0, seed=3, chunk=333))
-    # The state is carried across chunk edges: the same bits.
-    assert np.array_equal(np.concatenate([p[0] for p in parts]), ref.t)
-    assert np.array_equal(np.concatenate([p[1] for p in parts]), ref.omega)
-    assert np.array_equal(np.concatenate([p[2] for p in parts]), ref.acc)
+    # 333 samples, and 50: shorter than the 152 samples by which the rear wheels
+    # follow the front ones at 4.2 m/s and 200 Hz.
+    for chunk in (333, 50):
+        parts = list(generate_chunks(10.0, 200.0, seed=3, chunk=chunk))
+        # The state is carried across chunk edges: the same bits.
+        assert np.array_equal(np.concatenate([p[0] for p in parts]), ref.t)
+        assert np.array_equal(np.concatenate([p[1] for p in parts]), ref.omega)
+        assert np.array_equal(np.concatenate([p[2] for p in parts]), ref.acc)
 
 
 def test_rate_changes_the_grid_not_the_ride():

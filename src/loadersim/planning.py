@@ -589,6 +589,20 @@ def _limit_actuators(mech, s, fs):
     return out, sd, sdd, acted
 
 
+#: Fewest samples a plan is made from (the zero-phase filters pad the record).
+MIN_PLAN_SAMPLES = 16
+
+
+def check_log_length(log) -> None:
+    """Refuse a log too short to plan from, naming its source."""
+    n = np.shape(log.omega)[0]
+    if n < MIN_PLAN_SAMPLES:
+        src = getattr(log, "source", "") or "the log"
+        raise InputError(
+            f"{src}: {n} samples are too few to plan; give at least {MIN_PLAN_SAMPLES}"
+        )
+
+
 def plan_from_rates(
     mech: Mechanism, t, omega_xy, options: PlanOptions | None = None, *, source: str = ""
 ) -> Plan:
@@ -612,10 +626,10 @@ def plan_from_rates(
         raise InputError(f"on_limit {opts.on_limit!r}: choose one of {', '.join(ON_LIMIT)}")
     t = check_array(t, "t")
     w_raw = check_array(omega_xy, "omega_xy", 2)
-    if t.ndim != 1 or t.size < 16 or w_raw.shape != (t.size, 2):
+    if t.ndim != 1 or t.size < MIN_PLAN_SAMPLES or w_raw.shape != (t.size, 2):
         raise InputError(
-            f"t must have shape (n,) with n >= 16 and omega_xy shape (n, 2), got {t.shape} "
-            f"and {w_raw.shape}"
+            f"t must have shape (n,) with n >= {MIN_PLAN_SAMPLES} and omega_xy shape (n, 2), "
+            f"got {t.shape} and {w_raw.shape}"
         )
     dt = np.diff(t)
     if not (np.all(dt > 0) and np.ptp(dt) <= 1e-6 * dt.mean()):
@@ -701,6 +715,7 @@ def plan(mech: Mechanism, log, f_gr: float | None = 7.0, **options) -> Plan:
         opts = PlanOptions(f_gr=f_gr, **options)
     except TypeError as exc:
         raise InputError(f"unknown planning option: {exc}") from None
+    check_log_length(log)
     omega = np.asarray(log.omega, dtype=float)
     return plan_from_rates(
         mech, log.t, omega[:, :2], opts, source=str(getattr(log, "source", "") or "")

@@ -663,23 +663,19 @@ def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
     ae = float(np.exp(-2 * np.pi * ne * ds))
     zi_env = np.zeros((2, 1))
     warm = _warm_up_samples(p, fs, speed)
-    history = np.zeros((2, 0))
+    # The last `delay` samples of the road the front wheels have run over (flat
+    # before the start): the rear wheels are on them now.
+    history = np.zeros((2, delay))
     prev = None
     produced = -warm
     while produced < n_total:
         m = min(chunk, n_total - produced) if produced >= 0 else min(chunk, -produced)
         raw = tracks.next(m)
-        env, zi_env = lfilter([1.0 - ae], [1.0, -ae], raw, axis=1, zi=zi_env)
-        history = np.concatenate([history, env], axis=1)
-        # front at the newest samples, rear `delay` samples behind
-        nh = history.shape[1]
-        front = history[:, nh - m :]
-        start = nh - m - delay
-        if start >= 0:
-            rear = history[:, start : start + m]
-        else:
-            rear = np.concatenate([np.zeros((2, -start)), history[:, : m + start]], axis=1)
-        history = history[:, max(0, nh - delay) :]
+        front, zi_env = lfilter([1.0 - ae], [1.0, -ae], raw, axis=1, zi=zi_env)
+        # The rear wheels run `delay` samples behind the front ones.
+        road = np.concatenate([history, front], axis=1)
+        rear = road[:, :m]
+        history = road[:, m:]
         r = np.vstack([front, rear.mean(axis=0, keepdims=True)])
         last = r[:, :1] if prev is None else prev
         rdot = np.diff(np.concatenate([last, r], axis=1), axis=1) * fs

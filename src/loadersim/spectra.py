@@ -113,6 +113,11 @@ def log_spectra(log, *, segment: float = 8.0) -> tuple[Spectrum, Spectrum]:
     return s_w, s_a
 
 
+#: Fewest samples :func:`cab_stats` works on: ``sosfiltfilt`` pads a 2nd-order
+#: section by 9 samples at each end and needs more than that.
+MIN_STATS_SAMPLES = 10
+
+
 def angles_from_rates(omega, fs: float, *, highpass: float = ANGLE_HIGHPASS_HZ) -> np.ndarray:
     """Angles from angular rates: trapezoidal integral, then zero-phase high-pass.
 
@@ -222,6 +227,12 @@ def cab_stats(log) -> CabStats:
     """Statistics of a :class:`~loadersim.cablog.CabLog` (see :class:`CabStats`)."""
     fs = log.rate
     w, a = log.omega, log.acc
+    if w.shape[0] < MIN_STATS_SAMPLES:
+        raise InputError(
+            f"{log.source or 'the log'}: {w.shape[0]} samples are too few for its "
+            f"statistics (the angle ranges' zero-phase high-pass needs at least "
+            f"{MIN_STATS_SAMPLES}); give a longer record"
+        )
     ang = np.rad2deg(angles_from_rates(w[:, :2], fs))
     return CabStats(
         max_abs_omega_x=float(np.abs(w[:, 0]).max()),

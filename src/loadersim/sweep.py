@@ -19,7 +19,7 @@ import numpy as np
 
 from .errors import InputError, WorkspaceError
 from .geometry import Mechanism
-from .planning import PlanOptions, plan_from_rates
+from .planning import PlanOptions, check_log_length, plan_from_rates
 
 __all__ = ["SweepResult", "parse_cutoffs", "sweep"]
 
@@ -253,6 +253,7 @@ def sweep(
     f = np.asarray(list(f_grs), dtype=float)
     if f.ndim != 1 or f.size == 0:
         raise InputError("f_grs must be a non-empty sequence of cut-offs [Hz]")
+    check_log_length(log)
     t = np.asarray(log.t, dtype=float)
     w = np.asarray(log.omega, dtype=float)[:, :2]
     fs = (t.size - 1) / (t[-1] - t[0])
