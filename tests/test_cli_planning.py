@@ -81,6 +81,8 @@ def test_demo_runs_the_whole_job(capsys, tmp_path):
     names = {p.name for p in out.iterdir()}
     assert {"report.html", "ride.csv", "sweep", "plan-7hz", "simulation", "workspace.png"} <= names
     assert "beside the paper" in text and "highest cut-off within every limit" in text
+    # The ride's figures beside the paper's, and what the machine did on it.
+    assert "max |omega_x|" in text and "wheels off the ground" in text
 
 
 @pytest.mark.parametrize(

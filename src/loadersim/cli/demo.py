@@ -137,8 +137,9 @@ def demo(
     from ..cablog import write_log
     from ..control import Controller
     from ..report import write_report
-    from ..ride import default_scenario, scenario_log
+    from ..ride import default_scenario, diagnose, scenario_log
     from ..servo import compare_feedforward
+    from ..spectra import compare_with_paper, format_comparison
     from ..sweep import sweep
     from .planning import _print_plan, _print_sweep
     from .servo import _print as _print_simulation
@@ -156,6 +157,16 @@ def demo(
         )
         log = scenario_log(sc)
         write_log(log, tmp / "ride.csv")
+        print(format_comparison(compare_with_paper(log.stats())))
+        d = diagnose(sc.duration, sc.rate, sc.terrain_class, sc.speed, sc.seed, sc.params)
+        fl, fr, rear = 100 * d.lift_off_fraction
+        print(
+            f"wheels off the ground: front left {fl:.1f} %, front right {fr:.1f} %, "
+            f"rear axle {rear:.1f} % of the time; the machine's largest roll and pitch "
+            f"{np.rad2deg(d.machine_angle_max[0]):.1f} and "
+            f"{np.rad2deg(d.machine_angle_max[1]):.1f} deg (docs/cab-motion.md: why the "
+            "peak rates stay below the paper's)"
+        )
 
         print("\n== cut-off sweep, f_gr = 0.5 ... 20 Hz (Figs. 6 and 7)")
         f_list = np.round(np.arange(0.5, 20.0 + 1e-9, 0.5), 12).tolist()
