@@ -4,7 +4,8 @@ Each figure stands beside a baseline measured in the same process on the same
 data: NumPy's own text writer and reader (``numpy.savetxt`` with ``%.17g``, the
 digits that read back exactly, and ``numpy.loadtxt``) for the same (n, 7) array,
 and, for the generator, the time to draw the same number of normal variates the
-terrain needs (the floor any seeded generator pays).
+terrain needs (the floor any seeded generator pays). The model's compiled switched
+recursion stands beside its plain NumPy reference on the same road.
 """
 
 from __future__ import annotations
@@ -16,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ..cablog import COLUMNS, LogWriter, read_log
-from ..ride import DEFAULT_SCENARIO, generate_chunks, ride_source
-from ._common import Measurement, peak_memory_mb
+from ..ride import DEFAULT_SCENARIO, RideModel, _road, generate_chunks, ride_source
+from ._common import Measurement, peak_memory_mb, timed
 
 __all__ = ["run"]
 
@@ -69,6 +70,7 @@ def run(quick: bool = False) -> list[Measurement]:
         exact = bool(np.array_equal(back, arr))
         del arr, back
     mem = peak_memory_mb()
+    rec = _recursion(d, rate, 2.0 if quick else 10.0)
     return [
         Measurement(
             name=f"ride generate+write CSV, {label}",
@@ -93,4 +95,27 @@ def run(quick: bool = False) -> list[Measurement]:
             baseline_value=t_loadtxt,
             note=f"numpy baseline round trip exact: {exact}",
         ),
+        rec,
     ]
+
+
+def _recursion(d, rate: float, seconds: float) -> Measurement:
+    """The compiled model loop against ``simulate_reference`` on the same road."""
+    model = RideModel(d.params, rate)
+    n = round(seconds * rate)
+    u = next(u for u, recorded, _ in _road(d.params, rate, n, d.terrain_class, d.speed, d.seed, n)
+             if recorded)  # fmt: skip
+    model.simulate(u[:, :10])  # compile or load the cached kernel
+    t_fast = timed(lambda: model.simulate(u), repeat=5)
+    t_ref = timed(lambda: model.simulate_reference(u), repeat=1)
+    y_fast = model.simulate(u)[0]
+    y_ref = model.simulate_reference(u)
+    dev = float(np.abs(y_fast - y_ref).max() / np.abs(y_ref).max())
+    return Measurement(
+        name=f"ride model recursion, {seconds:g} s at {rate:g} Hz (from rest)",
+        value=n / t_fast,
+        unit="samples/s",
+        baseline="RideModel.simulate_reference (plain NumPy loop) on the same road",
+        baseline_value=n / t_ref,
+        note=f"outputs agree to {dev:.1e} of the peak",
+    )
