@@ -144,6 +144,30 @@ def test_lift_off_converges_to_the_continuous_model():
     assert errors[0] < 0.01, errors
 
 
+def test_free_fall_when_the_ground_drops_away():
+    # The ground drops by 1 m under every wheel: all contacts lose the static loads
+    # they carried, and the machine and cab fall. Whatever the isolators do between
+    # the two bodies, their joint mass centre must fall as -g t^2 / 2 (exactly, for a
+    # held input), which checks that the static loads add up to the weight and that
+    # the lifted configurations drop springs, dampers and loads consistently.
+    fs = 200.0
+    m = RideModel(P, fs)
+    n = 60  # 0.3 s: the wheels are still 0.56 m above the dropped ground
+    u = np.zeros((6, n))
+    u[:3] = -1.0
+    _, _, off, xs = m.simulate(u, states=True)
+    assert np.all(off == n)  # no wheel touches the ground throughout
+    z, theta, z_c = xs[0], xs[1], xs[3]
+    mm, mc = P.machine_mass, P.cab_mass
+    # Vertical position of the cab's mass centre: z - x theta at the mount centre
+    # (rotation of the cab about its mount plane moves its mass centre sideways).
+    com = (mm * z + mc * (z - P.cab_x * theta + z_c)) / (mm + mc)
+    t = np.arange(n) / fs
+    # Matrix exponentials and the 12-state recursion: rounding, 1.7e-16 m measured
+    # (a rear load 2 % low would show as 4.7 mm).
+    np.testing.assert_allclose(com, -G * t**2 / 2, rtol=0, atol=1e-10)
+
+
 def test_gentle_ride_never_leaves_the_ground():
     # Class B at 2 m/s: the dynamic tyre force stays well inside the static load, so
     # the one-sided contact never acts and the model is linear.
