@@ -77,6 +77,12 @@ def _data(mech):
         (lambda d: d["revolute_axes"].__setitem__("A3", [0, 1, 0]), "axis at A3 must be along x_r"),
         (lambda d: d.pop("points_m"), "missing table [points_m]"),
         (lambda d: d.__setitem__("format", 7), "unsupported design format"),
+        # Keys format 1 does not read are refused, not ignored.
+        (lambda d: d.__setitem__("links", {"rocker2": {"mass_kg": 12.0}}), "unknown key 'links'"),
+        (lambda d: d["platform"].__setitem__("mas_kg", 9.0), "unknown key 'mas_kg' in [platform]"),
+        (lambda d: d["actuator"]["1"].__setitem__("speed", 2.0), "in [actuator.1]"),
+        (lambda d: d["actuator"].__setitem__("2", {}), "unknown key '2' in [actuator]"),
+        (lambda d: d["revolute_axes"].__setitem__("A4", [1, 0, 0]), "in [revolute_axes]"),
     ],
 )
 def test_validation_errors(mech, edit, message):

@@ -98,6 +98,10 @@ def _circle_sign(p0, r0, p1, r1, target) -> float:
     return 1.0 if float(np.dot(target - p0, n)) >= 0.0 else -1.0
 
 
+#: The top-level keys of design format 1.
+_TOP_KEYS = ("format", "name", "description", "points_m", "revolute_axes", "platform", "actuator")
+
+
 @dataclass(frozen=True, eq=False)
 class Mechanism:
     """Immutable description of the 2-DOF cab platform.
@@ -428,18 +432,35 @@ class Mechanism:
                 raise DesignError(f"[{tname}] {key} must be a number, got {v!r}")
             return float(v)
 
+        def known(tab, tname, keys):
+            # A key this format does not read would be ignored: say so instead (a
+            # misspelt or hoped-for entry must not leave the numbers silently wrong).
+            extra = [k for k in tab if k not in keys]
+            if extra:
+                where = f"in [{tname}]" if tname else "at the top level"
+                raise DesignError(
+                    f"unknown key {extra[0]!r} {where}; design format 1 reads "
+                    f"{', '.join(keys)} there"
+                )
+
         fmt = data.get("format", 1)
         if fmt != 1:
             raise DesignError(f"unsupported design format {fmt!r}; this loadersim reads format 1")
+        known(data, "", _TOP_KEYS)
         points = table("points_m")
         axes = data.get("revolute_axes")
+        if isinstance(axes, dict):
+            known(axes, "revolute_axes", ("A2", "A3"))
         platform = table("platform")
+        known(platform, "platform", ("mass_kg", "inertia_kg_m2"))
         act = table("actuator")
+        known(act, "actuator", ("1", "4"))
         limits = []
         for i in ("1", "4"):
             if i not in act or not isinstance(act[i], dict):
                 raise DesignError(f"missing table [actuator.{i}]")
             a = act[i]
+            known(a, f"actuator.{i}", ("stroke_m", "speed_m_s", "force_N"))
             stroke = a.get("stroke_m")
             if (
                 not isinstance(stroke, list)
