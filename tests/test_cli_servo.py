@@ -99,3 +99,11 @@ def test_missing_column_and_foreign_directory_exit_2(mech, tmp_path, capsys):
     _fails(capsys, ["simulate", str(good), "-o", str(foreign)], "not written by loadersim")
     assert (foreign / "notes.txt").read_text() == "keep me"
     _fails(capsys, ["simulate", str(tmp_path / "nope.csv")], "cannot read the plan")
+
+
+def test_bad_sensor_options_name_the_option(mech, tmp_path, capsys):
+    p = write_plan(mech, tmp_path / "plan.csv")
+    out = str(tmp_path / "sim")
+    _fails(capsys, ["simulate", str(p), "-o", out, "--noise-mm", "-1"], "--noise-mm must be")
+    _fails(capsys, ["simulate", str(p), "-o", out, "--resolution-um", "nan"], "--resolution-um")
+    _fails(capsys, ["simulate", str(p), "-o", out, "--seed", "-1", "--noise-mm", "0.01"], "seed")

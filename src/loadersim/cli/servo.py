@@ -9,6 +9,7 @@ writes ``SIMDIR/summary.json``, ``simulation.csv`` and PNG figures.
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -133,6 +134,13 @@ def simulate_command(
     from ..control import ActuatorModel, Controller, SensorModel
     from ..servo import compare_feedforward
 
+    for name, v in (
+        ("--noise-mm", noise_mm),
+        ("--noise-mm-s", noise_mm_s),
+        ("--resolution-um", resolution_um),
+    ):
+        if not (math.isfinite(v) and v >= 0):
+            raise InputError(f"{name} must be a finite number >= 0, got {v:g}")
     mech = load_design(design)
     plan = read_plan_csv(plan_csv)
     ctl = Controller.from_bandwidth(
