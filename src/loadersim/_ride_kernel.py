@@ -30,15 +30,15 @@ def _configuration(g, k, c, load, x, u, j):  # pragma: no cover
 
 
 @_inline
-def _advance(Ad, Bd, ed, conf, x, u, j, out):  # pragma: no cover
-    """out = Ad[conf] x + Bd[conf] u[:, j] + ed[conf]."""
+def _affine(A, B, e, conf, x, u, j, out):  # pragma: no cover
+    """out = A[conf] x + B[conf] u[:, j] + e[conf] (a step of the state or an output)."""
     nx, nu = x.shape[0], u.shape[0]
-    for r in range(nx):
-        acc = ed[conf, r]
+    for r in range(A.shape[1]):
+        acc = e[conf, r]
         for m in range(nx):
-            acc += Ad[conf, r, m] * x[m]
+            acc += A[conf, r, m] * x[m]
         for m in range(nu):
-            acc += Bd[conf, r, m] * u[m, j]
+            acc += B[conf, r, m] * u[m, j]
         out[r] = acc
 
 
@@ -63,9 +63,8 @@ def contact_loop(
     Ad, Bd, ed = step
     As, Bs, es = sub
     Cy, Dy, cy = out
-    nx, nu = Ad.shape[1], u.shape[0]
+    nx = Ad.shape[1]
     keep = xs.shape[1] == u.shape[1]
-    ny = Cy.shape[1]
     xn = np.empty(nx)
     xt = np.empty(nx)
     for j in range(u.shape[1]):
@@ -80,18 +79,12 @@ def contact_loop(
         for i in range(3):
             if not (conf >> i) & 1:
                 off[i] += 1
-        for r in range(ny):
-            acc = cy[conf, r]
-            for m in range(nx):
-                acc += Cy[conf, r, m] * x[m]
-            for m in range(nu):
-                acc += Dy[conf, r, m] * u[m, j]
-            y[r, j] = acc
-        _advance(Ad, Bd, ed, conf, x, u, j, xn)
+        _affine(Cy, Dy, cy, conf, x, u, j, y[:, j])
+        _affine(Ad, Bd, ed, conf, x, u, j, xn)
         if _configuration(g, k, c, load, xn, u, j) != conf:
             xt[:] = x
             for _ in range(n_sub):
                 cs = _configuration(g, k, c, load, xt, u, j)
-                _advance(As, Bs, es, cs, xt, u, j, xn)
+                _affine(As, Bs, es, cs, xt, u, j, xn)
                 xt[:] = xn
         x[:] = xn
