@@ -360,7 +360,8 @@ class ActuatorModel:
         back, never to pull); 1e8 N/m and 2e5 N s/m damp a ~1000 kg actuator mass
         with zeta ~ 0.3 at ~50 Hz, which 4 RK4 sub-steps of 1 ms resolve.
     friction : Friction, optional
-        Actuator friction in the plant (see :class:`loadersim.dynamics.Friction`).
+        Actuator friction in the plant (see :class:`loadersim.dynamics.Friction`);
+        None: the plant design's (``mech.friction``, often None: frictionless).
     """
 
     saturate: bool = True
@@ -455,7 +456,8 @@ class Controller:
     plan : object with t, s, sd, sdd, optional
         The desired motion; or set it later with :meth:`set_plan`.
     friction : Friction, optional
-        Friction the feed-forward compensates (its model of the plant's).
+        Friction the feed-forward compensates (its model of the plant's); None: the
+        design's (``mech.friction``).
 
     Notes
     -----

@@ -229,6 +229,14 @@ class Friction:
             v = _number(self.velocity_scale, "friction velocity_scale [m/s]", positive=True)
             object.__setattr__(self, "velocity_scale", v)
 
+    def as_dict(self) -> dict:
+        """Plain-number form, units in the keys (for JSON summaries)."""
+        return {
+            "viscous_N_s_m": self.viscous.tolist(),
+            "coulomb_N": self.coulomb.tolist(),
+            "velocity_scale_m_s": self.velocity_scale,
+        }
+
     def force(self, sd) -> np.ndarray:
         """Friction force each actuator must overcome, shape (..., 2) [N].
 
@@ -600,7 +608,9 @@ def inverse_dynamics(
     links : LinkInertia, optional
         Masses of rockers, cylinders and pistons; default None, massless (paper).
     friction : Friction, optional
-        Actuator friction; default None, frictionless (paper).
+        Actuator friction; default None: the design's (``mech.friction``), which is
+        None, frictionless, for the paper's and the reference design. Give
+        ``Friction()`` for a frictionless run of a design that has friction.
 
     Returns
     -------
@@ -619,12 +629,16 @@ def inverse_dynamics(
         mech, links, s, sd, sdd, lambda mdl, p, r, v, a: (_forces_block(mdl, p, r, v, a),), shape
     )
     F = F.reshape(*shape[:-1], 2)
-    if friction is not None:
-        F = F + _friction(friction).force(sd.reshape(shape))
+    fr = design_friction(mech, friction)
+    if fr is not None:
+        F = F + fr.force(sd.reshape(shape))
     return F
 
 
-def _friction(friction) -> Friction:
+def design_friction(mech: Mechanism, friction: Friction | None = None) -> Friction | None:
+    """The friction to use: ``friction`` if given, else the design's (may be None)."""
+    if friction is None:
+        return mech.friction
     if not isinstance(friction, Friction):
         raise InputError(f"friction must be a Friction or None, got {type(friction).__name__}")
     return friction
@@ -672,7 +686,8 @@ def force_split(
         )
 
     Fg, Fi, Fw = (x.reshape(*shape[:-1], 2) for x in _run(mech, links, s, sd, sdd, parts, shape, 3))
-    Ff = np.zeros_like(Fg) if friction is None else _friction(friction).force(sd.reshape(shape))
+    fr = design_friction(mech, friction)
+    Ff = np.zeros_like(Fg) if fr is None else fr.force(sd.reshape(shape))
     return ForceSplit(total=Fg + Fi + Fw + Ff, gravity=Fg, inertia=Fi, gyroscopic=Fw, friction=Ff)
 
 
@@ -802,8 +817,9 @@ def forward_dynamics(
     (s, sd, F), shape = _states((s, "s"), (sd, "sd"), (F, "F"))
     d = actuator_space_dynamics(mech, s, sd, links=links)
     rhs = F - d.h - d.g
-    if friction is not None:
-        rhs = rhs - _friction(friction).force(sd)
+    fr = design_friction(mech, friction)
+    if fr is not None:
+        rhs = rhs - fr.force(sd)
     M = d.M
     # 2x2 solve in closed form (Cramer): M is SPD, det > 0.
     det = M[:, 0, 0] * M[:, 1, 1] - M[:, 0, 1] * M[:, 1, 0]

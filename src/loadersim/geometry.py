@@ -98,8 +98,15 @@ def _circle_sign(p0, r0, p1, r1, target) -> float:
     return 1.0 if float(np.dot(target - p0, n)) >= 0.0 else -1.0
 
 
-#: The top-level keys of design format 1.
+#: The top-level keys of design format 1, and those of an [actuator.N] table.
 _TOP_KEYS = ("format", "name", "description", "points_m", "revolute_axes", "platform", "actuator")
+_ACTUATOR_KEYS = (
+    "stroke_m",
+    "speed_m_s",
+    "force_N",
+    "friction_viscous_N_s_m",
+    "friction_coulomb_N",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,6 +129,10 @@ class Mechanism:
         Revolute axes at ``A2`` and ``A3``; both must be along x_r.
     name, description : str
         Free text.
+    friction : loadersim.dynamics.Friction, optional
+        Friction in the actuators (viscous and Coulomb). None (default, and the
+        paper): frictionless. The dynamics, the planner and the servo simulation use
+        it whenever they are not given a friction of their own.
 
     Raises
     ------
@@ -137,6 +148,7 @@ class Mechanism:
     axes: Any = None
     name: str = "unnamed"
     description: str = ""
+    friction: Any = None
     _k: SimpleNamespace = field(init=False, repr=False)
 
     # ------------------------------------------------------------------ building
@@ -179,6 +191,13 @@ class Mechanism:
             axes[n] = _X.copy()
         object.__setattr__(self, "axes", MappingProxyType(axes))
 
+        if self.friction is not None:
+            from .dynamics import Friction  # dynamics builds on this module
+
+            if not isinstance(self.friction, Friction):
+                raise DesignError(
+                    f"friction must be a Friction or None, got {type(self.friction).__name__}"
+                )
         try:
             m = float(self.mass)
         except (TypeError, ValueError):
@@ -456,11 +475,18 @@ class Mechanism:
         act = table("actuator")
         known(act, "actuator", ("1", "4"))
         limits = []
+        viscous, coulomb = [0.0, 0.0], [0.0, 0.0]
+        has_friction = False
         for i in ("1", "4"):
             if i not in act or not isinstance(act[i], dict):
                 raise DesignError(f"missing table [actuator.{i}]")
             a = act[i]
-            known(a, f"actuator.{i}", ("stroke_m", "speed_m_s", "force_N"))
+            known(a, f"actuator.{i}", _ACTUATOR_KEYS)
+            j = 0 if i == "1" else 1
+            for key, dest in (("friction_viscous_N_s_m", viscous), ("friction_coulomb_N", coulomb)):
+                if key in a:
+                    dest[j] = num(a, f"actuator.{i}", key)
+                    has_friction = True
             stroke = a.get("stroke_m")
             if (
                 not isinstance(stroke, list)
@@ -481,6 +507,11 @@ class Mechanism:
                 raise DesignError(f"[actuator.{i}] {exc}") from None
         if "inertia_kg_m2" not in platform:
             raise DesignError("missing key inertia_kg_m2 in [platform]")
+        friction = None
+        if has_friction:
+            from .dynamics import Friction
+
+            friction = Friction(viscous=viscous, coulomb=coulomb)
         return cls(
             points=points,
             mass=num(platform, "platform", "mass_kg"),
@@ -489,11 +520,12 @@ class Mechanism:
             axes=axes,
             name=str(data.get("name", "unnamed")),
             description=str(data.get("description", "")),
+            friction=friction,
         )
 
     def to_dict(self) -> dict:
         """The dictionary form of the TOML file (round-trips through :meth:`from_dict`)."""
-        return {
+        d = {
             "format": 1,
             "name": self.name,
             "description": self.description,
@@ -509,6 +541,11 @@ class Mechanism:
                 for i, lim in zip(("1", "4"), self.limits, strict=True)
             },
         }
+        if self.friction is not None:
+            for j, i in enumerate(("1", "4")):
+                d["actuator"][i]["friction_viscous_N_s_m"] = float(self.friction.viscous[j])
+                d["actuator"][i]["friction_coulomb_N"] = float(self.friction.coulomb[j])
+        return d
 
     def to_toml(self, path) -> None:
         """Write the design to ``path`` as TOML (written to a temporary file, then moved)."""

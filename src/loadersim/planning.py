@@ -418,6 +418,8 @@ class Plan:
             "title": f"loadersim: {title}",
             "source": self.source,
             "design": self.mech.name,
+            # The design's actuator friction, included in the forces and powers.
+            "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),
             "metrics": self.metrics(baseline, baseline_power=baseline_power),
             "figures": [list(f) for f in figures] if plots else [],
             "files": {"plan.csv": list(self.columns())},
@@ -501,7 +503,10 @@ def _motion_forces(mech, q, qd, qdd, fast: bool | None = None):
     if fast is None:
         fast = _FAST
     if fast and _fast.AVAILABLE:
-        return _fast.motion_forces_q(mech, q, qd, qdd)
+        s, sd, sdd, omega, v, a, F, inside = _fast.motion_forces_q(mech, q, qd, qdd)
+        if mech.friction is not None:  # the kernel has the paper's frictionless model
+            F = F + mech.friction.force(sd)
+        return s, sd, sdd, omega, v, a, F, inside
     s, sd, sdd, omega, v, a = _motion(mech, q, qd, qdd)
     st = mech.stroke
     inside = np.isfinite(s).all(axis=1) & ((s >= st[:, 0]) & (s <= st[:, 1])).all(axis=1)

@@ -23,7 +23,7 @@ integrator's error (tested).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -31,7 +31,7 @@ import numpy as np
 from ._checks import check_array
 from .control import ActuatorModel, Controller, SensorModel, check_plan, check_stability
 from .differential import joint_jacobian, platform_motion
-from .dynamics import G_Z, forward_dynamics, inverse_dynamics
+from .dynamics import G_Z, design_friction, forward_dynamics, inverse_dynamics
 from .errors import InputError, WorkspaceError
 from .geometry import Mechanism
 from .kinematics import forward, pose_from_angles
@@ -342,6 +342,7 @@ def _feedforward(mech: Mechanism, s, sd, sdd, friction) -> np.ndarray:
     """inverse_dynamics(mech, s, sd, sdd, friction=friction), (n, 2) each, compiled."""
     from . import _fast_servo as fs  # Numba loads only when a simulation runs
 
+    friction = design_friction(mech, friction)
     fr = np.zeros(5)
     if friction is not None:
         fr[0:2], fr[2:4] = friction.viscous, friction.coulomb
@@ -430,7 +431,8 @@ def simulate(
     controller : Controller
         Gains, rate and feed-forward; copied (the caller's keeps its state).
     actuator : ActuatorModel, optional
-        Saturation, force lag, end stops, friction; default ``ActuatorModel()``.
+        Saturation, force lag, end stops, friction; default ``ActuatorModel()``. An
+        actuator model without friction gets the plant's (``mech.friction``).
     sensor : SensorModel, optional
         Noise and quantization; default ideal sensors.
     substeps : int, default 4
@@ -462,6 +464,9 @@ def simulate(
     if not isinstance(controller, Controller):
         raise InputError(f"controller must be a Controller, got {type(controller).__name__}")
     act = ActuatorModel() if actuator is None else actuator
+    if act.friction is None and mech.friction is not None:
+        # The plant's actuators have the design's friction unless told otherwise.
+        act = replace(act, friction=mech.friction)
     sen = SensorModel() if sensor is None else sensor
     if not isinstance(act, ActuatorModel) or not isinstance(sen, SensorModel):
         raise InputError("actuator must be an ActuatorModel and sensor a SensorModel")

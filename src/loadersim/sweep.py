@@ -172,6 +172,7 @@ class SweepResult:
             "title": "loadersim: cut-off study (Figs. 6 and 7)",
             "source": self.baseline.get("source", ""),
             "design": self.mech.name,
+            "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),
             "sweep": self.as_dict(),
             "figures": [list(f) for f in figures],
         }

@@ -115,6 +115,7 @@ def forces(
         "F_gravity": split.gravity,
         "F_inertia": split.inertia,
         "F_gyroscopic": split.gyroscopic,
+        "F_friction": split.friction,
         "power": N,
         "within_force_limits": bool(np.all(np.abs(split.total) <= mech.force_max)),
         "within_speed_limits": bool(np.all(np.abs(sd) <= mech.speed_max)),
@@ -132,6 +133,7 @@ def forces(
         ("  gravity [N]", split.gravity, "{:+12.2f}"),
         ("  inertia [N]", split.inertia, "{:+12.2f}"),
         ("  gyroscopic [N]", split.gyroscopic, "{:+12.2f}"),
+        *((("  friction [N]", split.friction, "{:+12.2f}"),) if mech.friction else ()),
         ("power [W]", N, "{:+12.2f}"),
     )
     for label, v, fmt in rows:

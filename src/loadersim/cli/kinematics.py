@@ -62,10 +62,16 @@ def geometry(
         print("  " + " ".join(f"{v:9.3f}" for v in row))
     dims = ", ".join(f"{k} = {v:.4f}" for k, v in mech.dimensions.items())
     print(f"dimensions [m] (Eq. 3.2): {dims}")
-    for i, lim in zip((1, 4), mech.limits, strict=True):
+    for j, (i, lim) in enumerate(zip((1, 4), mech.limits, strict=True)):
+        fr = mech.friction
         print(
             f"actuator {i}: stroke {lim.stroke_min:g} ... {lim.stroke_max:g} m, "
             f"speed {lim.speed_max:g} m/s, force {lim.force_max:g} N"
+            + (
+                f"; friction {fr.viscous[j]:g} N s/m, Coulomb {fr.coulomb[j]:g} N"
+                if fr is not None
+                else "; frictionless"
+            )
         )
     s = mech.s_reference
     print(f"reference lengths: s1 = {s[0]:.9f} m, s4 = {s[1]:.9f} m")

@@ -76,6 +76,13 @@ def _print_plan(summary: dict) -> None:
     )
     if m["scale"] != 1.0:
         print(f"motion scaled by {m['scale']:.4f} to keep within the limits")
+    fr = summary.get("friction")
+    if fr is not None:
+        print(
+            "forces and powers include the design's actuator friction: viscous "
+            f"{fr['viscous_N_s_m'][0]:g}, {fr['viscous_N_s_m'][1]:g} N s/m, Coulomb "
+            f"{fr['coulomb_N'][0]:g}, {fr['coulomb_N'][1]:g} N"
+        )
     print(f"{'':34s} {'actuator 1':>12s} {'actuator 4':>12s}")
     print(f"{'peak |rate| [m/s]':34s} {pk['speed_m_s'][0]:12.4f} {pk['speed_m_s'][1]:12.4f}")
     print(f"{'peak |force| [N]':34s} {pk['force_N'][0]:12.1f} {pk['force_N'][1]:12.1f}")
