@@ -40,3 +40,9 @@ def check_array(x, name: str, last: int | tuple[int, ...] | None = None) -> np.n
             f"{name} holds a non-finite value ({a[where]!r}) at index {where}; give finite numbers"
         )
     return a
+
+
+def check_seed(seed, name: str = "seed") -> None:
+    """Refuse a random seed NumPy's generators do not take (a negative or fractional one)."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError(f"{name} must be a whole number >= 0, got {seed!r}")

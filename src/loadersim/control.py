@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import check_array
+from ._checks import check_array, check_seed
 from .dynamics import Friction, inverse_dynamics, mass_matrix
 from .errors import InputError, WorkspaceError
 from .geometry import Mechanism
@@ -416,9 +416,7 @@ class SensorModel:
     def __post_init__(self):
         for name in ("noise_s", "noise_sd", "resolution_s", "resolution_sd"):
             object.__setattr__(self, name, _pair(getattr(self, name), name))
-        s = self.seed
-        if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0:
-            raise InputError(f"seed must be a whole number >= 0, got {s!r}")
+        check_seed(self.seed)
 
     def noise(self, n: int) -> np.ndarray:
         """The noise of n control instants, shape (n, 4): (s1, s4, sd1, sd4) [m, m/s]."""

@@ -53,6 +53,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import lfilter
 
+from ._checks import check_seed
 from .cablog import CabLog
 from .dynamics import G_Z
 from .errors import InputError
@@ -561,8 +562,7 @@ def _check_ride(duration, rate, terrain_class, speed, seed):
     if not (np.isfinite(speed) and 0.1 <= speed <= 15):
         raise InputError(f"speed must be between 0.1 and 15 m/s (loader speeds), got {speed!r}")
     gd_n0(terrain_class)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError(f"seed must be a whole number >= 0, got {seed!r}")
+    check_seed(seed)
 
 
 def generate_chunks(
