@@ -607,19 +607,13 @@ def generate_chunks(
     acc : ndarray, shape (m, 3) [m/s^2]
         Specific force at the sensor point in cab axes (accelerometer reading).
     """
-    _check_ride(duration, rate, terrain_class, speed, seed)
-    p = params or RideParameters()
-    fs = float(rate)
-    model = RideModel(p, fs)
-    x = model.initial_state()
     t_index = 0
-    for u, recorded, start in _road(p, fs, round(duration * fs), terrain_class, speed, seed, chunk):
-        y, x, off = _run(model, u, x, start)
-        if recorded:
-            m = u.shape[1]
+    for _, start, y, off, _ in _ride(duration, rate, terrain_class, speed, seed, params, chunk):
+        if start >= 0:  # the record (not the warm-up)
+            m = y.shape[1]
             if lift_off is not None:
                 lift_off += off
-            t = (t_index + np.arange(m)) / fs
+            t = (t_index + np.arange(m)) / float(rate)
             t_index += m
             omega = np.zeros((m, 3))
             omega[:, :2] = y[:2].T
@@ -628,31 +622,37 @@ def generate_chunks(
             yield t, omega, accel
 
 
-def _run(model: RideModel, u, x, start: int, states: bool = False):
-    """``model.simulate`` on a chunk that starts at sample ``start`` of the record
-    (negative in the warm-up), saying when a ride leaves the model's range."""
-    try:
-        return model.simulate(u, x, states=states)
-    except RideRangeError as e:
-        k = start + e.sample
-        when = f" at t = {k / model.fs:.3f} s" if k >= 0 else " before the record starts"
-        raise RideRangeError(e.motion, e.angle, k, when) from None
+def _ride(duration, rate, terrain_class, speed, seed, params, chunk, *, states=False):
+    """Check the options, build the model and run it over the road, chunk by chunk.
 
-
-def _warm_up_samples(p: RideParameters, fs: float, speed: float) -> int:
-    """Samples run before the record: the terrain over the wheel base, so that the
-    rear axle has a road, plus 20 s of settling, so that the record starts in
-    steady state."""
-    return round(p.wheel_base / (speed / fs)) + round(20.0 * fs)
+    Yields ``(u, start, y, off, xs)`` per chunk: the road input, the index of the
+    chunk's first sample in the record (negative in the warm-up), the outputs, the
+    samples with each contact lost and (with ``states``) the states, else None. A
+    ride that leaves the model's range raises :class:`RideRangeError` saying when.
+    """
+    _check_ride(duration, rate, terrain_class, speed, seed)
+    p = params or RideParameters()
+    fs = float(rate)
+    model = RideModel(p, fs)
+    x = model.initial_state()
+    for u, start in _road(p, fs, round(duration * fs), terrain_class, speed, seed, chunk):
+        try:
+            y, x, off, *xs = model.simulate(u, x, states=states)
+        except RideRangeError as e:
+            k = start + e.sample
+            when = f" at t = {k / fs:.3f} s" if k >= 0 else " before the record starts"
+            raise RideRangeError(e.motion, e.angle, k, when) from None
+        yield u, start, y, off, (xs[0] if states else None)
 
 
 def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
-    """The road at the contacts, chunk by chunk: yields ``(u, recorded, start)``.
+    """The road at the contacts, chunk by chunk: yields ``(u, start)``.
 
     ``u`` (6, m) is the height under the front-left, front-right wheels and the mean
-    under the rear axle [m], then their rates [m/s]; ``recorded`` is False for the
-    warm-up chunks that precede the record; ``start`` is the index of the chunk's
-    first sample in the record (negative in the warm-up).
+    under the rear axle [m], then their rates [m/s]; ``start`` is the index of the
+    chunk's first sample in the record, negative for the warm-up that precedes it:
+    the terrain over the wheel base, so that the rear axle has a road, plus 20 s of
+    settling, so that the record starts in steady state.
     """
     ds = speed / fs
     tracks = TrackGenerator(terrain_class, ds, p.track, seed, beta=p.coherence_beta)
@@ -662,7 +662,7 @@ def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
     ne = 0.443 / p.tyre_contact_length
     ae = float(np.exp(-2 * np.pi * ne * ds))
     zi_env = np.zeros((2, 1))
-    warm = _warm_up_samples(p, fs, speed)
+    warm = delay + round(20.0 * fs)
     # The last `delay` samples of the road the front wheels have run over (flat
     # before the start): the rear wheels are on them now.
     history = np.zeros((2, delay))
@@ -680,7 +680,7 @@ def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
         last = r[:, :1] if prev is None else prev
         rdot = np.diff(np.concatenate([last, r], axis=1), axis=1) * fs
         prev = r[:, -1:]
-        yield np.vstack([r, rdot]), produced >= 0, produced
+        yield np.vstack([r, rdot]), produced
         produced += m
 
 
@@ -731,12 +731,8 @@ def diagnose(
     The same road and the same recursion as :func:`generate`, keeping the state of
     each chunk to take maxima over the record; memory stays bounded.
     """
-    _check_ride(duration, rate, terrain_class, speed, seed)
     p = params or RideParameters()
-    fs = float(rate)
-    model = RideModel(p, fs)
-    g = model._g
-    x = model.initial_state()
+    g = _contacts(p)[0]
     angles = np.zeros(2)
     rates = np.zeros(2)
     rel = np.zeros(2)
@@ -747,9 +743,10 @@ def diagnose(
     corners = np.array(
         [(1.0, -sx * p.mount_dx, sy * p.mount_dy) for sx in (1, -1) for sy in (1, -1)]
     )
-    for u, recorded, start in _road(p, fs, round(duration * fs), terrain_class, speed, seed, 65536):
-        _, x, off, xs = _run(model, u, x, start, states=True)
-        if not recorded:
+    for u, start, _, off, xs in _ride(
+        duration, rate, terrain_class, speed, seed, p, 65536, states=True
+    ):
+        if start < 0:  # the warm-up before the record
             continue
         q, qd = xs[:NQ], xs[NQ:]
         angles = np.maximum(angles, np.abs(q[[2, 1]]).max(axis=1))
@@ -769,13 +766,17 @@ def generate(
     speed: float = DEFAULT_SCENARIO.speed,
     seed: int = DEFAULT_SCENARIO.seed,
     params: RideParameters | None = None,
+    *,
+    lift_off: np.ndarray | None = None,
 ) -> CabLog:
     """Generate a ride and return it as a :class:`~loadersim.cablog.CabLog`.
 
     Same parameters as :func:`generate_chunks`; the default arguments are the
     default scenario ("rough site").
     """
-    parts = list(generate_chunks(duration, rate, terrain_class, speed, seed, params))
+    parts = list(
+        generate_chunks(duration, rate, terrain_class, speed, seed, params, lift_off=lift_off)
+    )
     t = np.concatenate([c[0] for c in parts])
     omega = np.concatenate([c[1] for c in parts])
     accel = np.concatenate([c[2] for c in parts])

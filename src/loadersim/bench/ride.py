@@ -103,8 +103,8 @@ def _recursion(d, rate: float, seconds: float) -> Measurement:
     """The compiled model loop against ``simulate_reference`` on the same road."""
     model = RideModel(d.params, rate)
     n = round(seconds * rate)
-    u = next(u for u, recorded, _ in _road(d.params, rate, n, d.terrain_class, d.speed, d.seed, n)
-             if recorded)  # fmt: skip
+    road = _road(d.params, rate, n, d.terrain_class, d.speed, d.seed, n)
+    u = next(u for u, start in road if start >= 0)  # the record's road
     model.simulate(u[:, :10])  # compile or load the cached kernel
     t_fast = timed(lambda: model.simulate(u), repeat=5)
     t_ref = timed(lambda: model.simulate_reference(u), repeat=1)

@@ -137,7 +137,7 @@ def demo(
     from ..cablog import write_log
     from ..control import Controller
     from ..report import write_report
-    from ..ride import default_scenario, diagnose, scenario_log
+    from ..ride import default_scenario, generate
     from ..servo import compare_feedforward
     from ..spectra import compare_with_paper, format_comparison
     from ..sweep import sweep
@@ -155,17 +155,17 @@ def demo(
         print(
             f"\n== the default ride: {sc.duration:g} s at {sc.rate:g} Hz, class {sc.terrain_class}"
         )
-        log = scenario_log(sc)
+        off = np.zeros(3, dtype=np.int64)
+        log = generate(
+            sc.duration, sc.rate, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off
+        )
         write_log(log, tmp / "ride.csv")
         print(format_comparison(compare_with_paper(log.stats())))
-        d = diagnose(sc.duration, sc.rate, sc.terrain_class, sc.speed, sc.seed, sc.params)
-        fl, fr, rear = 100 * d.lift_off_fraction
+        fl, fr, rear = 100 * off / log.n
         print(
             f"wheels off the ground: front left {fl:.1f} %, front right {fr:.1f} %, "
-            f"rear axle {rear:.1f} % of the time; the machine's largest roll and pitch "
-            f"{np.rad2deg(d.machine_angle_max[0]):.1f} and "
-            f"{np.rad2deg(d.machine_angle_max[1]):.1f} deg (docs/cab-motion.md: why the "
-            "peak rates stay below the paper's)"
+            f"rear axle {rear:.1f} % of the time (docs/cab-motion.md: why the peak rates "
+            "stay below the paper's)"
         )
 
         print("\n== cut-off sweep, f_gr = 0.5 ... 20 Hz (Figs. 6 and 7)")
