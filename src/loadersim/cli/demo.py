@@ -142,6 +142,7 @@ def demo(
     from ..spectra import compare_with_paper, format_comparison
     from ..sweep import sweep
     from .planning import _print_plan, _print_sweep
+    from .ride import lift_off_line
     from .servo import _print as _print_simulation
 
     mech = load_design(design)
@@ -161,11 +162,9 @@ def demo(
         )
         write_log(log, tmp / "ride.csv")
         print(format_comparison(compare_with_paper(log.stats())))
-        fl, fr, rear = 100 * off / log.n
         print(
-            f"wheels off the ground: front left {fl:.1f} %, front right {fr:.1f} %, "
-            f"rear axle {rear:.1f} % of the time (docs/cab-motion.md: why the peak rates "
-            "stay below the paper's)"
+            lift_off_line(off, log.n)
+            + " (docs/cab-motion.md: why the peak rates stay below the paper's)"
         )
 
         print("\n== cut-off sweep, f_gr = 0.5 ... 20 Hz (Figs. 6 and 7)")

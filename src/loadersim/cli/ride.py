@@ -121,8 +121,13 @@ def generate(
         return
     print(f"wrote {w.rows} samples ({duration:g} s at {rate:g} Hz) to {output}")
     print(f"source: {source}")
-    fl, fr, rear = 100 * lift_off / max(w.rows, 1)
-    print(
+    print(lift_off_line(lift_off, w.rows))
+
+
+def lift_off_line(lift_off, samples: int) -> str:
+    """One line: the share of ``samples`` with each wheel off the ground."""
+    fl, fr, rear = 100 * np.asarray(lift_off) / max(samples, 1)
+    return (
         f"wheels off the ground: front left {fl:.1f} %, front right {fr:.1f} %, "
         f"rear axle {rear:.1f} % of the time"
     )
