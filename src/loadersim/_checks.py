@@ -46,3 +46,12 @@ def check_seed(seed, name: str = "seed") -> None:
     """Refuse a random seed NumPy's generators do not take (a negative or fractional one)."""
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError(f"{name} must be a whole number >= 0, got {seed!r}")
+
+
+def check_record_length(n: int, minimum: int, source: str, purpose: str) -> None:
+    """Refuse a record of ``n`` samples shorter than ``minimum``, naming its ``source``."""
+    if n < minimum:
+        raise InputError(
+            f"{source or 'the log'}: {n} samples are too few {purpose}; give a record of "
+            f"at least {minimum}"
+        )

@@ -31,7 +31,7 @@ import numpy as np
 from scipy import signal
 from scipy.integrate import cumulative_trapezoid
 
-from ._checks import check_array
+from ._checks import check_array, check_record_length
 from .differential import _chain, _geometry, platform_motion
 from .dynamics import inverse_dynamics
 from .errors import InputError, WorkspaceError
@@ -600,12 +600,8 @@ MIN_PLAN_SAMPLES = 16
 
 def check_log_length(log) -> None:
     """Refuse a log too short to plan from, naming its source."""
-    n = np.shape(log.omega)[0]
-    if n < MIN_PLAN_SAMPLES:
-        src = getattr(log, "source", "") or "the log"
-        raise InputError(
-            f"{src}: {n} samples are too few to plan; give at least {MIN_PLAN_SAMPLES}"
-        )
+    src = getattr(log, "source", "")
+    check_record_length(np.shape(log.omega)[0], MIN_PLAN_SAMPLES, src, "to plan")
 
 
 def plan_from_rates(

@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.signal import butter, sosfiltfilt, welch
 
-from ._checks import check_array
+from ._checks import check_array, check_record_length
 from .errors import InputError
 
 __all__ = [
@@ -227,12 +227,12 @@ def cab_stats(log) -> CabStats:
     """Statistics of a :class:`~loadersim.cablog.CabLog` (see :class:`CabStats`)."""
     fs = log.rate
     w, a = log.omega, log.acc
-    if w.shape[0] < MIN_STATS_SAMPLES:
-        raise InputError(
-            f"{log.source or 'the log'}: {w.shape[0]} samples are too few for its "
-            f"statistics (the angle ranges' zero-phase high-pass needs at least "
-            f"{MIN_STATS_SAMPLES}); give a longer record"
-        )
+    check_record_length(
+        w.shape[0],
+        MIN_STATS_SAMPLES,
+        log.source,
+        "for its statistics (the angle ranges' zero-phase high-pass pads 9 at each end)",
+    )
     ang = np.rad2deg(angles_from_rates(w[:, :2], fs))
     return CabStats(
         max_abs_omega_x=float(np.abs(w[:, 0]).max()),
