@@ -39,10 +39,10 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ._checks import check_array
+from ._checks import check_array, check_mechanism
 from .errors import DesignError, InputError, WorkspaceError
-from .geometry import Mechanism
-from .kinematics import _forward_block, _raise_first, _stroke_ok
+from .geometry import MAX_FORCE_N, Mechanism
+from .kinematics import _forward_block, _raise_first, _stroke_ok, check_strokes
 
 __all__ = [
     "ActuatorPartInertia",
@@ -223,6 +223,11 @@ class Friction:
                 ) from None
             if not np.all(np.isfinite(a)) or np.any(a < 0):
                 raise DesignError(f"friction {name} must be finite and non-negative, got {a}")
+            if np.any(a > MAX_FORCE_N):  # N s/m: MAX_FORCE_N at 1 m/s
+                raise DesignError(
+                    f"friction {name} {a.max():g} is beyond the plausible {MAX_FORCE_N:g} "
+                    f"{'N s/m' if name == 'viscous' else 'N'} (docs/conventions.md, design ranges)"
+                )
             a.setflags(write=False)
             object.__setattr__(self, name, a)
         if self.velocity_scale is not None:
@@ -526,8 +531,20 @@ def _forces_block(mdl: _Model, p, r, sd, sdd, grav=True, inert=True, gyro=True):
 # ---------------------------------------------------------------------- drivers
 
 
+#: Largest |s_dot| [m/s], |s_ddot| [m/s^2] and |F| [N] the dynamics take: far beyond
+#: anything physical, and small enough that the squares of the rates, times the
+#: mass, the inertia and the Jacobians of any plausible design (geometry.py's
+#: ranges), stay far below float64's 1.8e308 even next to a singular pose.
+MAX_RATE = 1e100
+_UNITS = {"s": "m", "sd": "m/s", "sdd": "m/s^2", "F": "N"}
+
+
 def _states(*arrays_names):
-    arrays = [check_array(a, n, 2) for a, n in arrays_names]
+    # The lengths take any magnitude: _run checks them against the strokes first.
+    arrays = [
+        check_array(a, n, 2, max_abs=np.inf if n == "s" else MAX_RATE, unit=_UNITS[n])
+        for a, n in arrays_names
+    ]
     try:
         shape = np.broadcast_shapes(*(a.shape for a in arrays))
     except ValueError:
@@ -548,6 +565,8 @@ def _check_workspace(mech, s, ok_all, shape):
 
 def _run(mech, links, s, sd, sdd, outputs, shape, nout=1):
     """Loop over blocks: ``outputs(mdl, p, r, sd, sdd) -> nout (F1, F4) pairs``."""
+    check_mechanism(mech)
+    check_strokes(mech, s)  # before computing: lengths far outside would overflow
     mdl = _Model(mech, links)
     n = s.shape[0]
     results = [np.empty((n, 2)) for _ in range(nout)]
@@ -784,7 +803,7 @@ def mass_matrix(mech: Mechanism, s, *, links: LinkInertia | None = None) -> np.n
     s : array-like, shape (..., 2) [m]
     links : LinkInertia, optional
     """
-    s = check_array(s, "s", 2)
+    s = check_array(s, "s", 2, max_abs=np.inf)  # the strokes are checked before computing
     return actuator_space_dynamics(mech, s, np.zeros_like(s), links=links).M
 
 

@@ -38,6 +38,24 @@ PLANAR_TOL_M = 1e-9
 #: Shortest link the model accepts [m]: anything shorter is a typo, not a design.
 MIN_LINK_M = 1e-6
 
+#: Plausibility ranges of a design's numbers (docs/conventions.md, "Design ranges").
+#: Wide enough for any cab platform (the reference design is about 1 m across,
+#: 800 kg, 300 kg m^2, 1 m/s and 25 kN), narrow enough that a unit slip (mm given
+#: as m, g as kg) or a placeholder such as 1e308 is refused before it reaches the
+#: dynamics, where it would overflow into inf and NaN.
+#: Every joint centre lies within this distance of the base origin, per axis [m].
+MAX_COORD_M = 10.0
+#: Longest actuator stroke [m]: two joint centres within MAX_COORD_M are closer.
+MAX_STROKE_M = 20.0
+#: Heaviest platform (cab) [kg]: 100 t.
+MAX_MASS_KG = 1e5
+#: Largest principal moment of inertia of the platform [kg m^2]: MAX_MASS_KG at 10 m.
+MAX_INERTIA_KG_M2 = 1e7
+#: Largest actuator speed limit [m/s]: hydraulic cylinders move below 1-2 m/s.
+MAX_SPEED_M_S = 10.0
+#: Largest actuator force limit [N] (also bounds the friction, N and N s/m): 10 MN.
+MAX_FORCE_N = 1e7
+
 _X = np.array([1.0, 0.0, 0.0])
 
 
@@ -76,6 +94,16 @@ class ActuatorLimits:
                 f"actuator speed and force limits must be positive, got speed "
                 f"{self.speed_max} m/s and force {self.force_max} N"
             )
+        for key, v, hi, unit in (
+            ("stroke_m", self.stroke_max, MAX_STROKE_M, "m"),
+            ("speed_m_s", self.speed_max, MAX_SPEED_M_S, "m/s"),
+            ("force_N", self.force_max, MAX_FORCE_N, "N"),
+        ):
+            if v > hi:
+                raise DesignError(
+                    f"{key} {v:g} {unit} is beyond the plausible {hi:g} {unit} of an actuator "
+                    "(docs/conventions.md, design ranges); check the unit"
+                )
 
 
 def _vec3(value: Any, what: str) -> np.ndarray:
@@ -87,6 +115,23 @@ def _vec3(value: Any, what: str) -> np.ndarray:
         raise DesignError(f"{what} must be three finite numbers [x, y, z], got {value!r}")
     a.setflags(write=False)
     return a
+
+
+def _check_inertia(inertia: np.ndarray) -> None:
+    """Refuse a symmetric 3x3 platform inertia [kg m^2] no rigid body of a cab can have."""
+    ev = np.linalg.eigvalsh(inertia)
+    if ev.min() <= 0:
+        raise DesignError("platform inertia must be positive definite")
+    if ev.max() > MAX_INERTIA_KG_M2:
+        raise DesignError(
+            f"platform inertia ([platform] inertia_kg_m2): principal moment {ev.max():g} "
+            f"kg m^2 is beyond the plausible {MAX_INERTIA_KG_M2:g} kg m^2; check the unit"
+        )
+    if ev[0] + ev[1] < ev[2] * (1 - 1e-9):
+        raise DesignError(
+            f"platform inertia ([platform] inertia_kg_m2): principal moments {ev.tolist()} "
+            "kg m^2 break the triangle inequality I1 + I2 >= I3 of every rigid body"
+        )
 
 
 def _circle_sign(p0, r0, p1, r1, target) -> float:
@@ -165,6 +210,12 @@ class Mechanism:
         if missing:
             raise DesignError(f"the design is missing point(s) {', '.join(missing)}")
         pts = {n: _vec3(self.points[n], f"point {n}") for n in DESIGN_POINTS}
+        for n, v in pts.items():
+            if np.abs(v).max() > MAX_COORD_M:
+                raise DesignError(
+                    f"point {n} ([points_m] {n}) = {v.tolist()}: a coordinate beyond "
+                    f"+-{MAX_COORD_M:g} m of the base origin is not a cab platform; give metres"
+                )
         op = 0.5 * (pts["B2"] + pts["B3"])
         op.setflags(write=False)
         if "Op" in self.points:
@@ -182,6 +233,7 @@ class Mechanism:
             if n not in axes:
                 raise DesignError(f"the revolute axis at {n} is missing")
             a = _vec3(axes[n], f"revolute axis at {n}")
+            a = a / max(float(np.abs(a).max()), 1e-300)  # any length: 1e308 must not overflow
             norm = float(np.linalg.norm(a))
             if norm < 1e-12 or np.linalg.norm(np.cross(a / norm, _X)) > 1e-9:
                 raise DesignError(
@@ -202,8 +254,11 @@ class Mechanism:
             m = float(self.mass)
         except (TypeError, ValueError):
             raise DesignError(f"platform mass must be a number, got {self.mass!r}") from None
-        if not (math.isfinite(m) and m > 0):
-            raise DesignError(f"platform mass must be positive, got {self.mass!r} kg")
+        if not (math.isfinite(m) and 0 < m <= MAX_MASS_KG):
+            raise DesignError(
+                f"platform mass must be positive and at most {MAX_MASS_KG:g} kg "
+                f"([platform] mass_kg), got {self.mass!r} kg"
+            )
         object.__setattr__(self, "mass", m)
         try:
             inertia = np.array(self.inertia, dtype=float)
@@ -217,8 +272,7 @@ class Mechanism:
             )
         if np.abs(inertia - inertia.T).max() > 1e-9 * np.abs(inertia).max():
             raise DesignError("platform inertia must be symmetric")
-        if np.linalg.eigvalsh(inertia).min() <= 0:
-            raise DesignError("platform inertia must be positive definite")
+        _check_inertia(inertia)
         inertia.setflags(write=False)
         object.__setattr__(self, "inertia", inertia)
 
@@ -487,6 +541,11 @@ class Mechanism:
                 if key in a:
                     dest[j] = num(a, f"actuator.{i}", key)
                     has_friction = True
+                    if not 0 <= dest[j] <= MAX_FORCE_N:
+                        raise DesignError(
+                            f"[actuator.{i}] {key} = {dest[j]:g}: must be finite, non-negative "
+                            f"and at most {MAX_FORCE_N:g} (docs/conventions.md, design ranges)"
+                        )
             stroke = a.get("stroke_m")
             if (
                 not isinstance(stroke, list)

@@ -24,7 +24,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ._checks import check_array
+from ._checks import check_array, check_mechanism
 from .errors import WorkspaceError
 from .geometry import POINT_NAMES, Mechanism
 
@@ -183,24 +183,41 @@ def _at(where: tuple) -> str:
 
 
 def _raise_first(mech, s, assembled, within):
+    """Raise WorkspaceError for the first sample not ``assembled & within``.
+
+    A length outside its stroke is named as such (the stroke is what the user can
+    check), and where the lengths cannot be assembled either, the message says so too.
+    """
     idx = np.argwhere(~(assembled & within))[0]
     where = tuple(int(i) for i in idx)
     si = s[where]
-    if not assembled[where]:
-        raise WorkspaceError(
-            f"actuator lengths s1 = {si[0]:.6g} m, s4 = {si[1]:.6g} m{_at(where)} "
-            "cannot be assembled (a loop of the mechanism does not close); "
-            "use strict=False to get a validity mask"
-        )
+    lengths = f"actuator lengths s1 = {si[0]:.6g} m, s4 = {si[1]:.6g} m"
+    loop = "cannot be assembled (a loop of the mechanism does not close)"
+    hint = "use strict=False to get a validity mask"
     st = mech.stroke
     for i, name in enumerate(("s1", "s4")):
         if not st[i, 0] <= si[i] <= st[i, 1]:
+            with np.errstate(all="ignore"):  # one sample, however far outside
+                closes = bool(_forward_block(mech._k, si[:1], si[1:])[8][0])
             raise WorkspaceError(
                 f"{name} = {si[i]:.6g} m{_at(where)} is outside the stroke "
-                f"[{st[i, 0]:g}, {st[i, 1]:g}] m of actuator {(1, 4)[i]}; "
-                "use strict=False to get a validity mask"
+                f"[{st[i, 0]:g}, {st[i, 1]:g}] m of actuator {(1, 4)[i]}"
+                + ("" if closes else f"; the {lengths} {loop} either")
+                + f"; {hint}"
             )
-    raise AssertionError("unreachable")
+    raise WorkspaceError(f"{lengths}{_at(where)} {loop}; {hint}")
+
+
+def check_strokes(mech: Mechanism, s: np.ndarray) -> np.ndarray:
+    """Where ``s`` (..., 2) lies within the strokes; raise WorkspaceError where not.
+
+    Checked before the closed form runs, so that lengths far outside (1e308 m)
+    never reach it: they would overflow.
+    """
+    within = _stroke_ok(mech, s)
+    if not np.all(within):
+        _raise_first(mech, s, np.ones(within.shape, dtype=bool), within)
+    return within
 
 
 def forward(mech: Mechanism, s, *, strict: bool = True) -> Pose:
@@ -228,14 +245,19 @@ def forward(mech: Mechanism, s, *, strict: bool = True) -> Pose:
     WorkspaceError
         With ``strict=True``, naming the first sample outside the workspace.
     """
-    s = check_array(s, "s", 2)
+    check_mechanism(mech)
+    # Any magnitude: with strict=True the strokes are checked before computing, and
+    # far outside them the closed form's overflow just marks the sample not assembled.
+    s = check_array(s, "s", 2, max_abs=np.inf)
+    if strict:
+        check_strokes(mech, s)
     shape = s.shape[:-1]
     flat = s.reshape(-1, 2)
     n = flat.shape[0]
     out = [np.empty(n) for _ in range(8)]
     ok = np.empty(n, dtype=bool)
     k = mech._k
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for i0 in range(0, n, _BLOCK):
             sl = slice(i0, i0 + _BLOCK)
             res = _forward_block(k, flat[sl, 0], flat[sl, 1])
@@ -308,6 +330,7 @@ def pose_from_angles(mech: Mechanism, q, *, strict: bool = True) -> Pose:
     -------
     Pose
     """
+    check_mechanism(mech)
     q = check_array(q, "q", 2)
     shape = q.shape[:-1]
     roll = np.array(q[..., 0])

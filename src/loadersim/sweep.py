@@ -9,23 +9,38 @@ cut-off that keeps every actuator within the design's limits.
 
 from __future__ import annotations
 
+import ctypes
 import math
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, WorkspaceError
+from ._checks import check_cutoff
+from .errors import InputError, LoadersimError, WorkspaceError
 from .geometry import Mechanism
 from .planning import PlanOptions, check_log_length, plan_from_rates
 
 __all__ = ["SweepResult", "parse_cutoffs", "sweep"]
 
 
+#: Most cut-offs one sweep takes (each is a whole plan of the log).
+MAX_CUTOFFS = 10_000
+
+
 def parse_cutoffs(text: str) -> list[float]:
     """Cut-offs from ``start:stop:step`` (stop included) or a comma list, in Hz.
+
+    The count of a range is worked out before any list is built, so a range of
+    billions is refused at once; empty items and repeated cut-offs are refused too.
 
     >>> parse_cutoffs("1:3:0.5")
     [1.0, 1.5, 2.0, 2.5, 3.0]
@@ -33,33 +48,62 @@ def parse_cutoffs(text: str) -> list[float]:
     [2.0, 7.0, 10.0]
     """
     text = str(text).strip()
+    if not text:
+        raise InputError("--fgr '': no cut-off given")
+    values = _range(text) if ":" in text else _list(text)
+    # 12 significant digits: a range's rounding (0.1 + 0.2) leaves no trace.
+    values = [float(f"{v:.12g}") for v in values]
+    seen = set()
+    for v in values:
+        if v in seen:
+            raise InputError(f"--fgr {text!r}: cut-off {v:g} Hz is given twice; give each once")
+        seen.add(v)
+    return values
+
+
+def _number(item: str, text: str) -> float:
+    """One cut-off or bound of ``--fgr text``: a finite number > 0 [Hz]."""
     try:
-        if ":" in text:
-            parts = [float(p) for p in text.split(":")]
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, step = parts
-            if not (step > 0 and stop >= start):
-                raise InputError(
-                    f"--fgr {text}: give start:stop:step with step > 0 and stop >= start"
-                )
-            n = math.floor((stop - start) / step + 1e-9) + 1
-            values = [start + i * step for i in range(n)]
-        else:
-            values = [float(p) for p in text.split(",") if p.strip()]
+        v = float(item)
     except ValueError:
+        raise InputError(
+            f"--fgr {text!r}: {item.strip()!r} is not a number; give start:stop:step in Hz "
+            "(e.g. 0.5:20:0.5) or a comma list (e.g. 2,5,7)"
+        ) from None
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(f"--fgr {text!r}: {item.strip()!r}: every cut-off must be a number > 0 Hz")
+    return v
+
+
+def _range(text: str) -> list[float]:
+    parts = text.split(":")
+    if len(parts) != 3:
         raise InputError(
             f"--fgr {text!r}: give start:stop:step in Hz (e.g. 0.5:20:0.5) or a comma list "
             "(e.g. 2,5,7)"
-        ) from None
-    if not values:
-        raise InputError(f"--fgr {text!r}: no cut-off given")
-    if len(values) > 10_000:
-        raise InputError(f"--fgr {text!r}: {len(values)} cut-offs; give at most 10000")
-    bad = [v for v in values if not (math.isfinite(v) and v > 0)]
-    if bad:
-        raise InputError(f"--fgr {text!r}: cut-off {bad[0]:g} Hz; every cut-off must be > 0")
-    return [round(v, 12) for v in values]
+        )
+    start, stop, step = (_number(p, text) for p in parts)
+    if stop < start:
+        raise InputError(f"--fgr {text}: give start:stop:step with step > 0 and stop >= start")
+    count = (stop - start) / step  # counted before anything is built
+    if count >= MAX_CUTOFFS:
+        raise InputError(f"--fgr {text!r}: {count + 1:.4g} cut-offs; give at most {MAX_CUTOFFS}")
+    n = math.floor(count + 1e-9) + 1
+    return [start + i * step for i in range(n)]
+
+
+def _list(text: str) -> list[float]:
+    items = text.split(",")
+    if len(items) > MAX_CUTOFFS:
+        raise InputError(
+            f"--fgr {text[:40]!r}...: {len(items)} cut-offs; give at most {MAX_CUTOFFS}"
+        )
+    for i, item in enumerate(items):
+        if not item.strip():
+            raise InputError(
+                f"--fgr {text!r}: item {i + 1} is empty; give cut-offs separated by single commas"
+            )
+    return [_number(item, text) for item in items]
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,6 +261,106 @@ def _workers(workers: int | None, k: int) -> int:
     return workers
 
 
+#: Signals a worker leaves to its parent (the parent ends the workers; see _stop).
+_PARENT_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: prctl(2) option: the signal the kernel sends a process when its parent ends.
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> bool:
+    """Ask the kernel to SIGKILL this process when its parent ends (Linux only).
+
+    Returns
+    -------
+    bool
+        True if ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` took effect.
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return False
+    args = (ctypes.c_ulong(a) for a in (signal.SIGKILL, 0, 0, 0))
+    return prctl(ctypes.c_int(_PR_SET_PDEATHSIG), *args) == 0
+
+
+def _watch_parent(parent: int, period_s: float = 0.5) -> None:
+    """Poll for the parent's end (where prctl is missing) and exit then."""
+    while os.getppid() == parent:
+        time.sleep(period_s)
+    os._exit(1)
+
+
+def _worker_start(parent: int) -> None:
+    """Initializer of a sweep worker: die with the parent, leave SIGINT and SIGTERM to it.
+
+    The parent (the CLI) turns those signals into a clean exit and ends the workers
+    itself; a Ctrl-C on the terminal, which reaches the whole process group, must not
+    make each worker print a traceback. The worker is forked with the signals
+    blocked (:func:`_forking`), so none arrives before it ignores them.
+    """
+    for s in _PARENT_SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _PARENT_SIGNALS)
+    if not _die_with_parent():
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    if os.getppid() != parent:  # the parent ended before prctl took effect
+        os._exit(1)
+
+
+@contextmanager
+def _forking():
+    """Block SIGINT and SIGTERM in this thread while the pool forks its workers.
+
+    A signal that arrives meanwhile is delivered when the block ends (to the parent,
+    which then stops the pool), never to a worker that has not yet ignored it.
+    """
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _PARENT_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """End the pool now: cancel what is queued and SIGKILL the workers (they hold nothing
+    worth cleaning up; each plans into its own memory)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
+        p.kill()
+    pool.shutdown(wait=True, cancel_futures=True)
+    for p in procs:
+        p.join(timeout=5.0)
+
+
+def _map_parallel(n_workers: int, f: list[float], bar) -> list:
+    """``[_one(fg) for fg in f]`` on ``n_workers`` forked processes that die with this one.
+
+    On any exception (SIGTERM's and Ctrl-C's included) the workers are ended before
+    it propagates, so no worker outlives the run.
+    """
+    ctx = multiprocessing.get_context("fork")
+    pool = ProcessPoolExecutor(
+        n_workers, mp_context=ctx, initializer=_worker_start, initargs=(os.getpid(),)
+    )
+    try:
+        with _forking():
+            it = pool.map(_one, f)
+        results = list(bar(it))
+    except BrokenProcessPool:
+        _stop(pool)
+        raise LoadersimError(
+            "sweep: a worker process died (killed from outside, or by the system for lack "
+            "of memory); free some memory or sweep a shorter log"
+        ) from None
+    except BaseException:
+        _stop(pool)
+        raise
+    pool.shutdown(wait=True)
+    return results
+
+
 def sweep(
     mech: Mechanism,
     log,
@@ -258,16 +402,12 @@ def sweep(
     t = np.asarray(log.t, dtype=float)
     w = np.asarray(log.omega, dtype=float)[:, :2]
     fs = (t.size - 1) / (t[-1] - t[0])
-    if np.any(f <= 0) or np.any(f >= 0.5 * fs):
-        bad = float(f[(f <= 0) | (f >= 0.5 * fs)][0])
-        raise InputError(
-            f"cut-off {bad:g} Hz: every cut-off must lie between 0 and the Nyquist frequency "
-            f"{0.5 * fs:g} Hz of the log"
-        )
     try:
         base_opts = PlanOptions(f_gr=None, **options)
     except TypeError as exc:
         raise InputError(f"unknown planning option: {exc}") from None
+    for fg in (f.min(), f.max()):  # before any planning: within (0, Nyquist), realisable
+        check_cutoff(float(fg), fs, base_opts.order)
     source = str(getattr(log, "source", "") or "")
     baseline = plan_from_rates(mech, t, w, base_opts, source=source)
     k = f.size
@@ -279,26 +419,17 @@ def sweep(
 
     _STATE = (mech, t, w, options, source, power_stats(baseline.N))
     n_workers = _workers(workers, k)
+
+    def bar(it):
+        return tqdm(
+            it, total=k, desc="sweep f_gr", unit="cut-off", disable=None if progress else True
+        )
+
     try:
         if n_workers > 1:
-            ctx = multiprocessing.get_context("fork")
-            with ProcessPoolExecutor(n_workers, mp_context=ctx) as pool:
-                results = list(
-                    tqdm(
-                        pool.map(_one, f.tolist()),
-                        total=k,
-                        desc="sweep f_gr",
-                        unit="cut-off",
-                        disable=None if progress else True,
-                    )
-                )
+            results = _map_parallel(n_workers, f.tolist(), bar)
         else:
-            results = [
-                _one(float(fg))
-                for fg in tqdm(
-                    f, desc="sweep f_gr", unit="cut-off", disable=None if progress else True
-                )
-            ]
+            results = [_one(float(fg)) for fg in bar(f)]
     finally:
         _STATE = None
     errors = [e for e, _ in results]
