@@ -146,7 +146,7 @@ def demo(
     from .servo import _print as _print_simulation
 
     mech = load_design(design)
-    with output_dir(out, "demo", option="--out") as tmp:
+    with output_dir(out, "demo", option="--out", inputs=[design]) as tmp:
         wm, cov = _print_kinematics(mech)
         fig = wm.plot(coverage=cov).figure
         fig.savefig(tmp / "workspace.png", dpi=110)

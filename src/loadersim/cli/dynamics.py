@@ -21,6 +21,7 @@ from ._app import (
     load_design,
     png_output,
 )
+from ._output import output_file
 
 
 @app.command()
@@ -31,17 +32,19 @@ def statics(
     n: GridOption = 121,
     extent_deg: ExtentOption = 25.0,
     design: DesignOption = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace the PNG if it exists.")] = False,
     json: JsonOption = False,
 ):
     """Map the actuator forces F1, F4 that hold the cab at rest; write a PNG, print the peaks."""
     from ..statics import statics_map
 
     png_output(output, "the force map")
+    target = output_file(output, force=force, inputs=[design])
     mech = load_design(design)
     half = np.deg2rad(extent_deg)
     sm = statics_map(mech, roll_max=half, pitch_max=half, n=n)
     axes = sm.plot()
-    write_atomic(output, lambda p: axes[0].figure.savefig(p, dpi=110, format="png"))
+    write_atomic(target, lambda p: axes[0].figure.savefig(p, dpi=110, format="png"))
     summ = sm.summary()
     if json:
         echo_json({**summ, "png": str(output)})
@@ -89,10 +92,20 @@ def forces(
     x = np.array([roll, pitch, roll_rate, pitch_rate, roll_acc, pitch_acc], dtype=float)
     if deg:
         x = np.deg2rad(x)
-    if not np.all(np.isfinite(x)):
+    # Far beyond any cab's motion (the paper's logs reach 4.5 rad/s), and the forces
+    # of any plausible design stay finite within them: rad, rad/s, rad/s^2.
+    bound = np.array([1e3, 1e3, 1e3, 1e3, 1e6, 1e6])
+    if not np.all(np.abs(x) <= bound):
         names = ("ROLL", "PITCH", "--roll-rate", "--pitch-rate", "--roll-acc", "--pitch-acc")
-        bad = names[int(np.argmin(np.isfinite(x)))]
-        raise LoadersimError(f"{bad} = {x[names.index(bad)]}: give a finite number")
+        i = int(np.argmin(np.abs(x) <= bound))
+        given = [roll, pitch, roll_rate, pitch_rate, roll_acc, pitch_acc][i]
+        unit = ("rad", "rad/s", "rad/s^2")[i // 2]
+        lim = (
+            f"{np.rad2deg(bound[i]):.4g} {unit.replace('rad', 'deg')}"
+            if deg
+            else f"{bound[i]:g} {unit}"
+        )
+        raise LoadersimError(f"{names[i]} = {given:g}: give a finite number within +-{lim}")
     q, qd, qdd = x[0:2], x[2:4], x[4:6]
     s = mech.inverse(q)
     sd = joint_jacobian(mech, s) @ qd

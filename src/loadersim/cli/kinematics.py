@@ -23,6 +23,7 @@ from ._app import (
     load_design,
     png_output,
 )
+from ._output import output_file
 
 
 def _design_dict(mech) -> dict:
@@ -138,17 +139,19 @@ def workspace(
     n: GridOption = 201,
     extent_deg: ExtentOption = 25.0,
     design: DesignOption = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace the PNG if it exists.")] = False,
     json: JsonOption = False,
 ):
     """Map the (roll, pitch) workspace within the strokes; write a PNG, print the ranges."""
     from ..workspace import coverage, workspace_map
 
     png_output(output, "the workspace map")
+    target = output_file(output, force=force, inputs=[design])
     mech = load_design(design)
     wm = workspace_map(mech, roll_max=np.deg2rad(extent_deg), pitch_max=np.deg2rad(extent_deg), n=n)
     cov = coverage(mech)
     ax = wm.plot(coverage=cov)
-    write_atomic(output, lambda p: ax.figure.savefig(p, dpi=120, format="png"))
+    write_atomic(target, lambda p: ax.figure.savefig(p, dpi=120, format="png"))
     summ = wm.summary()
     if json:
         echo_json({**summ, "measured_box_margin": cov.margin, "png": str(output)})

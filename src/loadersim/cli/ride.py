@@ -21,8 +21,37 @@ from ._log import (
     TimeUnitOption,
     read,
 )
+from ._output import output_file
 
 _D = None  # the default scenario, imported lazily (keeps `loadersim --help` fast)
+
+#: Highest ``generate --rate`` [Hz]. The log streams to disk chunk by chunk, but the
+#: rear axle runs over the road the front wheels ran over wheel_base / speed earlier
+#: (32 s at 0.1 m/s): a delay line of that many samples, about 100 MB at 100 kHz.
+#: The ride model's modes lie below 12 Hz; cab IMUs log at a few kHz at most.
+MAX_RATE_HZ = 1e5
+#: Fewest bytes a row of a generated log takes on disk (7 numbers; a CSV row is about
+#: 105 bytes, a Parquet row about 50): the estimate that refuses a log that cannot fit.
+_ROW_BYTES = {".csv": 60, ".parquet": 30}
+
+
+def check_room(output: Path, samples: int) -> None:
+    """Refuse a log of ``samples`` rows that cannot fit on the file system of ``output``."""
+    import shutil
+
+    where = Path(output).absolute().parent
+    while not where.exists() and where != where.parent:
+        where = where.parent
+    try:
+        free = shutil.disk_usage(where).free
+    except OSError:
+        return  # the writer will say what is wrong with the place
+    need = samples * _ROW_BYTES.get(Path(output).suffix.lower(), 60)
+    if need > free:
+        raise InputError(
+            f"--duration x --rate: {samples:.4g} samples need at least {need / 1e9:.3g} GB, "
+            f"and {where} has {free / 1e9:.3g} GB free; give a shorter ride or a lower rate"
+        )
 
 
 def _default():
@@ -77,14 +106,21 @@ def generate(
     seed = d.seed if seed is None else seed
     if not (math.isfinite(duration) and duration > 0):
         raise InputError(f"--duration must be > 0 s, got {duration:g}")
+    if not rate <= MAX_RATE_HZ:  # NaN too; the lower bound is the ride model's
+        raise InputError(
+            f"--rate {rate:g} Hz: give a finite rate of at most {MAX_RATE_HZ:g} Hz (the "
+            "model's modes lie below 12 Hz; above it the rear-axle delay line outgrows memory)"
+        )
     n_total = round(duration * rate) if math.isfinite(rate) and rate > 0 else 0
+    target = output_file(output, force=force)  # a place that cannot be written: first
+    check_room(output, n_total)
     source = ride_source(duration, rate, terrain_class, speed, seed)
     lift_off = np.zeros(3, dtype=np.int64)
     chunks = generate_chunks(
         duration, rate, terrain_class, speed, seed, d.params, lift_off=lift_off
     )
     with (
-        LogWriter(output, source=source, overwrite=force) as w,
+        LogWriter(target, source=source, overwrite=force) as w,
         tqdm(
             total=n_total,
             unit="sample",
@@ -162,14 +198,13 @@ def inspect(
         raise InputError(f"--fmax must be > 0 Hz (the upper end of the plots), got {fmax:g}")
     png = output if output is not None else Path(f"{log.stem}_spectra.png")
     png_output(png, "the spectra plot")
-    if png.exists() and not force:
-        raise InputError(f"{png} exists; give another name with -o or --force to replace it")
+    target = output_file(png, force=force, inputs=[log])
     cab = read(log, column, time_unit, omega_unit, acc_unit, resample)
     stats = cab.stats()
     rows = compare_with_paper(stats)
     com = comfort(cab)
     fig = cab.plot(fmax=fmax)
-    write_atomic(png, lambda p: fig.savefig(p, dpi=110, format="png"))
+    write_atomic(target, lambda p: fig.savefig(p, dpi=110, format="png"))
     if json:
         echo_json(
             {

@@ -152,9 +152,10 @@ def simulate_command(
         seed=seed,
     )  # fmt: skip
     kw = {"actuator": act, "sensor": sen, "substeps": substeps, "duration_s": duration_s}
-    with_ff, without_ff = compare_feedforward(mech, plan, ctl, **kw)
-    main, other = (with_ff, without_ff) if feedforward else (without_ff, with_ff)
-    with output_dir(output, "simulate") as tmp:
+    # The output is checked (and locked) before the simulation runs.
+    with output_dir(output, "simulate", inputs=[plan_csv, design]) as tmp:
+        with_ff, without_ff = compare_feedforward(mech, plan, ctl, **kw)
+        main, other = (with_ff, without_ff) if feedforward else (without_ff, with_ff)
         summary = main.save(
             tmp, other, title=f"Servo simulation of {plan_csv.name}", source=str(plan_csv)
         )
