@@ -24,7 +24,6 @@ from __future__ import annotations
 import csv
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,7 +31,8 @@ import numpy as np
 
 from ._csv import RowWriter
 from ._csv import have_arrow as _have_arrow
-from ._files import make_public
+from ._files import make_parent, open_temp, output_target, remove_created
+from ._scratch import READ_ROWS, MemoryColumns, medians
 from .errors import InputError, LogError
 
 __all__ = [
@@ -167,9 +167,12 @@ def _fmt(path: Path, fmt: str | None) -> str:
 class LogWriter:
     """Write a log chunk by chunk, atomically: the file appears only when complete.
 
-    Data go to a temporary file beside ``path``; :meth:`close` renames it onto
-    ``path``. If anything fails (or the ``with`` block raises), the temporary file
-    is removed and whatever was at ``path`` before is untouched.
+    Data go to a temporary file beside ``path``, named
+    ``.{name}.loadersim-{pid}-{random}.part{suffix}`` (:func:`loadersim._files.temp_path`;
+    those a killed run left are removed by the next writer of ``path``); :meth:`close`
+    renames it onto ``path``. If anything fails (or the ``with`` block raises), the
+    temporary file is removed and whatever was at ``path`` before is untouched. A
+    symbolic link at ``path`` is followed: its target is written, the link stays.
 
     Parameters
     ----------
@@ -184,19 +187,21 @@ class LogWriter:
     """
 
     def __init__(self, path, *, source: str = "", overwrite: bool = False, fmt=None) -> None:
-        self.path = Path(path)
+        self.path = output_target(path)  # a symbolic link is followed: its target is written
         self.fmt = _fmt(self.path, fmt)
-        if self.path.exists() and not overwrite:
-            raise InputError(f"{self.path} exists; give another name or --force to replace it")
         if self.path.is_dir():
-            raise InputError(f"{self.path} is a directory; give a file name")
+            raise InputError(f"{path} is a directory; give a file name")
+        if self.path.exists() and not overwrite:
+            raise InputError(f"{path} exists; give another name or --force to replace it")
         if self.fmt == "parquet" and not _have_arrow():
             raise InputError("writing Parquet needs pyarrow (pip install 'loadersim[parquet]')")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(
-            prefix="." + self.path.name + ".", suffix=".part", dir=self.path.parent
-        )
-        self._tmp = Path(tmp)
+        self._created = make_parent(self.path)
+        try:
+            # .{name}.loadersim-{pid}-{random}.part{suffix}: stale ones of dead runs go first
+            fd, self._tmp = open_temp(self.path)
+        except BaseException:
+            remove_created(self._created)
+            raise
         self._f = os.fdopen(fd, "wb")
         self._writer = None
         self._rows = RowWriter(self._f, arrow=_have_arrow())
@@ -241,7 +246,6 @@ class LogWriter:
             self._f.close()
             if self.rows == 0:
                 raise InputError(f"{self.path}: no samples were written")
-            make_public(self._tmp)  # mkstemp made it private (0600)
             os.replace(self._tmp, self.path)
         except BaseException:
             self.abort()
@@ -255,6 +259,7 @@ class LogWriter:
             self._f.close()
         finally:
             self._tmp.unlink(missing_ok=True)
+            remove_created(self._created)
 
     def __enter__(self) -> LogWriter:
         return self
@@ -351,9 +356,15 @@ def _diagnose_csv(path: Path, skip: int, ncol: int, usecols: list[int], header: 
     raise LogError(f"{path}: cannot parse the data rows as numbers")
 
 
-def _read_csv(path: Path, names: list[str]):
-    """Columns ``names`` found in a CSV log; also its comment-line count and header."""
+def _read_csv(path: Path, names: list[str], required: tuple[str, ...] = ()):
+    """Columns ``names`` found in a CSV log; also its comment-line count and header.
+
+    Without a ``required`` column in the header nothing is parsed (the caller names
+    the missing column: a one-byte file lacks ``t``, its rows are not the problem).
+    """
     skip, header = _sniff(path)
+    if any(n not in header for n in required):
+        return {}, skip, header
     idx = {}
     for n in names:
         if n in header:
@@ -376,15 +387,8 @@ def _read_csv(path: Path, names: list[str]):
                     null_values=[""],  # "nan" etc. parse as NaN, caught below by name
                 ),
             )
-            for n, j in idx.items():
-                col = tbl.column(header[j])
-                if col.null_count:
-                    k = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
-                    raise LogError(
-                        f"{path}: column {header[j]!r}, line {skip + 2 + k} (data row {k}): "
-                        "empty cell; give a number"
-                    )
-                cols[n] = col.to_numpy()
+            cols, empty = _csv_columns(tbl, idx, header)
+            _raise_empty_cell(path, empty, idx, header, skip)
             del tbl
         else:
             data = np.loadtxt(
@@ -400,8 +404,8 @@ def _read_csv(path: Path, names: list[str]):
     return cols, skip, header
 
 
-def _read_parquet(path: Path, names: list[str]):
-    """Columns ``names`` found in a Parquet log, and its column names."""
+def _open_parquet(path: Path):
+    """The ``pyarrow.parquet.ParquetFile`` of a Parquet log, and its column names."""
     if not _have_arrow():
         raise LogError(f"{path}: reading Parquet needs pyarrow (pip install 'loadersim[parquet]')")
     import pyarrow.parquet as pq
@@ -412,24 +416,404 @@ def _read_parquet(path: Path, names: list[str]):
         raise LogError(
             f"{path}: not a readable Parquet file ({type(exc).__name__}: {exc})"
         ) from None
-    header = pf.schema_arrow.names
+    return pf, pf.schema_arrow.names
+
+
+def _read_parquet(path: Path, names: list[str]):
+    """Columns ``names`` found in a Parquet log, and its column names."""
+    pf, header = _open_parquet(path)
     want = [n for n in names if n in header]
-    tbl = pf.read(columns=want)
-    cols = {}
+    cols, problems = _parquet_columns(pf.read(columns=want), want)
+    _raise_parquet_problem(path, problems, want)
+    return cols, header
+
+
+@dataclass(frozen=True)
+class _ReadOptions:
+    """How to read a log: the column names and units of the file, and the checks."""
+
+    mapping: dict
+    time_unit: str = "s"
+    omega_unit: str = "rad/s"
+    acc_unit: str = "m/s2"
+    resample: bool = False
+    check_units: bool = True
+
+    @property
+    def ts(self) -> float:
+        return TIME_UNITS[self.time_unit]
+
+    @property
+    def ws(self) -> float:
+        return OMEGA_UNITS[self.omega_unit]
+
+    @property
+    def acs(self) -> float:
+        return ACC_UNITS[self.acc_unit]
+
+
+def _read_options(
+    columns=None,
+    time_unit="s",
+    omega_unit="rad/s",
+    acc_unit="m/s2",
+    resample=False,
+    check_units=True,
+) -> _ReadOptions:
+    """Check the reading options of :func:`read_log` (unit names, column mapping)."""
+    _unit(time_unit, TIME_UNITS, "time_unit")
+    _unit(omega_unit, OMEGA_UNITS, "omega_unit")
+    _unit(acc_unit, ACC_UNITS, "acc_unit")
+    mapping = dict(zip(COLUMNS, COLUMNS, strict=True))
+    for k, v in (columns or {}).items():
+        if k not in mapping:
+            raise InputError(f"column mapping: unknown name {k!r}; use one of {', '.join(COLUMNS)}")
+        mapping[k] = v
+    return _ReadOptions(mapping, time_unit, omega_unit, acc_unit, bool(resample), check_units)
+
+
+def _check_file(path: Path) -> None:
+    if not path.is_file():
+        raise LogError(f"{path}: no such file" if not path.exists() else f"{path}: not a file")
+
+
+class _LogChecks:
+    """The rules a cab-motion log meets, checked block by block.
+
+    :func:`read_log` runs them on the whole record as one block, the streaming reader
+    of long logs (:mod:`loadersim.logstream`) on the blocks of the file, through
+    :func:`_check_record`. Each rule records the first row that breaks it, and the
+    errors are raised in a fixed order once a pass is through, so a file gives the
+    same message however it is split.
+    """
+
+    def __init__(self, path: Path, ro: _ReadOptions, header, *, line0: int, row_word: str):
+        self.path, self.ro, self.header = path, ro, list(header)
+        self.line0, self.row_word = line0, row_word
+        self.has_z = ro.mapping["omega_z"] in self.header
+        self.n = 0
+        self._bad: dict[str, tuple[int, float]] = {}  # column -> first non-finite (row, value)
+        self._back = None  # (row, t before, t) of the first time that does not go forward
+        self._t_last = None
+        self.resampled = False
+        self.notes: list[str] = []
+        self._peaks()
+
+    def where(self, k: int) -> str:
+        if self.resampled:
+            return f"sample {k}"
+        if self.row_word == "line":
+            return f"line {self.line0 + k} (data row {k})"
+        return f"row {k}"
+
+    def require(self) -> None:
+        """Refuse a log whose header lacks one of the required columns."""
+        m = self.ro.mapping
+        for c in _REQUIRED:
+            if m[c] not in self.header:
+                hint = f" (mapped from {c!r})" if m[c] != c else ""
+                raise LogError(
+                    f"{self.path}: missing column {m[c]!r}{hint}; the file has "
+                    f"{', '.join(map(repr, self.header))}; map names with --column {c}=NAME"
+                )
+
+    def feed(self, raw: dict, stores) -> None:
+        """Check one block of raw columns (file names and units) and store it.
+
+        ``stores``: (t, omega, acc) columns that receive t [s], the raw omega (3, a
+        missing omega_z as zeros) and the raw acc (or None: not kept).
+        """
+        m, n0 = self.ro.mapping, self.n
+        for c in COLUMNS:
+            a = raw.get(m[c])
+            if a is None or c in self._bad:
+                continue
+            bad = ~np.isfinite(a)
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                self._bad[c] = (n0 + k, float(a[k]))
+        t = raw[m["t"]] * self.ro.ts
+        if self._back is None and t.size:
+            # With the last time of the block before, step j ends on row n0 + j.
+            both = t if self._t_last is None else np.concatenate([self._t_last, t])
+            nonpos = np.flatnonzero(np.diff(both) <= 0)
+            if nonpos.size:
+                j = int(nonpos[0])
+                row = n0 + j + (1 if self._t_last is None else 0)
+                self._back = (row, float(both[j]), float(both[j + 1]))
+        if t.size:
+            self._t_last = t[-1:]
+        omega = np.zeros((t.size, 3))
+        for i, c in enumerate(("omega_x", "omega_y", "omega_z")):
+            if m[c] in raw:
+                omega[:, i] = raw[m[c]]
+        self.track(omega, n0)
+        stores[0].append(t)
+        stores[1].append(omega)
+        if stores[2] is not None:
+            stores[2].append(np.stack([raw[m[c]] for c in ("a_x", "a_y", "a_z")], axis=-1))
+        self.n += t.size
+
+    def end_values(self) -> None:
+        """Raise for too few rows, a non-finite value, or a time that does not go forward."""
+        if self.n == 0:
+            raise LogError(f"{self.path}: header only, no data rows; give at least two samples")
+        if self.n < 2:
+            raise LogError(f"{self.path}: only one data row; give at least two samples")
+        m = self.ro.mapping
+        for c in COLUMNS:
+            if c in self._bad:
+                k, v = self._bad[c]
+                raise LogError(
+                    f"{self.path}: column {m[c]!r}, {self.where(k)}: value {v!r}; give finite "
+                    "numbers (drop or fill the bad samples)"
+                )
+        if self.ro.ts != 1.0:
+            self.notes.append(f"time converted from {self.ro.time_unit} to s")
+        if self._back is not None:
+            k, t0, t1 = self._back
+            what = "repeats" if t1 - t0 == 0 else "goes backwards"
+            ts = self.ro.ts
+            raise LogError(
+                f"{self.path}: column {m['t']!r}, {self.where(k)}: time {what} "
+                f"({float(t1 / ts)!r} after {float(t0 / ts)!r}); give strictly increasing times"
+            )
+
+    def check_steps(self, h: float, step_blocks) -> bool:
+        """Check the sampling against the median step ``h`` [s]: rate, gaps, jitter.
+
+        ``step_blocks`` iterates over (row of the first step, t) blocks whose
+        consecutive differences are the steps (each block overlaps the last by one).
+        """
+        ro, m, ts, unit = self.ro, self.ro.mapping, self.ro.ts, self.ro.time_unit
+        if 1.0 / h < MIN_RATE:
+            raise LogError(
+                f"{self.path}: column {m['t']!r}: median time step {h / ts:g} {unit} "
+                f"({1.0 / h:.3g} Hz) is below {MIN_RATE:g} Hz; if the times are in ms, pass "
+                "time_unit='ms' (--time-unit ms)"
+            )
+        first = {"gap": None, "bridge": None, "jitter": None}
+        lo, hi = np.inf, -np.inf
+        for k0, t in step_blocks:
+            dtv = np.diff(t)
+            lo, hi = min(lo, float(dtv.min())), max(hi, float(dtv.max()))
+            for name, bad in (
+                ("gap", dtv > GAP_FACTOR * h),
+                ("bridge", dtv > MAX_BRIDGE * h),
+                ("jitter", np.abs(dtv - h) > JITTER_TOL * h),
+            ):
+                j = np.flatnonzero(bad) if first[name] is None else ()
+                if len(j):
+                    first[name] = (k0 + int(j[0]), float(dtv[j[0]]), float(t[j[0]]))
+        if first["gap"] is not None and (not ro.resample or hi > MAX_BRIDGE * h):
+            k, dt, tk = first["bridge" if ro.resample else "gap"]
+            raise LogError(
+                f"{self.path}: column {m['t']!r}, {self.where(k + 1)}: gap of {dt / ts:g} "
+                f"{unit} after t = {float(tk / ts)!r} (median step {h / ts:g} {unit}); "
+                + (
+                    "too long to bridge; split the log at the gap"
+                    if ro.resample
+                    else "give a log without gaps, or pass resample=True (--resample) to "
+                    "interpolate short ones"
+                )
+            )
+        if first["jitter"] is not None and not ro.resample:
+            k, dt, _ = first["jitter"]
+            raise LogError(
+                f"{self.path}: column {m['t']!r}, {self.where(k + 1)}: time step {dt / ts:g} "
+                f"{unit} differs from the median {h / ts:g} {unit} by more than "
+                f"{JITTER_TOL:.0%}: sampling not uniform; pass resample=True (--resample) to "
+                "resample onto a uniform grid"
+            )
+        self._steps = (lo, hi)
+        return first["jitter"] is not None
+
+    def resampling(self, t0: float, t1: float, h: float) -> int:
+        """Start resampling onto t0 + h k; returns the number of samples, notes it."""
+        m = math.floor((t1 - t0) / h + 1e-9) + 1
+        self.notes.append(
+            f"resampled onto a uniform grid: step {h:.6g} s ({1 / h:.6g} Hz), {m} samples "
+            f"from {self.n} (steps varied from {self._steps[0]:.6g} to {self._steps[1]:.6g} s), "
+            "linear interpolation"
+        )
+        self.resampled = True
+        self._peaks()
+        return m
+
+    def _peaks(self) -> None:
+        self._peak = np.full(3, -np.inf)  # largest |omega| [rad/s] of each column ...
+        self._peak_at = np.zeros(3, dtype=np.int64)  # ... and its first row
+        self._peak_val = np.zeros(3)
+
+    def track(self, omega_raw, n0: int) -> None:
+        """Follow the largest |omega| in rad/s of each column (for the unit check)."""
+        if not self.ro.check_units or omega_raw.shape[0] == 0:
+            return
+        w = np.ascontiguousarray(omega_raw.T)  # rows: NumPy reduces them fast
+        if self.ro.ws != 1.0:
+            w *= self.ro.ws
+        a = np.abs(w)
+        k = np.argmax(a, axis=1)
+        big = a[[0, 1, 2], k]
+        up = big > self._peak
+        self._peak = np.where(up, big, self._peak)
+        self._peak_at = np.where(up, n0 + k, self._peak_at)
+        self._peak_val = np.where(up, w[[0, 1, 2], k], self._peak_val)
+
+    def end_units(self) -> None:
+        """Refuse rates that are deg/s given as rad/s; note the unit conversions."""
+        ro = self.ro
+        if ro.ws != 1.0:
+            self.notes.append(f"angular velocity converted from {ro.omega_unit} to rad/s")
+        if ro.acs != 1.0:
+            self.notes.append(f"acceleration converted from {ro.acc_unit} to m/s^2 (g = 9.80665)")
+        if not ro.check_units:
+            return
+        i = int(np.argmax(self._peak))
+        if self._peak[i] > OMEGA_SUSPECT:
+            c = ("omega_x", "omega_y", "omega_z")[i]
+            k = int(self._peak_at[i])
+            raise LogError(
+                f"{self.path}: column {ro.mapping[c]!r}, {self.where(k)}: "
+                f"{self._peak_val[i]:.4g} rad/s is above {OMEGA_SUSPECT:g} rad/s and looks "
+                "like deg/s; pass omega_unit='deg/s' (--omega-unit deg/s)"
+            )
+
+
+def _step_blocks(t_store, rows: int = READ_ROWS):
+    """(row, t) blocks of a stored time column, each overlapping the last by one row."""
+    for a in range(0, t_store.n - 1, rows):
+        yield a, t_store.read(a, a + rows + 1)[:, 0]
+
+
+def _median_step(t_store) -> float:
+    """The median time step [s], exactly (:func:`loadersim._scratch.medians`)."""
+
+    def steps():
+        for _, t in _step_blocks(t_store):
+            yield np.diff(t)[:, None]
+
+    return medians(steps, t_store.n - 1, [0])[0]
+
+
+def _check_record(chk: _LogChecks, raw_blocks, stores, new_columns):
+    """Check a log block by block and store it on a uniform time grid.
+
+    Parameters
+    ----------
+    chk : _LogChecks
+    raw_blocks : iterable of dict
+        The file's columns (file names and units), block after block.
+    stores : tuple
+        Empty (t, omega, acc) columns (:mod:`loadersim._scratch`); acc may be None.
+    new_columns : callable
+        ``new_columns(width, name)`` makes a column store (for the resampled record).
+
+    Returns
+    -------
+    tuple
+        The (t [s], omega, acc) stores of the record, omega and acc in the file's units
+        (resampled if the sampling was not uniform and ``resample`` was asked for).
+    """
+    for raw in raw_blocks:
+        chk.feed(raw, stores)
+    chk.end_values()
+    h = _median_step(stores[0])
+    if chk.check_steps(h, _step_blocks(stores[0])):
+        stores = _resampled(chk, stores, h, new_columns)
+    chk.end_units()
+    return stores
+
+
+def _resampled(chk: _LogChecks, stores, h: float, new_columns, rows: int = READ_ROWS):
+    """The record linearly interpolated onto t0 + h k (``np.interp``, window by window:
+    every output sample sees the two input samples around it, so it equals the one-shot
+    interpolation bit for bit)."""
+    t_in = stores[0]
+    n = t_in.n
+    t0, t1 = float(t_in.read(0, 1)[0, 0]), float(t_in.read(n - 1, n)[0, 0])
+    m = chk.resampling(t0, t1, h)
+    widths = [1] + [s.width for s in stores[1:] if s is not None]
+    out = [new_columns(w, f"resampled{i}") for i, w in enumerate(widths)]
+    inputs = [s for s in stores if s is not None]
+    buf = [np.empty((0, w)) for w in widths]
+    pos = 0
+    for a in range(0, m, rows):
+        tu = t0 + h * np.arange(a, min(a + rows, m))
+        while pos < n and (buf[0].shape[0] == 0 or buf[0][-1, 0] < tu[-1]):
+            buf = [
+                np.concatenate([b, s.read(pos, pos + rows)])
+                for b, s in zip(buf, inputs, strict=True)
+            ]
+            pos += rows
+        lo = max(0, int(np.searchsorted(buf[0][:, 0], tu[0], side="right")) - 1)
+        buf = [b[lo:] for b in buf]
+        xp = buf[0][:, 0]
+        vals = [np.stack([np.interp(tu, xp, c) for c in b.T], axis=-1) for b in buf[1:]]
+        for o, v in zip(out, [tu, *vals], strict=True):
+            o.append(v)
+        chk.track(vals[0], a)
+    for s in inputs:
+        s.close()
+    return (*out, None) if stores[2] is None else tuple(out)
+
+
+def _csv_columns(tbl, idx: dict, header, offset: int = 0):
+    """Float columns of an Arrow CSV table or batch, and the first empty cell of each.
+
+    Returns ``cols`` {name: array} and ``empty`` {name: first row with an empty cell,
+    counted from ``offset``}.
+    """
+    cols, empty = {}, {}
+    for n, j in idx.items():
+        col = tbl.column(header[j])
+        if col.null_count:
+            empty[n] = offset + int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+        cols[n] = col.to_numpy(zero_copy_only=False)
+    return cols, empty
+
+
+def _raise_empty_cell(path: Path, empty: dict, idx: dict, header, skip: int) -> None:
+    """Refuse the first column (in the order of ``idx``) that has an empty cell."""
+    for n, j in idx.items():
+        if n in empty:
+            k = empty[n]
+            raise LogError(
+                f"{path}: column {header[j]!r}, line {skip + 2 + k} (data row {k}): "
+                "empty cell; give a number"
+            )
+
+
+def _parquet_columns(tbl, want, offset: int = 0):
+    """Float columns of a Parquet table or batch, and what is wrong with each.
+
+    Returns ``cols`` and ``problems`` {name: ("type", arrow type) or ("null", row)}.
+    """
+    cols, problems = {}, {}
     for n in want:
         col = tbl.column(n)
         try:
-            a = col.to_numpy()
-            a = np.asarray(a, dtype=float)
+            a = np.asarray(col.to_numpy(zero_copy_only=False), dtype=float)
         except (TypeError, ValueError):
-            raise LogError(
-                f"{path}: column {n!r} has type {col.type}, not numbers; give a numeric column"
-            ) from None
+            problems[n] = ("type", col.type)
+            continue
         if col.null_count:
             k = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
-            raise LogError(f"{path}: column {n!r}, row {k}: missing value; give a number")
+            problems[n] = ("null", offset + k)
         cols[n] = a
-    return cols, header
+    return cols, problems
+
+
+def _raise_parquet_problem(path: Path, problems: dict, want) -> None:
+    """Refuse the first column (in the order of ``want``) that is not numbers or has a gap."""
+    for n in want:
+        if n in problems:
+            kind, what = problems[n]
+            if kind == "type":
+                raise LogError(
+                    f"{path}: column {n!r} has type {what}, not numbers; give a numeric column"
+                )
+            raise LogError(f"{path}: column {n!r}, row {what}: missing value; give a number")
 
 
 def read_log(
@@ -472,137 +856,25 @@ def read_log(
         One line naming the file, the column and row, the value, and what to change.
     """
     path = Path(path)
-    ts = _unit(time_unit, TIME_UNITS, "time_unit")
-    ws = _unit(omega_unit, OMEGA_UNITS, "omega_unit")
-    acs = _unit(acc_unit, ACC_UNITS, "acc_unit")
-    mapping = dict(zip(COLUMNS, COLUMNS, strict=True))
-    for k, v in (columns or {}).items():
-        if k not in mapping:
-            raise InputError(f"column mapping: unknown name {k!r}; use one of {', '.join(COLUMNS)}")
-        mapping[k] = v
-    if not path.is_file():
-        raise LogError(f"{path}: no such file" if not path.exists() else f"{path}: not a file")
+    ro = _read_options(columns, time_unit, omega_unit, acc_unit, resample, check_units)
+    mapping = ro.mapping
+    _check_file(path)
     names = [mapping[c] for c in COLUMNS]
     if path.suffix.lower() == ".parquet":
         raw, header = _read_parquet(path, names)
-        line0 = 0  # Parquet rows are counted from 0
-        row_word = "row"
+        chk = _LogChecks(path, ro, header, line0=0, row_word="row")  # rows counted from 0
     else:
-        raw, skip, header = _read_csv(path, names)
-        line0 = skip + 2
-        row_word = "line"
-    for c in _REQUIRED:
-        if mapping[c] not in raw:
-            hint = f" (mapped from {c!r})" if mapping[c] != c else ""
-            raise LogError(
-                f"{path}: missing column {mapping[c]!r}{hint}; the file has "
-                f"{', '.join(map(repr, header))}; map names with --column {c}=NAME"
-            )
-    n = raw[mapping["t"]].size
-    if n == 0:
-        raise LogError(f"{path}: header only, no data rows; give at least two samples")
-    if n < 2:
-        raise LogError(f"{path}: only one data row; give at least two samples")
-
-    def where(k: int) -> str:
-        return f"{row_word} {line0 + k} (data row {k})" if row_word == "line" else f"row {k}"
-
-    for c in COLUMNS:
-        if mapping[c] not in raw:
-            continue
-        a = raw[mapping[c]]
-        bad = ~np.isfinite(a)
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
-            raise LogError(
-                f"{path}: column {mapping[c]!r}, {where(k)}: value {float(a[k])!r}; give finite "
-                "numbers (drop or fill the bad samples)"
-            )
-    t = raw.pop(mapping["t"]) * ts
-    notes = []
-    if ts != 1.0:
-        notes.append(f"time converted from {time_unit} to s")
-    dtv = np.diff(t)
-    nonpos = dtv <= 0
-    if nonpos.any():
-        k = int(np.flatnonzero(nonpos)[0])
-        what = "repeats" if dtv[k] == 0 else "goes backwards"
-        raise LogError(
-            f"{path}: column {mapping['t']!r}, {where(k + 1)}: time {what} "
-            f"({float(t[k + 1] / ts)!r} after {float(t[k] / ts)!r}); give strictly increasing times"
-        )
-    h = float(np.median(dtv))
-    if 1.0 / h < MIN_RATE:
-        raise LogError(
-            f"{path}: column {mapping['t']!r}: median time step {h / ts:g} {time_unit} "
-            f"({1.0 / h:.3g} Hz) is below {MIN_RATE:g} Hz; if the times are in ms, pass "
-            "time_unit='ms' (--time-unit ms)"
-        )
-    gap = dtv > GAP_FACTOR * h
-    jitter = np.abs(dtv - h) > JITTER_TOL * h
-    if gap.any() and (not resample or dtv.max() > MAX_BRIDGE * h):
-        k = int(np.flatnonzero(dtv > (MAX_BRIDGE * h if resample else GAP_FACTOR * h))[0])
-        raise LogError(
-            f"{path}: column {mapping['t']!r}, {where(k + 1)}: gap of {dtv[k] / ts:g} "
-            f"{time_unit} after t = {float(t[k] / ts)!r} (median step {h / ts:g} {time_unit}); "
-            + (
-                "too long to bridge; split the log at the gap"
-                if resample
-                else "give a log without gaps, or pass resample=True (--resample) to "
-                "interpolate short ones"
-            )
-        )
-    resampled = False
-    if jitter.any() and not resample:
-        k = int(np.flatnonzero(jitter)[0])
-        raise LogError(
-            f"{path}: column {mapping['t']!r}, {where(k + 1)}: time step {dtv[k] / ts:g} "
-            f"{time_unit} differs from the median {h / ts:g} {time_unit} by more than "
-            f"{JITTER_TOL:.0%}: sampling not uniform; pass resample=True (--resample) to "
-            "resample onto a uniform grid"
-        )
-    if jitter.any():
-        m = math.floor((t[-1] - t[0]) / h + 1e-9) + 1
-        tu = t[0] + h * np.arange(m)
-        resampled = True
-        notes.append(
-            f"resampled onto a uniform grid: step {h:.6g} s ({1 / h:.6g} Hz), {m} samples "
-            f"from {n} (steps varied from {dtv.min():.6g} to {dtv.max():.6g} s), linear "
-            "interpolation"
-        )
-    omega = np.zeros((t.size if not resampled else tu.size, 3))
-    acc = np.empty_like(omega)
-    has_z = mapping["omega_z"] in raw
-    for i, c in enumerate(("omega_x", "omega_y", "omega_z")):
-        if c == "omega_z" and not has_z:
-            continue
-        a = raw.pop(mapping[c])
-        omega[:, i] = np.interp(tu, t, a) if resampled else a
-    for i, c in enumerate(("a_x", "a_y", "a_z")):
-        a = raw.pop(mapping[c])
-        acc[:, i] = np.interp(tu, t, a) if resampled else a
-    if ws != 1.0:
-        omega *= ws
-        notes.append(f"angular velocity converted from {omega_unit} to rad/s")
-    if acs != 1.0:
-        acc *= acs
-        notes.append(f"acceleration converted from {acc_unit} to m/s^2 (g = 9.80665)")
-    if check_units:
-        big = np.abs(omega).max(axis=0)
-        i = int(np.argmax(big))
-        if big[i] > OMEGA_SUSPECT:
-            c = ("omega_x", "omega_y", "omega_z")[i]
-            k = int(np.argmax(np.abs(omega[:, i])))
-            raise LogError(
-                f"{path}: column {mapping[c]!r}, {where(k) if not resampled else f'sample {k}'}: "
-                f"{omega[k, i]:.4g} rad/s is above {OMEGA_SUSPECT:g} rad/s and looks like deg/s; "
-                "pass omega_unit='deg/s' (--omega-unit deg/s)"
-            )
+        raw, skip, header = _read_csv(path, names, tuple(mapping[c] for c in _REQUIRED))
+        chk = _LogChecks(path, ro, header, line0=skip + 2, row_word="line")
+    chk.require()
+    stores = (MemoryColumns(1), MemoryColumns(3), MemoryColumns(3))
+    t, omega, acc = _check_record(chk, [raw], stores, lambda width, _: MemoryColumns(width))
+    omega, acc = omega.array(), acc.array()
     return CabLog(
-        t=tu if resampled else t,
-        omega=omega,
-        acc=acc,
+        t=t.array()[:, 0],
+        omega=omega * ro.ws if ro.ws != 1.0 else omega,
+        acc=acc * ro.acs if ro.acs != 1.0 else acc,
         source=str(path),
-        has_omega_z=has_z,
-        notes=tuple(notes),
+        has_omega_z=chk.has_z,
+        notes=tuple(chk.notes),
     )

@@ -46,10 +46,15 @@ def pearson_matrix(omega_xy, sd) -> np.ndarray:
     v = _rows(sd)
     a = w - w.mean(axis=1, keepdims=True)
     b = v - v.mean(axis=1, keepdims=True)
-    num = a @ b.T
-    den = np.sqrt(np.outer((a * a).sum(axis=1), (b * b).sum(axis=1)))
+    return correlation(a @ b.T, (a * a).sum(axis=1), (b * b).sum(axis=1))
+
+
+def correlation(cross, saa, sbb) -> np.ndarray:
+    """Pearson coefficients from centred sums: cross[i, j] = sum a_i b_j, saa = sum a_i^2,
+    sbb = sum b_j^2. NaN where a signal is constant."""
+    den = np.sqrt(np.outer(saa, sbb))
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(den > 0, num / den, np.nan)
+        return np.where(den > 0, cross / den, np.nan)
 
 
 def power_stats(N) -> dict:
@@ -62,12 +67,20 @@ def power_stats(N) -> dict:
     """
     N = _rows(N)
     a = np.abs(N)
+    return power_summary(
+        np.median(a, axis=1), a.mean(axis=1), N.mean(axis=1), (N * N).mean(axis=1), a.max(axis=1)
+    )
+
+
+def power_summary(median_abs, mean_abs, mean, mean_square, peak) -> dict:
+    """The dict of :func:`power_stats` from its statistics, each (2,) [W, W^2 for the
+    mean square]."""
     return {
-        "median_abs": np.median(a, axis=1).tolist(),
-        "mean_abs": a.mean(axis=1).tolist(),
-        "mean": N.mean(axis=1).tolist(),
-        "rms": np.sqrt((N * N).mean(axis=1)).tolist(),
-        "peak": a.max(axis=1).tolist(),
+        "median_abs": np.asarray(median_abs, dtype=float).tolist(),
+        "mean_abs": np.asarray(mean_abs, dtype=float).tolist(),
+        "mean": np.asarray(mean, dtype=float).tolist(),
+        "rms": np.sqrt(mean_square).tolist(),
+        "peak": np.asarray(peak, dtype=float).tolist(),
     }
 
 
@@ -96,7 +109,12 @@ def delay(x, y, fs: float, max_lag_s: float = 0.5, *, x_spectrum=None) -> float:
         x_spectrum = fft.rfft(x, nfft)
     c = fft.irfft(fft.rfft(y, nfft) * np.conj(x_spectrum), nfft)
     lags = np.concatenate([np.arange(0, m + 1), np.arange(-m, 0)])
-    vals = np.concatenate([c[: m + 1], c[nfft - m :]])
+    return peak_lag(lags, np.concatenate([c[: m + 1], c[nfft - m :]]), fs)
+
+
+def peak_lag(lags, vals, fs: float) -> float:
+    """The lag [s] of the largest cross-correlation ``vals`` at integer ``lags`` (in the
+    order 0 ... m, -m ... -1), refined by a parabola through it and its neighbours."""
     k = int(np.argmax(vals))
     lag = float(lags[k])
     # Parabolic refinement where both neighbours exist.
@@ -149,17 +167,27 @@ def fidelity(demand, actual, fs: float, max_lag_s: float = 0.5) -> dict:
     d = _rows(demand)
     a = _rows(actual)
     err = a - d
-    rms_e = np.sqrt((err * err).mean(axis=1))
-    rms_d = np.sqrt((d * d).mean(axis=1))
     corr = [float(pearson_matrix(d[i][:, None], a[i][:, None])[0, 0]) for i in range(2)]
+    return fidelity_summary(
+        (err * err).mean(axis=1),
+        (d * d).mean(axis=1),
+        corr,
+        [delay(None, a[i], fs, max_lag_s, x_spectrum=spectra[i]) for i in range(2)],
+    )
+
+
+def fidelity_summary(mean_square_error, mean_square_demand, corr, delays) -> dict:
+    """The dict of :func:`fidelity` from its statistics, each for (x, y)."""
+    rms_e = np.sqrt(mean_square_error)
+    rms_d = np.sqrt(mean_square_demand)
     return {
         "rms_error": rms_e.tolist(),
         "rms_demand": rms_d.tolist(),
         "relative_rms_error": np.divide(
             rms_e, rms_d, out=np.full(2, np.nan), where=rms_d > 0
         ).tolist(),
-        "correlation": corr,
-        "delay_s": [delay(None, a[i], fs, max_lag_s, x_spectrum=spectra[i]) for i in range(2)],
+        "correlation": [float(c) for c in corr],
+        "delay_s": [float(x) for x in delays],
     }
 
 
@@ -177,15 +205,47 @@ def plan_metrics(plan, baseline=None, *, baseline_power: dict | None = None) -> 
         :func:`power_stats` of the baseline's powers, when already known (a sweep
         computes them once).
     """
-    P = pearson_matrix(plan.omega[:, :2], plan.sd)
-    pw = power_stats(plan.N)
+    if baseline_power is None and baseline is not None:
+        baseline_power = power_stats(baseline.N)
+    q, s = _rows(plan.q), _rows(plan.s)
+    return metrics_summary(
+        plan,
+        samples=plan.t.size,
+        rate_hz=plan.fs,
+        duration_s=plan.t[-1] - plan.t[0],
+        pearson=pearson_matrix(plan.omega[:, :2], plan.sd),
+        power=power_stats(plan.N),
+        extremes={
+            "speed": np.abs(_rows(plan.sd)).max(axis=1),
+            "force": np.abs(_rows(plan.F)).max(axis=1),
+            "q_min": q.min(axis=1),
+            "q_max": q.max(axis=1),
+            "s_min": s.min(axis=1),
+            "s_max": s.max(axis=1),
+        },
+        fidelity=fidelity(plan.omega_raw, plan.omega[:, :2], plan.fs),
+        baseline_power=baseline_power,
+    )
+
+
+def metrics_summary(
+    plan, *, samples, rate_hz, duration_s, pearson, power, extremes, fidelity, baseline_power
+) -> dict:
+    """The dict of :func:`plan_metrics` from the statistics of a plan.
+
+    ``plan`` gives the options, source, design, scale and violations; ``pearson`` is
+    the 2x2 matrix, ``power`` and ``fidelity`` the dicts of :func:`power_summary` and
+    :func:`fidelity_summary`, ``extremes`` the largest |s_dot| ("speed") and |F|
+    ("force") and the smallest and largest q and s ("q_min" ... "s_max"), each (2,).
+    """
+    P, pw, ex = np.asarray(pearson), power, extremes
     mech = plan.mech
     out = {
         "options": plan.options.as_dict(),
         "source": plan.source,
-        "samples": int(plan.t.size),
-        "rate_hz": float(plan.fs),
-        "duration_s": float(plan.t[-1] - plan.t[0]),
+        "samples": int(samples),
+        "rate_hz": float(rate_hz),
+        "duration_s": float(duration_s),
         "scale": plan.scale,
         "pearson": {
             "matrix": P.tolist(),
@@ -201,12 +261,14 @@ def plan_metrics(plan, baseline=None, *, baseline_power: dict | None = None) -> 
         },
         "power_W": pw,
         "peaks": {
-            "speed_m_s": np.abs(_rows(plan.sd)).max(axis=1).tolist(),
-            "force_N": np.abs(_rows(plan.F)).max(axis=1).tolist(),
+            "speed_m_s": np.asarray(ex["speed"], dtype=float).tolist(),
+            "force_N": np.asarray(ex["force"], dtype=float).tolist(),
             "power_W": pw["peak"],
-            "roll_range_deg": float(np.rad2deg(np.ptp(plan.q[:, 0]))),
-            "pitch_range_deg": float(np.rad2deg(np.ptp(plan.q[:, 1]))),
-            "stroke_used_m": [[float(r.min()), float(r.max())] for r in _rows(plan.s)],
+            "roll_range_deg": float(np.rad2deg(ex["q_max"][0] - ex["q_min"][0])),
+            "pitch_range_deg": float(np.rad2deg(ex["q_max"][1] - ex["q_min"][1])),
+            "stroke_used_m": [
+                [float(lo), float(hi)] for lo, hi in zip(ex["s_min"], ex["s_max"], strict=True)
+            ],
         },
         "limits": {
             "stroke_m": mech.stroke.tolist(),
@@ -215,10 +277,8 @@ def plan_metrics(plan, baseline=None, *, baseline_power: dict | None = None) -> 
         },
         "within_limits": not plan.violations,
         "violations": [v.as_dict() for v in plan.violations],
-        "fidelity": fidelity(plan.omega_raw, plan.omega[:, :2], plan.fs),
+        "fidelity": fidelity,
     }
-    if baseline_power is None and baseline is not None:
-        baseline_power = power_stats(baseline.N)
     if baseline_power is not None:
         pb = baseline_power
         out["power_coefficients"] = {

@@ -29,9 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import signal
-from scipy.integrate import cumulative_trapezoid
 
-from ._checks import check_array, check_record_length
+from ._checks import check_array, check_cutoff, check_record_length
 from .differential import _chain, _geometry, platform_motion
 from .dynamics import inverse_dynamics
 from .errors import InputError, WorkspaceError
@@ -182,8 +181,12 @@ def find_violations(mech: Mechanism, t, s, sd, F) -> list[Violation]:
             for a, b in _spans(np.abs(val) > lim):
                 peak = np.abs(val[a : b + 1]).max()
                 out.append(Violation(kind, act, float(t[a]), float(t[b]), float(peak), float(lim)))
-    order = {"stroke": 0, "speed": 1, "force": 2}
-    return sorted(out, key=lambda v: (order[v.kind], v.actuator, v.t_start))
+    return sorted(out, key=violation_order)
+
+
+def violation_order(v: Violation) -> tuple:
+    """Sort key of violations: kind (stroke, speed, force), actuator, start."""
+    return ({"stroke": 0, "speed": 1, "force": 2}[v.kind], v.actuator, v.t_start)
 
 
 def lowpass(x, fs: float, f_gr: float | None, *, order: int = 4, zero_phase: bool = True):
@@ -195,7 +198,9 @@ def lowpass(x, fs: float, f_gr: float | None, *, order: int = 4, zero_phase: boo
         Signals sampled at fs, along axis 0.
     fs : float [Hz]
     f_gr : float or None [Hz]
-        Cut-off, 0 < f_gr < fs / 2; None returns x unchanged.
+        Cut-off, 0 < f_gr < fs / 2 and at least ``_checks.min_cutoff_hz(fs, order)``
+        (1e-5 of the Nyquist frequency from order 2 on, where the designed filter's
+        gain is still right to 1e-6); None returns x unchanged.
     order : int
         Butterworth order (zero-phase filtering applies it twice).
     zero_phase : bool
@@ -209,14 +214,7 @@ def lowpass(x, fs: float, f_gr: float | None, *, order: int = 4, zero_phase: boo
     x = np.asarray(x, dtype=float)
     if f_gr is None:
         return x.copy()
-    nyq = 0.5 * fs
-    if not (np.isfinite(f_gr) and 0.0 < f_gr < nyq):
-        raise InputError(
-            f"f_gr = {f_gr:g} Hz: the cut-off must lie between 0 and the Nyquist frequency "
-            f"{nyq:g} Hz of the log's {fs:g} Hz sampling"
-        )
-    if not (isinstance(order, int | np.integer) and 1 <= order <= 12):
-        raise InputError(f"filter order {order!r}: give an integer from 1 to 12")
+    check_cutoff(f_gr, fs, order)  # within (0, Nyquist) and realisable at this order
     sos = signal.butter(int(order), f_gr, btype="low", fs=fs, output="sos")
     if zero_phase:
         return signal.sosfiltfilt(sos, x, axis=0)
@@ -247,17 +245,62 @@ def washout(rate, fs: float, corner_hz: float | None, damping: float = 1.0):
     angle_rate : ndarray, shape (n,) [rad/s]
     """
     rate = np.asarray(rate, dtype=float)
+    angle, angle_rate, _ = _washout_run(rate, fs, _washout_design(fs, corner_hz, damping))
+    return angle, angle_rate
+
+
+def _washout_design(fs: float, corner_hz: float | None, damping: float):
+    """The washout's Tustin filters ((b, a) of the angle, (b, a) of the rate); None
+    without a corner (plain trapezoidal integration)."""
     if corner_hz is None:
-        return cumulative_trapezoid(rate, dx=1.0 / fs, initial=0.0), rate.copy()
+        return None
     if not (np.isfinite(corner_hz) and 0.0 < corner_hz < 0.5 * fs):
         raise InputError(f"washout corner {corner_hz:g} Hz: give a frequency in (0, {fs / 2:g}) Hz")
     if not (np.isfinite(damping) and damping > 0):
         raise InputError(f"washout damping {damping:g}: give a positive damping ratio")
     w = 2.0 * np.pi * corner_hz
     den = [1.0, 2.0 * damping * w, w * w]
-    b_a, a_a = signal.bilinear([1.0, 0.0], den, fs=fs)
-    b_r, a_r = signal.bilinear([1.0, 0.0, 0.0], den, fs=fs)
-    return signal.lfilter(b_a, a_a, rate), signal.lfilter(b_r, a_r, rate)
+    return (
+        signal.bilinear([1.0, 0.0], den, fs=fs),
+        signal.bilinear([1.0, 0.0, 0.0], den, fs=fs),
+    )
+
+
+def _washout_run(rate, fs: float, design, state=None, commit: int | None = None):
+    """Angle and rate of the washout ``design`` for ``rate`` (m,), from ``state``.
+
+    ``state`` None: at rest before the first sample. Returns the angle, its rate and
+    the state after the first ``commit`` samples (default: all; the samples after it
+    are a look-ahead). Block after block, with the state carried, the result equals
+    the one-shot call bit for bit: the filters run sample by sample (``lfilter`` with
+    its ``zi``), the integral is a cumulative sum that starts from the last angle.
+    """
+    m = rate.size if commit is None else commit
+    if design is None:  # trapezoidal rule, as scipy's cumulative_trapezoid(initial=0)
+        last_rate, last_angle = (None, 0.0) if state is None else state
+        ext = rate if last_rate is None else np.concatenate([[last_rate], rate])
+        steps = (1.0 / fs) * (ext[1:] + ext[:-1]) / 2.0
+        angle = np.cumsum(np.concatenate([[last_angle], steps]))[ext.size - rate.size :]
+        after = (rate[m - 1], angle[m - 1]) if m else state
+        return angle, rate.copy(), after
+    zi = [np.zeros(len(a) - 1) for _, a in design] if state is None else state
+    out, after = [], []
+    for (b, a), z in zip(design, zi, strict=True):
+        y, z = signal.lfilter(b, a, rate[:m], zi=z)
+        after.append(z)
+        if m < rate.size:
+            y = np.concatenate([y, signal.lfilter(b, a, rate[m:], zi=z)[0]])
+        out.append(y)
+    return out[0], out[1], after
+
+
+#: The figures of a plan (``Plan.save``): file name and caption.
+PLAN_FIGURES = (
+    ("inputs.png", "Demanded angular velocity: log, filtered demand, platform"),
+    ("angles.png", "Platform roll and pitch"),
+    ("actuators.png", "Actuator lengths, rates, forces and powers, with the limits"),
+    ("path.png", "The plan's path through the workspace map"),
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -393,39 +436,44 @@ class Plan:
         from pathlib import Path
 
         from ._json import dumps
-        from .plotting import close
 
         d = Path(directory)
         self.to_csv(d / "plan.csv")
-        figures = [
-            ("inputs.png", "Demanded angular velocity: log, filtered demand, platform"),
-            ("angles.png", "Platform roll and pitch"),
-            ("actuators.png", "Actuator lengths, rates, forces and powers, with the limits"),
-            ("path.png", "The plan's path through the workspace map"),
-        ]
         if plots:
-            for name, _ in figures:
-                fig = self.plot(name.removesuffix(".png"))
-                fig.savefig(d / name, dpi=100)
-                close(fig)
+            self.save_figures(d)
+        summary = self.summary(self.metrics(baseline, baseline_power=baseline_power), plots)
+        (d / "summary.json").write_text(dumps(summary, indent=2))
+        return summary
+
+    def save_figures(self, directory) -> None:
+        """Draw the figures of :data:`PLAN_FIGURES` into ``directory`` (PNG, 100 dpi)."""
+        from pathlib import Path
+
+        from .plotting import close
+
+        for name, _ in PLAN_FIGURES:
+            fig = self.plot(name.removesuffix(".png"))
+            fig.savefig(Path(directory) / name, dpi=100)
+            close(fig)
+
+    def summary(self, metrics: dict, plots: bool = True) -> dict:
+        """The content of ``summary.json`` with the plan's ``metrics``."""
         title = (
             f"Plan at f_gr = {self.options.f_gr:g} Hz"
             if self.options.f_gr is not None
             else "Plan without the low-pass filter"
         )
-        summary = {
+        return {
             "kind": "plan",
             "title": f"loadersim: {title}",
             "source": self.source,
             "design": self.mech.name,
             # The design's actuator friction, included in the forces and powers.
             "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),
-            "metrics": self.metrics(baseline, baseline_power=baseline_power),
-            "figures": [list(f) for f in figures] if plots else [],
+            "metrics": metrics,
+            "figures": [list(f) for f in PLAN_FIGURES] if plots else [],
             "files": {"plan.csv": list(self.columns())},
         }
-        (d / "summary.json").write_text(dumps(summary, indent=2))
-        return summary
 
 
 # ---------------------------------------------------------------------- the kernel
@@ -458,32 +506,58 @@ def _motion(mech: Mechanism, q, qd, qdd):
 
 def _angles(t, w, fs, opts: PlanOptions):
     """(q, q_dot, q_ddot) from the demanded (omega_x, omega_y), shape (n, 2)."""
-    corner = opts.washout_hz if opts.washout else None
-    roll, roll_d = washout(w[:, 0], fs, corner, opts.washout_damping)
-    pitch_rate = w[:, 1] / np.cos(roll)
-    pitch, pitch_d = washout(pitch_rate, fs, corner, opts.washout_damping)
-    q = np.stack([roll, pitch], axis=-1)
-    qd = np.stack([roll_d, pitch_d], axis=-1)
+    q, qd, _ = _angle_rates(w, fs, opts)
     qdd = np.gradient(qd, 1.0 / fs, axis=0, edge_order=2)
     return q, qd, qdd
 
 
-def _first_out(t, q, s, mech) -> str:
+def _angle_rates(w, fs, opts: PlanOptions, state=None, commit: int | None = None):
+    """(q, q_dot) from the demand w (m, 2) through the washouts of roll and pitch,
+    from ``state`` (None: at rest); also the state after ``commit`` samples
+    (:func:`_washout_run`)."""
+    design = _washout_design(fs, opts.washout_hz if opts.washout else None, opts.washout_damping)
+    s_roll, s_pitch = (None, None) if state is None else state
+    roll, roll_d, s_roll = _washout_run(w[:, 0], fs, design, s_roll, commit)
+    pitch_rate = w[:, 1] / np.cos(roll)
+    pitch, pitch_d, s_pitch = _washout_run(pitch_rate, fs, design, s_pitch, commit)
+    q = np.stack([roll, pitch], axis=-1)
+    qd = np.stack([roll_d, pitch_d], axis=-1)
+    return q, qd, (s_roll, s_pitch)
+
+
+def _outside(mech, s) -> np.ndarray:
+    """Where lengths s (n, 2) cannot be assembled or leave the strokes, shape (n,)."""
     st = mech.stroke
-    bad = ~np.isfinite(s).all(axis=1) | ((s < st[:, 0]) | (s > st[:, 1])).any(axis=1)
+    return ~np.isfinite(s).all(axis=1) | ((s < st[:, 0]) | (s > st[:, 1])).any(axis=1)
+
+
+def _first_out(t, q, s, mech) -> str:
+    bad = _outside(mech, s)
     k = int(np.flatnonzero(bad)[0])
-    spans = _spans(bad)
-    total = sum(b - a + 1 for a, b in spans) / (t.size - 1) * (t[-1] - t[0])
+    return _out_message(
+        mech, t[k], q[k], s[k], len(_spans(bad)), int(bad.sum()), t.size, t[-1] - t[0]
+    )
+
+
+def _out_message(mech, t_k, q_k, s_k, spans: int, count: int, n: int, duration) -> str:
+    """Where the demand first leaves the workspace (time t_k, pose q_k, lengths s_k) and
+    how much of it does: ``count`` of the ``n`` samples, in ``spans`` spans."""
+    st = mech.stroke
+    total = count / (n - 1) * duration
     what = (
         "cannot be assembled"
-        if not np.isfinite(s[k]).all()
-        else f"needs s1 = {s[k, 0]:.4f} m, s4 = {s[k, 1]:.4f} m"
+        if not np.isfinite(s_k).all()
+        else f"needs s1 = {s_k[0]:.4f} m, s4 = {s_k[1]:.4f} m"
     )
     return (
-        f"the demand leaves the workspace at t = {t[k]:.3f} s (roll {np.rad2deg(q[k, 0]):+.2f} "
-        f"deg, pitch {np.rad2deg(q[k, 1]):+.2f} deg {what}; strokes {st[0].tolist()} and "
-        f"{st[1].tolist()} m), in {len(spans)} span(s) of {total:.3f} s in all"
+        f"the demand leaves the workspace at t = {t_k:.3f} s (roll {np.rad2deg(q_k[0]):+.2f} "
+        f"deg, pitch {np.rad2deg(q_k[1]):+.2f} deg {what}; strokes {st[0].tolist()} and "
+        f"{st[1].tolist()} m), in {spans} span(s) of {total:.3f} s in all"
     )
+
+
+#: What a plan that leaves the workspace may do instead.
+_OUT_HINT = "; plan with on_limit 'scale' or 'clip', or a stronger washout"
 
 
 #: Use the compiled kernel when Numba is there (the benchmarks switch it off to time the
@@ -519,22 +593,42 @@ def _assemble(mech, t, w_raw, w_dem, q, qd, qdd, opts, scale, clip_action, fast=
     s, sd, sdd, omega, v, a, F, inside = _motion_forces(mech, q, qd, qdd, fast)
     clipped = None
     if clip_action:
-        too_fast = (np.abs(sd) > mech.speed_max).any() if inside.all() else True
         clipped = np.zeros(s.shape, dtype=bool)
-        if too_fast:
-            s = np.where(inside[:, None], s, pose_from_angles(mech, q, strict=False).s)
+        if _too_fast(mech, sd, inside):
+            s = _limiter_input(mech, q, s, inside)
             s, sd, sdd, clipped = _limit_actuators(mech, s, fs)
-            pose = forward(mech, s)
-            q = pose.q
-            pm = platform_motion(mech, pose, sd, sdd)
-            qd, qdd, omega, v, a = pm.qd, pm.qdd, pm.omega, pm.v_Ok, pm.a_Ok
-            F = inverse_dynamics(mech, s, sd, sdd)
+            q, qd, qdd, omega, v, a, F = _clipped_motion(mech, s, sd, sdd)
     elif not inside.all():
         s = pose_from_angles(mech, q, strict=False).s
-        raise WorkspaceError(
-            _first_out(t, q, s, mech)
-            + "; plan with on_limit 'scale' or 'clip', or a stronger washout"
-        )
+        raise WorkspaceError(_first_out(t, q, s, mech) + _OUT_HINT)
+    motion = (q, qd, qdd, s, sd, sdd, omega, v, a, F)
+    return _plan_rows(mech, t, w_raw, w_dem, motion, opts, scale, clipped)
+
+
+def _too_fast(mech, sd, inside) -> bool:
+    """Whether the limiter of on_limit "clip" has work: a sample outside the workspace
+    (``inside`` False) or faster than the design's speed limit."""
+    return bool((np.abs(sd) > mech.speed_max).any()) if inside.all() else True
+
+
+def _limiter_input(mech, q, s, inside):
+    """The lengths the limiter follows: the kernel's inside the workspace, elsewhere those
+    of :func:`pose_from_angles` (NaN where the pose cannot be assembled)."""
+    return np.where(inside[:, None], s, pose_from_angles(mech, q, strict=False).s)
+
+
+def _clipped_motion(mech, s, sd, sdd):
+    """(q, q_dot, q_ddot, omega, v_Ok, a_Ok, F) of limited actuator motion (s, s_dot, s_ddot)."""
+    pose = forward(mech, s)
+    pm = platform_motion(mech, pose, sd, sdd)
+    F = inverse_dynamics(mech, s, sd, sdd)
+    return pose.q, pm.qd, pm.qdd, pm.omega, pm.v_Ok, pm.a_Ok, F
+
+
+def _plan_rows(mech, t, w_raw, w_dem, motion, opts, scale, clipped=None) -> Plan:
+    """A :class:`Plan` of the samples t: ``motion`` is (q, qd, qdd, s, sd, sdd, omega, v_Ok,
+    a_Ok, F); the powers and the violations follow."""
+    q, qd, qdd, s, sd, sdd, omega, v, a, F = motion
     N = F * sd
     return Plan(
         mech=mech,
@@ -564,34 +658,55 @@ def _limit_actuators(mech, s, fs):
     at the stroke ends. Returns s, s_dot, s_ddot (consistent: s is the trapezoidal
     integral of s_dot) and where the limiter acted."""
     h = 1.0 / fs
-    st, vmax = mech.stroke, mech.speed_max
-    out = np.empty_like(s)
-    acted = np.zeros(s.shape, dtype=bool)
-    for i in range(2):
-        x = s[:, i]
-        # Where the demand cannot be assembled, hold the last length that could.
-        ok = np.isfinite(x)
-        if not ok[0]:
-            x = np.where(np.arange(x.size) == 0, mech.s_reference[i], x)
-            ok[0] = True
-        last = np.maximum.accumulate(np.where(ok, np.arange(x.size), 0))
-        # Target within the stroke; the limiter follows it with bounded steps.
-        target = np.clip(x[last], st[i, 0], st[i, 1])
-        y = np.empty_like(target)
-        y[0] = target[0]
-        step = vmax[i] * h
-        # A sequential limiter: each step is the demanded one, clipped to +-vmax h.
-        d = np.diff(target)
-        if np.all(np.abs(d) <= step):
-            y = target
-        else:
-            for k in range(1, y.size):
-                y[k] = y[k - 1] + min(max(target[k] - y[k - 1], -step), step)
-        out[:, i] = y
-        acted[:, i] = ~(np.abs(y - s[:, i]) <= 1e-12)  # NaN (not assembled) counts as acted
+    step = mech.speed_max * h
+    target, _ = _limiter_target(mech, s)
+    # An actuator whose target never steps by more than vmax h follows it as it is.
+    smooth = np.all(np.abs(np.diff(target, axis=0)) <= step, axis=0)
+    out, _ = _slew(target, step, smooth)
+    acted = ~(np.abs(out - s) <= 1e-12)  # NaN (not assembled) counts as acted
     sd = np.gradient(out, h, axis=0, edge_order=2)
     sdd = np.gradient(sd, h, axis=0, edge_order=2)
     return out, sd, sdd, acted
+
+
+def _limiter_target(mech, s, held=None):
+    """What the limiter follows: s (m, 2) where it can be assembled, else the last length
+    that could, clipped to the strokes.
+
+    ``held``: the last finite lengths before this block (None: the first block, whose
+    first sample, if not finite, is the reference length). Returns the target and the
+    lengths held after the block.
+    """
+    st = mech.stroke
+    if held is None:
+        x = np.array(s, dtype=float)
+        first = ~np.isfinite(x[0])
+        x[0, first] = mech.s_reference[first]
+    else:
+        x = np.concatenate([np.asarray(held, dtype=float)[None], s])
+    ok = np.isfinite(x)
+    last = np.maximum.accumulate(np.where(ok, np.arange(x.shape[0])[:, None], 0), axis=0)
+    x = np.take_along_axis(x, last, axis=0)[0 if held is None else 1 :]
+    return np.clip(x, st[:, 0], st[:, 1]), x[-1].copy()
+
+
+def _slew(target, step, smooth, prev=None):
+    """The sequential rate limiter: each step is the target's, clipped to +-step (2,).
+
+    Columns with ``smooth`` True are the target as it is. ``prev``: the limiter's last
+    output before this block (None: it starts on the target). Returns the output and
+    its last row.
+    """
+    y = np.array(target, dtype=float)
+    for i in np.flatnonzero(~np.asarray(smooth)):
+        lim = float(step[i])
+        ys = target[:, i].tolist()
+        yk = None if prev is None else float(prev[i])
+        for k, tk in enumerate(ys):
+            yk = tk if yk is None else yk + min(max(tk - yk, -lim), lim)
+            ys[k] = yk
+        y[:, i] = ys
+    return y, y[-1].copy()
 
 
 #: Fewest samples a plan is made from (the zero-phase filters pad the record).
@@ -623,18 +738,8 @@ def plan_from_rates(
     Plan
     """
     opts = options or PlanOptions()
-    if opts.on_limit not in ON_LIMIT:
-        raise InputError(f"on_limit {opts.on_limit!r}: choose one of {', '.join(ON_LIMIT)}")
-    t = check_array(t, "t")
-    w_raw = check_array(omega_xy, "omega_xy", 2)
-    if t.ndim != 1 or t.size < MIN_PLAN_SAMPLES or w_raw.shape != (t.size, 2):
-        raise InputError(
-            f"t must have shape (n,) with n >= {MIN_PLAN_SAMPLES} and omega_xy shape (n, 2), "
-            f"got {t.shape} and {w_raw.shape}"
-        )
-    dt = np.diff(t)
-    if not (np.all(dt > 0) and np.ptp(dt) <= 1e-6 * dt.mean()):
-        raise InputError("t must be a uniform, increasing time base (resample the log first)")
+    check_on_limit(opts)
+    t, w_raw = checked_rates(t, omega_xy)
     fs = (t.size - 1) / (t[-1] - t[0])
     w_f = lowpass(w_raw, fs, opts.f_gr, order=opts.order, zero_phase=opts.zero_phase)
 
@@ -652,6 +757,42 @@ def plan_from_rates(
     return _with_source(p, source)
 
 
+def check_on_limit(opts: PlanOptions) -> None:
+    """Refuse an unknown ``on_limit``."""
+    if opts.on_limit not in ON_LIMIT:
+        raise InputError(f"on_limit {opts.on_limit!r}: choose one of {', '.join(ON_LIMIT)}")
+
+
+def checked_rates(t, omega_xy):
+    """(t, omega_xy) as float arrays after checking shapes, finiteness and the time base."""
+    t = check_array(t, "t")
+    w_raw = check_array(omega_xy, "omega_xy", 2)
+    if t.ndim != 1 or t.size < MIN_PLAN_SAMPLES or w_raw.shape != (t.size, 2):
+        raise InputError(
+            f"t must have shape (n,) with n >= {MIN_PLAN_SAMPLES} and omega_xy shape (n, 2), "
+            f"got {t.shape} and {w_raw.shape}"
+        )
+    dt = np.diff(t)
+    check_time_base(dt.min(), dt.max(), dt.mean())
+    return t, w_raw
+
+
+def check_time_base(dt_min: float, dt_max: float, dt_mean: float) -> None:
+    """Refuse steps [s] that do not increase or vary by more than 1e-6 of their mean."""
+    if not (dt_min > 0 and dt_max - dt_min <= 1e-6 * dt_mean):
+        raise InputError("t must be a uniform, increasing time base (resample the log first)")
+
+
+def plan_options(f_gr: float | None = 7.0, **options) -> PlanOptions:
+    """The :class:`PlanOptions` of :func:`plan`'s keywords, checked."""
+    try:
+        opts = PlanOptions(f_gr=f_gr, **options)
+    except TypeError as exc:
+        raise InputError(f"unknown planning option: {exc}") from None
+    check_on_limit(opts)
+    return opts
+
+
 def _with_source(p: Plan, source: str) -> Plan:
     object.__setattr__(p, "source", source)
     return p
@@ -659,25 +800,39 @@ def _with_source(p: Plan, source: str) -> Plan:
 
 def _scaled(attempt, iterations: int = 16) -> Plan:
     """The plan at the largest scale factor k <= 1 with no violation (bisection, to 2^-16)."""
+    last = {}
 
-    def fits(k):
+    def fits(k) -> bool:
         try:
             p = attempt(k)
         except WorkspaceError:
-            return None
-        return p if not p.violations else None
+            return False
+        if p.violations:
+            return False
+        last["plan"] = p  # the plan of the latest k that fits: the one returned
+        return True
 
-    best = fits(1.0)
-    if best is not None:
-        return best
-    lo, hi = 0.0, 1.0
+    largest_scale(fits, iterations)
+    return last["plan"]
+
+
+def largest_scale(fits, iterations: int = 16) -> float:
+    """The largest k <= 1 with ``fits(k)`` True: 1, or found by bisection to 2^-iterations.
+
+    Raises
+    ------
+    WorkspaceError
+        If no k down to 2^-iterations fits.
+    """
+    if fits(1.0):
+        return 1.0
+    lo, hi, best = 0.0, 1.0, None
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
-        p = fits(mid)
-        if p is None:
-            hi = mid
+        if fits(mid):
+            lo = best = mid
         else:
-            lo, best = mid, p
+            hi = mid
     if best is None:
         raise WorkspaceError(
             "no scale factor down to 2^-16 keeps the motion within the limits: the forces "
@@ -712,10 +867,7 @@ def plan(mech: Mechanism, log, f_gr: float | None = 7.0, **options) -> Plan:
     WorkspaceError
         With ``on_limit="report"``, where the demand leaves the strokes.
     """
-    try:
-        opts = PlanOptions(f_gr=f_gr, **options)
-    except TypeError as exc:
-        raise InputError(f"unknown planning option: {exc}") from None
+    opts = plan_options(f_gr, **options)
     check_log_length(log)
     omega = np.asarray(log.omega, dtype=float)
     return plan_from_rates(

@@ -78,9 +78,15 @@ def plot_statics(sm, axes=None):
     return axes
 
 
+def decimation_step(n: int, max_points: int = 20_000) -> int:
+    """The k of every k-th sample that leaves a line plot of n samples at most
+    ``max_points`` points."""
+    return max(1, int(np.ceil(n / max_points)))
+
+
 def _decimate_for_plot(t, *arrays, max_points: int = 20_000):
     """Every k-th sample so that a line plot has at most ``max_points`` points."""
-    k = max(1, int(np.ceil(t.size / max_points)))
+    k = decimation_step(t.size, max_points)
     return (t[::k], *(a[::k] for a in arrays))
 
 

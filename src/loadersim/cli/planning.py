@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -15,9 +16,10 @@ from ._log import (
     OmegaUnitOption,
     ResampleOption,
     TimeUnitOption,
+    parse_columns,
     read,
 )
-from ._output import output_dir
+from ._output import output_dir, output_file
 
 LogArgument = Annotated[
     Path, typer.Argument(help="Cab-motion log (.csv or .parquet; see `loadersim inspect`).")
@@ -62,6 +64,18 @@ def _options(order, causal, washout, washout_hz, on_limit) -> dict:
     }
 
 
+def _num(x, spec: str) -> str:
+    """``x`` formatted with ``spec``, or "n/a" (right-aligned alike) where it is NaN.
+
+    A Pearson coefficient or power ratio of a motion that does not vary is 0 / 0: it
+    is printed as n/a, never as ``nan`` (the JSON has null).
+    """
+    if x is not None and math.isfinite(x):
+        return format(x, spec)
+    width = "".join(c for c in spec.split(".")[0] if c.isdigit())
+    return format("n/a", f">{width}" if width else "")
+
+
 def _print_plan(summary: dict) -> None:
     m = summary["metrics"]
     p = m["pearson"]
@@ -91,11 +105,11 @@ def _print_plan(summary: dict) -> None:
     print(f"{'median |power| [W]':34s} {med[0]:12.2f} {med[1]:12.2f}")
     if "power_coefficients" in m:
         eta = m["power_coefficients"]["eta"]
-        print(f"{'power coefficient eta':34s} {eta[0]:12.4f} {eta[1]:12.4f}")
+        print(f"{'power coefficient eta':34s} {_num(eta[0], '12.4f')} {_num(eta[1], '12.4f')}")
     print(
-        f"Pearson: corr(omega_x, sd4) = {p['p_roll_sd4']:+.4f}, corr(omega_y, sd1) = "
-        f"{p['p_pitch_sd1']:+.4f}; the paper's p1 = corr(omega_x, sd1) = {p['p1_paper']:+.4f}, "
-        f"p4 = corr(omega_y, sd4) = {p['p4_paper']:+.4f}"
+        f"Pearson: corr(omega_x, sd4) = {_num(p['p_roll_sd4'], '+.4f')}, corr(omega_y, sd1) = "
+        f"{_num(p['p_pitch_sd1'], '+.4f')}; the paper's p1 = corr(omega_x, sd1) = "
+        f"{_num(p['p1_paper'], '+.4f')}, p4 = corr(omega_y, sd4) = {_num(p['p4_paper'], '+.4f')}"
     )
     print(
         f"roll range {pk['roll_range_deg']:.2f} deg, pitch range {pk['pitch_range_deg']:.2f} deg; "
@@ -114,21 +128,32 @@ def _print_plan(summary: dict) -> None:
         print("every actuator stays within its stroke, speed and force limits")
 
 
-def run_plan(mech, log, out: Path, f_gr, opts: dict, *, what: str = "plan", progress=True):
-    """Plan ``log`` at ``f_gr`` (and without the filter, for eta) and write ``out``."""
-    from tqdm import tqdm
+def run_plan(
+    mech,
+    log,
+    out: Path,
+    f_gr,
+    opts: dict,
+    *,
+    what: str = "plan",
+    progress=True,
+    read_options: dict | None = None,
+    inputs=(),
+) -> dict:
+    """Plan ``log`` at ``f_gr`` (and without the filter, for eta) and write ``out``.
 
-    from ..planning import plan
+    ``log``: a log file, read block by block with ``read_options`` (the keywords of
+    :func:`loadersim.cablog.read_log`), or a log in memory. The plan is made and written
+    in blocks (:func:`loadersim.blockplan.plan_to_directory`): memory stays bounded
+    whatever the log's length. ``inputs``: the files the run reads, which ``out`` must
+    not hold. Returns the summary.
+    """
+    from ..blockplan import plan_to_directory
 
-    with tqdm(total=3, desc="plan", disable=None if progress else True, leave=False) as bar:
-        p = plan(mech, log, f_gr=f_gr, **opts)
-        bar.update()
-        base = plan(mech, log, f_gr=None, **opts) if f_gr is not None else None
-        bar.update()
-        with output_dir(out, what) as tmp:
-            summary = p.save(tmp, base)
-        bar.update()
-    return p, summary
+    with output_dir(out, what, inputs=inputs) as tmp:
+        return plan_to_directory(
+            mech, log, tmp, f_gr, progress=progress, read_options=read_options, **opts
+        )
 
 
 @app.command("plan")
@@ -159,8 +184,15 @@ def plan_command(
     """Plan the platform's motion for a cab-motion LOG; write plan.csv, summary.json, plots."""
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
-    lg = read(log, column, time_unit, omega_unit, acc_unit, resample)
-    _, summary = run_plan(mech, lg, output, None if no_filter else fgr, opts)
+    reading = {
+        "columns": parse_columns(column),
+        "time_unit": time_unit,
+        "omega_unit": omega_unit,
+        "acc_unit": acc_unit,
+        "resample": resample,
+    }
+    f_gr = None if no_filter else fgr
+    summary = run_plan(mech, log, output, f_gr, opts, read_options=reading, inputs=[log, design])
     if json:
         echo_json(summary["metrics"])
         return
@@ -171,12 +203,17 @@ def plan_command(
     )
 
 
-def run_sweep(mech, log, out: Path, f_list, opts: dict, *, comparison=None, progress=True):
-    """Sweep the cut-offs of ``f_list`` and write ``out``."""
+def run_sweep(
+    mech, log, out: Path, f_list, opts: dict, *, comparison=None, progress=True, inputs=()
+):
+    """Sweep the cut-offs of ``f_list`` and write ``out`` (checked and locked first).
+
+    ``inputs``: the files the run reads (the log, the design), which ``out`` must not hold.
+    """
     from ..sweep import sweep
 
-    sw = sweep(mech, log, f_list, progress=progress, **opts)
-    with output_dir(out, "sweep") as tmp:
+    with output_dir(out, "sweep", inputs=inputs) as tmp:
+        sw = sweep(mech, log, f_list, progress=progress, **opts)
         summary = sw.save(tmp, comparison=comparison)
     return sw, summary
 
@@ -213,7 +250,7 @@ def sweep_command(
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
     lg = read(log, column, time_unit, omega_unit, acc_unit, resample)
-    sw, summary = run_sweep(mech, lg, output, f_list, opts)
+    sw, summary = run_sweep(mech, lg, output, f_list, opts, inputs=[log, design])
     if json:
         echo_json(summary["sweep"])
         return
@@ -232,8 +269,9 @@ def _print_sweep(sw) -> None:
     rows = range(k) if k <= 24 else np.unique(np.linspace(0, k - 1, 24).round().astype(int))
     for i in rows:
         print(
-            f"{sw.f_gr[i]:9.2f} {sw.pearson[i, 0, 1]:10.4f} {sw.pearson[i, 1, 0]:10.4f} "
-            f"{sw.eta[i, 0]:7.3f} {sw.eta[i, 1]:7.3f} {sw.peak_speed[i].max():14.3f} "
+            f"{sw.f_gr[i]:9.2f} {_num(sw.pearson[i, 0, 1], '10.4f')} "
+            f"{_num(sw.pearson[i, 1, 0], '10.4f')} {_num(sw.eta[i, 0], '7.3f')} "
+            f"{_num(sw.eta[i, 1], '7.3f')} {sw.peak_speed[i].max():14.3f} "
             f"{sw.peak_force[i].max() / 1e3:12.2f} {'yes' if sw.within_limits[i] else 'NO':>3s}"
         )
     rec = sw.recommended_f_gr
@@ -252,11 +290,13 @@ def report_command(
     output: Annotated[
         Path, typer.Option("-o", "--output", help="HTML file to write.", dir_okay=False)
     ] = Path("report.html"),
+    force: Annotated[bool, typer.Option("--force", help="Replace OUTPUT if it exists.")] = False,
 ):
     """Write one self-contained HTML page (figures embedded) for result directories."""
     from ..report import write_report
 
     if output.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"--output {output}: the report is HTML; give a .html name")
-    write_report(directories, output)
+    target = output_file(output, force=force, inputs=directories)
+    write_report(directories, target)
     print(f"report written to {output}")
