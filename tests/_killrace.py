@@ -2,7 +2,7 @@
 
 A run of ``.venv/bin/loadersim`` is started in its own session (so its process
 group is its own), stopped at a stage of writing its output directory through the
-test hook of :func:`loadersim._files.pause` (``LOADERSIM_TEST_PAUSE_AT`` and
+test hook of :func:`loadersim.output._files.pause` (``LOADERSIM_TEST_PAUSE_AT`` and
 ``LOADERSIM_TEST_PAUSE_FILE``), looked at, raced, and killed or let go.
 """
 

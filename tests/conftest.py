@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from loadersim import Mechanism
-from loadersim.kinematics import pose_from_angles
+from loadersim.mechanism.kinematics import pose_from_angles
 
 
 @pytest.fixture(scope="session")

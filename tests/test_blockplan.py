@@ -4,7 +4,7 @@ Expected values come from the other code path: the whole-log planner
 (``planning.plan(...).save(...)``) and ``read_log``, on logs that fit both ways, with
 blocks small enough that there are many of them. plan.csv and the figures must be
 byte-identical (every column is computed sample by sample or with its state carried,
-see ``loadersim.blockplan``); the summary's statistics agree to 1e-12 relative,
+see ``loadersim.planning.blockplan``); the summary's statistics agree to 1e-12 relative,
 against a floor of 1 for correlations (|r| <= 1: their rounding is absolute) and of
 one sample step for the delay (a parabolic fraction of a sample); measured: <= 3e-13.
 """
@@ -17,11 +17,14 @@ import math
 import numpy as np
 import pytest
 
-from loadersim import _scratch, blockplan, cablog, logstream, planning
-from loadersim.blockplan import plan_to_directory
-from loadersim.cablog import CabLog, read_log, write_log
+from loadersim._core import _scratch
 from loadersim.cli import main
 from loadersim.errors import InputError, LoadersimError, WorkspaceError
+from loadersim.motion import cablog, logstream
+from loadersim.motion.cablog import CabLog, read_log, write_log
+from loadersim.planning import blockplan
+from loadersim.planning import planner as planning
+from loadersim.planning.blockplan import plan_to_directory
 
 FS = 200.0
 #: Summary statistics: relative agreement (see the module docstring).
@@ -176,8 +179,8 @@ def _peak_of_cli(argv, tmp_path) -> float:
 
 
 def _ride_csv(path, seconds: float) -> None:
-    from loadersim.cablog import LogWriter
-    from loadersim.ride import generate_chunks
+    from loadersim.motion.cablog import LogWriter
+    from loadersim.motion.ride import generate_chunks
 
     with LogWriter(path, source="ride") as w:
         for t, om, acc in generate_chunks(seconds, 1000.0, "C", 2.0, 3):

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from loadersim import cablog
-from loadersim.cablog import COLUMNS, CabLog, LogWriter, read_log, write_log
 from loadersim.errors import InputError, LogError
+from loadersim.motion import cablog
+from loadersim.motion.cablog import COLUMNS, CabLog, LogWriter, read_log, write_log
 
 FS = 200.0
 

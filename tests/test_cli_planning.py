@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from loadersim.cablog import CabLog, write_log
 from loadersim.cli import main
+from loadersim.motion.cablog import CabLog, write_log
 
 REQUIRED = (
     "t omega_x_demand omega_y_demand omega_x omega_y omega_z roll pitch s1 s4 sd1 sd4 "

@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from loadersim.cablog import read_log
 from loadersim.cli import main
-from loadersim.ride import diagnose, generate
+from loadersim.motion.cablog import read_log
+from loadersim.motion.ride import diagnose, generate
 
 
 def run(argv, capsys):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from loadersim.cli import main
-from loadersim.control import Trajectory
+from loadersim.control.controller import Trajectory
 
 
 def write_plan(mech, path, *, duration=2.0, fs=500.0, edit=None):

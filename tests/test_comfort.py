@@ -24,15 +24,15 @@ import numpy as np
 import pytest
 from scipy.signal import sosfilt, sosfreqz
 
-from loadersim.cablog import CabLog
-from loadersim.comfort import (
+from loadersim.errors import InputError
+from loadersim.motion.cablog import CabLog
+from loadersim.motion.comfort import (
     COMFORT_FACTORS,
     comfort,
     weighted_rms,
     weighting_response,
     weighting_sos,
 )
-from loadersim.errors import InputError
 
 BANDS = np.arange(-10, 27)
 F_BANDS = 10.0 ** (BANDS / 10.0)

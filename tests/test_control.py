@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from loadersim.control import (
+from loadersim.control.controller import (
     ActuatorModel,
     Controller,
     SensorModel,
@@ -16,8 +16,8 @@ from loadersim.control import (
     check_stability,
     gains_from_bandwidth,
 )
-from loadersim.dynamics import inverse_dynamics, mass_matrix
 from loadersim.errors import InputError, WorkspaceError
+from loadersim.mechanism.dynamics import inverse_dynamics, mass_matrix
 
 
 def sine_plan(mech, duration=1.0, fs=100.0):
@@ -57,7 +57,7 @@ def test_pure_p_is_unstable_when_sampled_marginal_in_continuous_time(mech):
     margin = check_stability(mech, kp, 0.0, 0.0, None)
     np.testing.assert_allclose(margin, 0.0, atol=1e-9)  # poles on the imaginary axis
     # The sampled margin equals the closed form (computed with the check disabled).
-    from loadersim.control import _loop_matrix
+    from loadersim.control.controller import _loop_matrix
 
     for i in range(2):
         rho = np.max(np.abs(np.linalg.eigvals(_loop_matrix(m[i], kp[i], 0, 0, None, T)[:2, :2])))

@@ -1,6 +1,6 @@
 """Cross-check of the inverse dynamics (Eq. 3.7) with an independent MuJoCo model.
 
-The MuJoCo model (``loadersim.crosscheck``) is a closed multibody chain built from
+The MuJoCo model (``loadersim.testing.crosscheck``) is a closed multibody chain built from
 the joint centres alone; its forces come from ``mj_inverse`` projected onto the
 constraint null space. It shares with ``loadersim`` only the joint positions at a
 given s (checked here against MuJoCo's own constraint residual), not the velocity
@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 
 import loadersim
-from loadersim import dynamics
 from loadersim.errors import LoadersimError
+from loadersim.mechanism import dynamics
 
 mujoco = pytest.importorskip("mujoco")
 
-from loadersim.crosscheck import (  # noqa: E402 (after the importorskip guard)
+from loadersim.testing.crosscheck import (  # noqa: E402 (after the importorskip guard)
     LINK_MASS_KG,
     MujocoMissingError,
     MujocoPlatform,
@@ -114,7 +114,8 @@ def _perturbed(mech):
 
 def test_import_loadersim_does_not_import_mujoco():
     code = (
-        "import sys, loadersim, loadersim.crosscheck; sys.exit(1 if 'mujoco' in sys.modules else 0)"
+        "import sys, loadersim, loadersim.testing.crosscheck; "
+        "sys.exit(1 if 'mujoco' in sys.modules else 0)"
     )
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 
@@ -182,13 +183,13 @@ def test_jacdot_term_matches_central_differences(platform, states):
 
 
 def test_platform_motion_matches_mujoco_kinematics(mech, platform, states):
-    """omega, v_Ok, epsilon, a_Ok of loadersim.differential vs the MuJoCo state.
+    """omega, v_Ok, epsilon, a_Ok of loadersim.mechanism.differential vs the MuJoCo state.
 
     MuJoCo's body acceleration includes -g (gravity enters as a base acceleration);
     it is added back. Both are exact; 1e-10 relative to the largest component covers
     rounding of the 11x11 solves.
     """
-    from loadersim.differential import platform_motion
+    from loadersim.mechanism.differential import platform_motion
 
     s, sd, sdd = states
     bid = mujoco.mj_name2id(platform.model, mujoco.mjtObj.mjOBJ_BODY, "platform")
@@ -374,7 +375,7 @@ def test_joint_reactions_agree_with_mujoco(mech, states, with_links):
     force tolerance applies per joint: 1e-9 relative to the largest load at the
     joint, or 1e-6 N.
     """
-    from loadersim.reactions import JOINT_NAMES, joint_reactions
+    from loadersim.mechanism.reactions import JOINT_NAMES, joint_reactions
     from test_dynamics import LINKS
 
     links = LINKS if with_links else None

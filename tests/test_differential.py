@@ -7,7 +7,7 @@ import pytest
 
 from conftest import random_q
 from loadersim import InputError
-from loadersim.differential import (
+from loadersim.mechanism.differential import (
     accelerations_from_epsilon,
     jacobian_omega,
     jacobian_v,

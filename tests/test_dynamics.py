@@ -3,7 +3,7 @@
 Expected values and where they come from:
 
 * Eq. 3.7 as printed (with R I_p R^T), evaluated with the public Jacobians of
-  :mod:`loadersim.differential` (themselves checked against finite differences and
+  :mod:`loadersim.mechanism.differential` (themselves checked against finite differences and
   MuJoCo): the fast component kernel must reproduce it.
 * Energy: along analytic trajectories q(t) = q0 + sum A sin(w t + phi), the power the
   actuators deliver equals d/dt (T + V), T and V written from positions and rigid-body
@@ -21,14 +21,15 @@ import pytest
 
 from conftest import random_q
 from loadersim import InputError, WorkspaceError
-from loadersim.differential import (
+from loadersim.errors import DesignError
+from loadersim.mechanism.differential import (
     accelerations_from_epsilon,
     jacobian_omega,
     jacobian_v,
     platform_motion,
     rates_from_omega,
 )
-from loadersim.dynamics import (
+from loadersim.mechanism.dynamics import (
     ActuatorPartInertia,
     Friction,
     LinkInertia,
@@ -40,8 +41,7 @@ from loadersim.dynamics import (
     inverse_dynamics,
     mass_matrix,
 )
-from loadersim.errors import DesignError
-from loadersim.kinematics import forward, inverse
+from loadersim.mechanism.kinematics import forward, inverse
 
 G = 9.81
 
@@ -499,7 +499,7 @@ def test_singular_configurations_are_reported(mech):
     exercised directly; a pose 1e-12 m inside a widened stroke's dead point gives
     finite forces of ~3e9 N, which are returned as they are.
     """
-    from loadersim.dynamics import _check_finite
+    from loadersim.mechanism.dynamics import _check_finite
 
     s = np.array([[0.5, 0.55], [0.51, 0.56]])
     with pytest.raises(WorkspaceError, match=r"singular configuration at sample \(1,\)"):

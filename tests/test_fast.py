@@ -1,4 +1,4 @@
-"""The compiled kernel (``loadersim._fast``) against the NumPy reference implementation."""
+"""The compiled kernel (``loadersim.mechanism._fast``) against the NumPy reference."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from conftest import random_q
-from loadersim import _fast
-from loadersim.dynamics import inverse_dynamics
-from loadersim.planning import _motion
+from loadersim.mechanism import _fast
+from loadersim.mechanism.dynamics import inverse_dynamics
+from loadersim.planning.planner import _motion
 
 pytestmark = pytest.mark.skipif(not _fast.AVAILABLE, reason="numba is not installed")
 

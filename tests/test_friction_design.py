@@ -17,11 +17,11 @@ import pytest
 from conftest import random_q
 from loadersim import Mechanism, generate, plan
 from loadersim.cli import main
-from loadersim.control import ActuatorModel, Controller, Trajectory
-from loadersim.dynamics import Friction, forward_dynamics, inverse_dynamics
+from loadersim.control.controller import ActuatorModel, Controller, Trajectory
+from loadersim.control.servo import simulate
 from loadersim.errors import DesignError
-from loadersim.kinematics import inverse
-from loadersim.servo import simulate
+from loadersim.mechanism.dynamics import Friction, forward_dynamics, inverse_dynamics
+from loadersim.mechanism.kinematics import inverse
 
 FRICTION = {"1": (3000.0, 400.0), "4": (2000.0, 250.0)}  # viscous N s/m, Coulomb N
 

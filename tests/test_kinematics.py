@@ -7,7 +7,7 @@ import pytest
 
 from conftest import random_q
 from loadersim import InputError, WorkspaceError
-from loadersim.kinematics import pose_from_angles
+from loadersim.mechanism.kinematics import pose_from_angles
 
 # Loop-closure and round-trip tolerance of the acceptance (issue 2): 1e-12 m / rad.
 # The closed form is a few dozen flops from metre-sized inputs, so rounding is ~1e-15.

@@ -36,10 +36,10 @@ from _killrace import (
     tree,
     wait_group_gone,
 )
-from loadersim import _files
-from loadersim.cablog import CabLog, LogWriter, write_log
 from loadersim.cli import _output, main
 from loadersim.cli._output import MARK, STAGES, output_dir, read_mark
+from loadersim.motion.cablog import CabLog, LogWriter, write_log
+from loadersim.output import _files
 
 
 def run(capsys, *argv):

@@ -7,8 +7,13 @@ import pytest
 
 from conftest import random_q
 from loadersim import DesignError, Mechanism
-from loadersim.differential import jacobian_omega, jacobian_v, platform_motion, rates_from_omega
-from loadersim.paper import paper_terms
+from loadersim.mechanism.differential import (
+    jacobian_omega,
+    jacobian_v,
+    platform_motion,
+    rates_from_omega,
+)
+from loadersim.mechanism.paper import paper_terms
 
 # Two independent closed forms of the same quantities: they agree to rounding.
 # 1e-12 relative leaves room for the paper's reciprocal radii (e.g. 1/r4y near 0).
@@ -53,7 +58,7 @@ def test_eq_3_4_as_printed(mech, s, rng):
 def test_radii_meaning(mech, s):
     # r1y = b1 (z_p . s1o): d s1/d pitch at fixed s4 (here B1 = Op - b1 x_p); r2 = d s4/d psi2.
     pt = paper_terms(mech, s)
-    from loadersim.differential import joint_jacobian
+    from loadersim.mechanism.differential import joint_jacobian
 
     G = joint_jacobian(mech, s)
     np.testing.assert_allclose(pt.r1y, G[:, 0, 1], rtol=1e-13)

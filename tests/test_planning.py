@@ -1,4 +1,4 @@
-"""Motion planning (``loadersim.planning``, ``metrics``, ``sweep``), by property.
+"""Motion planning (``loadersim.planning.planner``, ``metrics``, ``sweep``), by property.
 
 Expected values come from analytic trajectories (a platform motion chosen first,
 its log derived exactly), the trapezoidal rule's known error order, the
@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from loadersim import InputError, WorkspaceError, inverse_dynamics, jacobian_omega
-from loadersim._csv import read_columns
-from loadersim.cablog import CabLog
-from loadersim.metrics import delay, pearson_matrix
-from loadersim.planning import PlanOptions, lowpass, plan, plan_from_rates, washout
-from loadersim.sweep import parse_cutoffs, sweep
+from loadersim._core._csv import read_columns
+from loadersim.motion.cablog import CabLog
+from loadersim.planning.metrics import delay, pearson_matrix
+from loadersim.planning.planner import PlanOptions, lowpass, plan, plan_from_rates, washout
+from loadersim.planning.sweep import parse_cutoffs, sweep
 
 F0 = 0.5  # Hz, the trajectory of the issue's acceptance item
 A_ROLL, A_PITCH = np.deg2rad(5.0), np.deg2rad(4.0)

@@ -13,10 +13,10 @@ import pytest
 
 from conftest import random_q
 from loadersim import InputError, WorkspaceError
-from loadersim.differential import platform_motion
-from loadersim.dynamics import inverse_dynamics
-from loadersim.kinematics import forward
-from loadersim.reactions import JOINT_NAMES, joint_reactions
+from loadersim.mechanism.differential import platform_motion
+from loadersim.mechanism.dynamics import inverse_dynamics
+from loadersim.mechanism.kinematics import forward
+from loadersim.mechanism.reactions import JOINT_NAMES, joint_reactions
 from test_dynamics import LINKS
 
 G = np.array([0.0, 0.0, -9.81])

@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from loadersim.errors import InputError
-from loadersim.ride import (
+from loadersim.motion.ride import (
     DEFAULT_SCENARIO,
     G,
     RideModel,
@@ -22,7 +22,7 @@ from loadersim.ride import (
     generate_chunks,
     natural_frequencies,
 )
-from loadersim.spectra import PAPER_STATS
+from loadersim.motion.spectra import PAPER_STATS
 
 P = RideParameters()
 

@@ -26,10 +26,10 @@ from scipy import signal as sps
 
 from _killrace import group_members  # the /proc scan of the kill-and-race harness
 from loadersim import InputError, Mechanism, forward, inverse_dynamics
-from loadersim._checks import MIN_CUTOFF_NYQUIST, min_cutoff_hz
-from loadersim.cablog import CabLog, write_log
+from loadersim._core._checks import MIN_CUTOFF_NYQUIST, min_cutoff_hz
 from loadersim.cli import main
-from loadersim.planning import lowpass
+from loadersim.motion.cablog import CabLog, write_log
+from loadersim.planning.planner import lowpass
 
 LINUX = sys.platform.startswith("linux")
 CONSOLE = str(Path(sys.executable).with_name("loadersim"))

@@ -10,24 +10,24 @@ import numpy as np
 import pytest
 
 from conftest import random_q
-from loadersim import _fast_servo
-from loadersim.control import (
+from loadersim.control import _fast_servo
+from loadersim.control.controller import (
     ActuatorModel,
     Controller,
     SensorModel,
     Trajectory,
     gains_from_bandwidth,
 )
-from loadersim.differential import joint_jacobian, platform_motion
-from loadersim.dynamics import (
+from loadersim.control.servo import compare_feedforward, energy, simulate
+from loadersim.errors import InputError, WorkspaceError
+from loadersim.mechanism.differential import joint_jacobian, platform_motion
+from loadersim.mechanism.dynamics import (
     Friction,
     actuator_space_dynamics,
     forward_dynamics,
     inverse_dynamics,
 )
-from loadersim.errors import InputError, WorkspaceError
-from loadersim.kinematics import inverse
-from loadersim.servo import compare_feedforward, energy, simulate
+from loadersim.mechanism.kinematics import inverse
 
 
 def sine_plan(mech, duration=10.0, fs=1000.0, amp=(0.05, 0.04), f=(0.5, 0.65)):
@@ -57,7 +57,7 @@ def test_compiled_plant_equals_forward_dynamics(mech, rng):
 
 def test_compiled_feedforward_equals_inverse_dynamics(mech, rng):
     """The fast path's F_ff (forward problem + Eq. 3.7, compiled) = inverse_dynamics."""
-    from loadersim.servo import _feedforward
+    from loadersim.control.servo import _feedforward
 
     s = inverse(mech, random_q(mech, rng, 300))
     sd = rng.normal(0.0, 0.5, (300, 2))

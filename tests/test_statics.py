@@ -1,4 +1,4 @@
-"""Gravity forces over the workspace (``loadersim.statics``) and the dynamics commands."""
+"""Gravity forces over the workspace (``loadersim.mechanism.statics``) and the dynamics commands."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 
 from conftest import random_q
 from loadersim.cli import main
-from loadersim.dynamics import GRAVITY, inverse_dynamics
-from loadersim.statics import gravity_forces, statics_map
+from loadersim.mechanism.dynamics import GRAVITY, inverse_dynamics
+from loadersim.mechanism.statics import gravity_forces, statics_map
 
 
 def _z_Ok(mech, s):

@@ -7,7 +7,7 @@ import pytest
 from scipy.signal import coherence, welch
 
 from loadersim.errors import InputError
-from loadersim.terrain import (
+from loadersim.motion.terrain import (
     ROAD_CLASSES,
     TrackGenerator,
     coherence_iso8608_tracks,

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loadersim import ride
+from loadersim.motion import ride
 
 SCRIPT = Path(__file__).resolve().parents[1] / "tools" / "calibrate_ride.py"
 

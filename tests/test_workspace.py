@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from loadersim import Mechanism
-from loadersim.kinematics import pose_from_angles
-from loadersim.workspace import axis_range, coverage, singularity_measures, workspace_map
+from loadersim.mechanism.kinematics import pose_from_angles
+from loadersim.mechanism.workspace import axis_range, coverage, singularity_measures, workspace_map
 
 
 @pytest.fixture(scope="module")

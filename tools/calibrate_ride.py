@@ -1,6 +1,6 @@
 """Calibrate the ride generator's free parameters against the paper's figures.
 
-How the values marked *calibrated* in ``loadersim.ride.RideParameters`` were found
+How the values marked *calibrated* in ``loadersim.motion.ride.RideParameters`` were found
 (docs/cab-motion.md, section 3): the six parameters move inside their plausible
 ranges (the bounds below, each justified in the docstring of ``RideParameters``);
 the objective is the sum over the paper's seven figures (``spectra.PAPER_STATS``)
@@ -21,8 +21,8 @@ import dataclasses
 import numpy as np
 from scipy.optimize import minimize
 
-from loadersim import ride
-from loadersim.spectra import PAPER_STATS
+from loadersim.motion import ride
+from loadersim.motion.spectra import PAPER_STATS
 
 #: (name, lower, upper): the plausible ranges of RideParameters' docstring.
 FREE = (

@@ -2,10 +2,10 @@
 
 Three costs of the same actuator forces:
 
-* :func:`loadersim.dynamics.inverse_dynamics` on 10^6 states (lengths, rates and
+* :func:`loadersim.mechanism.dynamics.inverse_dynamics` on 10^6 states (lengths, rates and
   accelerations), with the position and rate kinematics it needs;
 * MuJoCo's engine call alone: ``mj_inverse`` on the closed-chain model of
-  :mod:`loadersim.crosscheck`, repeated on a state already made consistent with
+  :mod:`loadersim.testing.crosscheck`, repeated on a state already made consistent with
   the loop closure (a lower bound on what any MuJoCo-based pipeline costs);
 * MuJoCo's whole per-state pipeline in Python: joint positions from the loop
   closure (``qpos_from_s``), velocities and accelerations made consistent
@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dynamics import ActuatorPartInertia, LinkInertia, RockerInertia, inverse_dynamics
-from ..geometry import Mechanism
+from ..mechanism.dynamics import ActuatorPartInertia, LinkInertia, RockerInertia, inverse_dynamics
+from ..mechanism.geometry import Mechanism
 from ._common import Measurement, timed
 
 __all__ = ["run", "sample_states"]
@@ -88,7 +88,7 @@ def run(quick: bool = False) -> list[Measurement]:
     try:
         import mujoco  # optional, test-only dependency
 
-        from ..crosscheck import MujocoPlatform
+        from ..testing.crosscheck import MujocoPlatform
     except ImportError:
         rows.append(_skipped("MuJoCo mj_inverse alone", "mujoco is not installed"))
         rows.append(_skipped("MuJoCo per-state pipeline", "mujoco is not installed"))

@@ -2,7 +2,7 @@
 
 Three ways to the same poses, timed in the same process:
 
-* ``loadersim.kinematics.forward`` on 10^6 poses (roll, pitch and R);
+* ``loadersim.mechanism.kinematics.forward`` on 10^6 poses (roll, pitch and R);
 * the same closed-form formulas in a per-sample Python loop with the ``math``
   module (what the vectorisation buys);
 * ``scipy.optimize.root`` on the loop-closure equations, per sample, started at
@@ -20,8 +20,8 @@ import math
 import numpy as np
 from scipy.optimize import root
 
-from ..geometry import Mechanism
-from ..kinematics import forward, inverse
+from ..mechanism.geometry import Mechanism
+from ..mechanism.kinematics import forward, inverse
 from ._common import Measurement, timed
 
 __all__ = ["loop_closure_residual", "naive_forward", "root_forward", "run", "sample_lengths"]
@@ -51,7 +51,7 @@ def _intersect(p0y, p0z, r0sq, p1y, p1z, r1sq, sign):
 
 
 def naive_forward(mech: Mechanism, s: np.ndarray) -> np.ndarray:
-    """The closed form of :func:`~loadersim.kinematics.forward`, one sample at a time.
+    """The closed form of :func:`~loadersim.mechanism.kinematics.forward`, one sample at a time.
 
     Parameters
     ----------

@@ -58,10 +58,10 @@ _WHOLE_CHILD = _CLI_CHILD.replace(
 def _child(kind: str, seconds: float, n_cut: int, fast: bool, queue) -> None:
     import numpy as np
 
-    from .. import planning
-    from ..geometry import Mechanism
-    from ..ride import generate
-    from ..sweep import sweep
+    from ..mechanism.geometry import Mechanism
+    from ..motion.ride import generate
+    from ..planning import planner as planning
+    from ..planning.sweep import sweep
 
     mech = Mechanism.reference()
     log = generate(duration=seconds, rate=1000.0)
@@ -124,9 +124,9 @@ def cli_peak(argv, hwm_file, *, child: str = _CLI_CHILD) -> tuple[float, float, 
 def whole_log_plan(log, out) -> int:
     """The baseline: ``loadersim plan LOG -o OUT`` as it ran before the block planner
     (the whole log and both plans in memory; 7 Hz, the reference design)."""
-    from ..cablog import read_log
-    from ..geometry import Mechanism
-    from ..planning import plan
+    from ..mechanism.geometry import Mechanism
+    from ..motion.cablog import read_log
+    from ..planning.planner import plan
 
     mech = Mechanism.reference()
     lg = read_log(log)
@@ -138,9 +138,9 @@ def whole_log_plan(log, out) -> int:
 
 def _ride_csv(path: Path, seconds: float) -> Path:
     """The default ride, ``seconds`` at 1 kHz, streamed to a CSV log."""
-    from ..cablog import LogWriter
-    from ..ride import DEFAULT_SCENARIO as d
-    from ..ride import generate_chunks, ride_source
+    from ..motion.cablog import LogWriter
+    from ..motion.ride import DEFAULT_SCENARIO as d
+    from ..motion.ride import generate_chunks, ride_source
 
     source = ride_source(seconds, 1000.0, d.terrain_class, d.speed, d.seed)
     with LogWriter(path, source=source) as w:

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cablog import COLUMNS, LogWriter, read_log
-from ..ride import DEFAULT_SCENARIO, RideModel, _road, generate_chunks, ride_source
+from ..motion.cablog import COLUMNS, LogWriter, read_log
+from ..motion.ride import DEFAULT_SCENARIO, RideModel, _road, generate_chunks, ride_source
 from ._common import Measurement, peak_memory_mb, timed
 
 __all__ = ["run"]

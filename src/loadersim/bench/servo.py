@@ -5,7 +5,7 @@
   call).
 * The closed-loop simulation at 1 kHz control with 4 RK4 sub-steps, in plant steps
   (RK4 sub-steps, 4 dynamics evaluations each) per second, against the plain
-  Python reference loop (:func:`loadersim.servo.simulate` with
+  Python reference loop (:func:`loadersim.control.servo.simulate` with
   ``method="reference"``: Controller.step and NumPy forward dynamics per stage).
 
 Numba compilation is excluded (one warm-up run first; the kernels are cached).
@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
-from ..control import ActuatorModel, Controller, Trajectory
-from ..geometry import Mechanism
-from ..servo import _fast_loop, simulate
+from ..control.controller import ActuatorModel, Controller, Trajectory
+from ..control.servo import _fast_loop, simulate
+from ..mechanism.geometry import Mechanism
 from ._common import Measurement, timed
 
 __all__ = ["run", "sine_plan"]

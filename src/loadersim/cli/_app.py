@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ..geometry import Mechanism
+from ..mechanism.geometry import Mechanism
 
 app = typer.Typer(
     name="loadersim",
@@ -55,6 +55,6 @@ def load_design(path: Path | None) -> Mechanism:
 
 def echo_json(obj) -> None:
     """Print ``obj`` as strict JSON (arrays as lists, NaN and inf as null)."""
-    from .._json import dumps
+    from .._core._json import dumps
 
     sys.stdout.write(dumps(obj, indent=2) + "\n")

@@ -47,7 +47,7 @@ def parse_columns(items: list[str] | None) -> dict[str, str]:
 
 def read(log: Path, column, time_unit, omega_unit, acc_unit, resample):
     """Read and validate the log with the command's options (:func:`loadersim.read_log`)."""
-    from ..cablog import read_log
+    from ..motion.cablog import read_log
 
     return read_log(
         log,

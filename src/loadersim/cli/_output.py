@@ -44,7 +44,7 @@ The policy every command follows:
 
 Test hook: ``LOADERSIM_TEST_PAUSE_AT=STAGE`` and ``LOADERSIM_TEST_PAUSE_FILE=PATH``
 stop a run at a stage of writing a directory (``part-created``, ``files-written``,
-``swapped``, ``removing``) until PATH disappears (:func:`loadersim._files.pause`);
+``swapped``, ``removing``) until PATH disappears (:func:`loadersim.output._files.pause`);
 the kill-and-race tests (tests/test_output_safety.py) use it.
 """
 
@@ -58,7 +58,8 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from .._files import (
+from ..errors import InputError
+from ..output._files import (
     RENAME_NOREPLACE,
     exchange,
     make_parent,
@@ -72,7 +73,6 @@ from .._files import (
     where,
     write_atomic,
 )
-from ..errors import InputError
 
 try:
     import fcntl
@@ -82,7 +82,7 @@ except ImportError:  # no flock (Windows): runs are not serialised there
 MARK = ".loadersim-output"
 #: The first field of a mark: a complete output, or a directory still being built.
 DONE, PART = "loadersim-output", "loadersim-part"
-#: The stages :func:`loadersim._files.pause` can stop at while a directory is written.
+#: The stages :func:`loadersim.output._files.pause` can stop at while a directory is written.
 STAGES = ("part-created", "files-written", "swapped", "removing")
 #: The one-line mark of loadersim versions that did not list their files.
 _LEGACY = "legacy"
@@ -465,7 +465,7 @@ def output_file(path: Path, *, force: bool, inputs: Iterable = (), option: str =
     Raises
     ------
     InputError
-        The path cannot be written (see :func:`loadersim._files.output_target`), is
+        The path cannot be written (see :func:`loadersim.output._files.output_target`), is
         an input, a directory or not a regular file, or exists and ``force`` is False.
     """
     shown = Path(path)

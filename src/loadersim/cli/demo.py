@@ -39,9 +39,13 @@ def pose_table(mech) -> list[dict]:
     2x2 matrix of Eq. 3.3 (omega_x, omega_y) -> (sdot1, sdot4); F1, F4 [N], the
     actuator forces that hold the cab at rest there.
     """
-    from ..kinematics import pose_from_angles
-    from ..statics import gravity_forces
-    from ..workspace import MEASURED_PITCH_RANGE, MEASURED_ROLL_RANGE, singularity_measures
+    from ..mechanism.kinematics import pose_from_angles
+    from ..mechanism.statics import gravity_forces
+    from ..mechanism.workspace import (
+        MEASURED_PITCH_RANGE,
+        MEASURED_ROLL_RANGE,
+        singularity_measures,
+    )
 
     hr, hp = 0.5 * MEASURED_ROLL_RANGE, 0.5 * MEASURED_PITCH_RANGE
     q = np.array(
@@ -67,7 +71,7 @@ def pose_table(mech) -> list[dict]:
 
 
 def _print_kinematics(mech) -> tuple:
-    from ..workspace import coverage, workspace_map
+    from ..mechanism.workspace import coverage, workspace_map
 
     print(f"design: {mech.name} ({mech.description})")
     s_ref = mech.s_reference
@@ -134,13 +138,13 @@ def demo(
     design: DesignOption = None,
 ):
     """Run the main job on the default data: ride, sweep, plans and an HTML report."""
-    from ..cablog import write_log
-    from ..control import Controller
-    from ..report import write_report
-    from ..ride import default_scenario, generate
-    from ..servo import compare_feedforward
-    from ..spectra import compare_with_paper, format_comparison
-    from ..sweep import sweep
+    from ..control.controller import Controller
+    from ..control.servo import compare_feedforward
+    from ..motion.cablog import write_log
+    from ..motion.ride import default_scenario, generate
+    from ..motion.spectra import compare_with_paper, format_comparison
+    from ..output.report import write_report
+    from ..planning.sweep import sweep
     from .planning import _print_plan, _print_sweep
     from .ride import lift_off_line
     from .servo import _print as _print_simulation
@@ -176,7 +180,7 @@ def demo(
         cutoffs = [PAPER_F_GR]
         if sw.recommended_f_gr is not None and sw.recommended_f_gr != PAPER_F_GR:
             cutoffs.append(sw.recommended_f_gr)
-        from ..planning import plan
+        from ..planning.planner import plan
 
         # The sweep planned the same log without the filter: its power figures give eta.
         p7 = None

@@ -8,8 +8,8 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from .._files import write_atomic
 from ..errors import LoadersimError
+from ..output._files import write_atomic
 from ._app import (
     NUMERIC_ARGS,
     DesignOption,
@@ -36,7 +36,7 @@ def statics(
     json: JsonOption = False,
 ):
     """Map the actuator forces F1, F4 that hold the cab at rest; write a PNG, print the peaks."""
-    from ..statics import statics_map
+    from ..mechanism.statics import statics_map
 
     png_output(output, "the force map")
     target = output_file(output, force=force, inputs=[design])
@@ -85,8 +85,8 @@ def forces(
     The rates are those of the angles of R = Rx(roll) Ry(pitch): omega_x = roll_rate,
     omega_y = pitch_rate cos(roll).
     """
-    from ..differential import accelerations_from_epsilon, joint_jacobian
-    from ..dynamics import actuator_power, force_split
+    from ..mechanism.differential import accelerations_from_epsilon, joint_jacobian
+    from ..mechanism.dynamics import actuator_power, force_split
 
     mech = load_design(design)
     x = np.array([roll, pitch, roll_rate, pitch_rate, roll_acc, pitch_acc], dtype=float)

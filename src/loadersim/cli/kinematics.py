@@ -10,8 +10,8 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from .._files import write_atomic
-from ..geometry import POINT_NAMES
+from ..mechanism.geometry import POINT_NAMES
+from ..output._files import write_atomic
 from ._app import (
     NUMERIC_ARGS,
     DesignOption,
@@ -143,7 +143,7 @@ def workspace(
     json: JsonOption = False,
 ):
     """Map the (roll, pitch) workspace within the strokes; write a PNG, print the ranges."""
-    from ..workspace import coverage, workspace_map
+    from ..mechanism.workspace import coverage, workspace_map
 
     png_output(output, "the workspace map")
     target = output_file(output, force=force, inputs=[design])

@@ -51,7 +51,7 @@ OnLimitOption = Annotated[
 
 
 def _options(order, causal, washout, washout_hz, on_limit) -> dict:
-    from ..planning import ON_LIMIT
+    from ..planning.planner import ON_LIMIT
 
     if on_limit not in ON_LIMIT:
         raise InputError(f"--on-limit {on_limit!r}: choose one of {', '.join(ON_LIMIT)}")
@@ -118,7 +118,7 @@ def _print_plan(summary: dict) -> None:
     )
     if m["violations"]:
         print(f"{len(m['violations'])} violation(s) of the design's limits:")
-        from ..planning import Violation
+        from ..planning.planner import Violation
 
         for v in m["violations"][:20]:
             print("  " + str(Violation(**v)))
@@ -143,12 +143,12 @@ def run_plan(
     """Plan ``log`` at ``f_gr`` (and without the filter, for eta) and write ``out``.
 
     ``log``: a log file, read block by block with ``read_options`` (the keywords of
-    :func:`loadersim.cablog.read_log`), or a log in memory. The plan is made and written
-    in blocks (:func:`loadersim.blockplan.plan_to_directory`): memory stays bounded
+    :func:`loadersim.motion.cablog.read_log`), or a log in memory. The plan is made and written
+    in blocks (:func:`loadersim.planning.blockplan.plan_to_directory`): memory stays bounded
     whatever the log's length. ``inputs``: the files the run reads, which ``out`` must
     not hold. Returns the summary.
     """
-    from ..blockplan import plan_to_directory
+    from ..planning.blockplan import plan_to_directory
 
     with output_dir(out, what, inputs=inputs) as tmp:
         return plan_to_directory(
@@ -210,7 +210,7 @@ def run_sweep(
 
     ``inputs``: the files the run reads (the log, the design), which ``out`` must not hold.
     """
-    from ..sweep import sweep
+    from ..planning.sweep import sweep
 
     with output_dir(out, "sweep", inputs=inputs) as tmp:
         sw = sweep(mech, log, f_list, progress=progress, **opts)
@@ -244,7 +244,7 @@ def sweep_command(
     json: JsonOption = False,
 ):
     """Cut-off study of a LOG: Pearson (Fig. 6) and power coefficients (Fig. 7) vs f_gr."""
-    from ..sweep import parse_cutoffs
+    from ..planning.sweep import parse_cutoffs
 
     f_list = parse_cutoffs(fgr)
     mech = load_design(design)
@@ -293,7 +293,7 @@ def report_command(
     force: Annotated[bool, typer.Option("--force", help="Replace OUTPUT if it exists.")] = False,
 ):
     """Write one self-contained HTML page (figures embedded) for result directories."""
-    from ..report import write_report
+    from ..output.report import write_report
 
     if output.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"--output {output}: the report is HTML; give a .html name")

@@ -10,8 +10,8 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from .._files import write_atomic
 from ..errors import InputError
+from ..output._files import write_atomic
 from ._app import JsonOption, app, echo_json, png_output
 from ._log import (
     AccUnitOption,
@@ -57,7 +57,7 @@ def check_room(output: Path, samples: int) -> None:
 def _default():
     global _D
     if _D is None:
-        from ..ride import DEFAULT_SCENARIO
+        from ..motion.ride import DEFAULT_SCENARIO
 
         _D = DEFAULT_SCENARIO
     return _D
@@ -95,8 +95,8 @@ def generate(
     """
     from tqdm import tqdm
 
-    from ..cablog import LogWriter
-    from ..ride import generate_chunks, ride_source
+    from ..motion.cablog import LogWriter
+    from ..motion.ride import generate_chunks, ride_source
 
     d = _default()
     duration = d.duration if duration is None else duration
@@ -191,8 +191,8 @@ def inspect(
     json: JsonOption = False,
 ):
     """Statistics of a log against the paper's figures, ISO 2631-1 values, spectra PNG."""
-    from ..comfort import comfort
-    from ..spectra import compare_with_paper, format_comparison
+    from ..motion.comfort import comfort
+    from ..motion.spectra import compare_with_paper, format_comparison
 
     if not (math.isfinite(fmax) and fmax > 0):
         raise InputError(f"--fmax must be > 0 Hz (the upper end of the plots), got {fmax:g}")

@@ -25,8 +25,8 @@ PLAN_COLUMNS = ("t", "s1", "s4", "sd1", "sd4", "sdd1", "sdd4")
 
 
 def read_plan_csv(path: Path):
-    """A :class:`loadersim.control.Trajectory` from a plan CSV, read by column name."""
-    from ..control import Trajectory
+    """A :class:`loadersim.control.controller.Trajectory` from a plan CSV, read by column name."""
+    from ..control.controller import Trajectory
 
     path = Path(path)
     try:
@@ -131,8 +131,8 @@ def simulate_command(
     json: JsonOption = False,
 ):
     """Simulate the servo loop following PLAN_CSV; write summary.json, simulation.csv, plots."""
-    from ..control import ActuatorModel, Controller, SensorModel
-    from ..servo import compare_feedforward
+    from ..control.controller import ActuatorModel, Controller, SensorModel
+    from ..control.servo import compare_feedforward
 
     for name, v in (
         ("--noise-mm", noise_mm),

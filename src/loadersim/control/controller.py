@@ -1,0 +1,622 @@
+"""Servo control of the actuators: the controller and the actuator and sensor models.
+
+The servo loop of the paper's abstract: "the differences between the desired and
+actual actuator displacements are used as feedback to compute how much force to
+send to the actuators". Per actuator i, with e_i = s_des,i - s_i,
+
+    F_i = F_ff,i + Kp_i e_i + Kd_i e_dot_i + Ki_i z_i,      z_i = sum_k e_i(t_k) T,
+
+where F_ff is the inverse dynamics (Eq. 3.7) of the desired motion in the
+controller's model (optional) and T = 1 / rate_hz the control period. Gains from a
+bandwidth f [Hz] and a damping ratio zeta (:func:`gains_from_bandwidth`) place the
+poles of each actuator's loop, decoupled, at w = 2 pi f:
+
+    Kp_i = M_ii w^2,    Kd_i = 2 zeta w M_ii,    Ki_i = Kp_i w_i,
+
+with M = M(s_reference) the actuator-space mass matrix at the reference pose and
+w_i = 2 pi f_i an optional integral corner. :func:`check_stability` rejects gains
+whose sampled (zero-order hold) loop is unstable.
+
+:class:`ActuatorModel` and :class:`SensorModel` hold the settings of the plant side
+of :func:`loadersim.control.servo.simulate`: saturation, force lag, end stops, friction,
+sensor noise and quantization.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._core._checks import check_array, check_seed
+from ..errors import InputError, WorkspaceError
+from ..mechanism.dynamics import Friction, inverse_dynamics, mass_matrix
+from ..mechanism.geometry import Mechanism
+
+__all__ = [
+    "ActuatorModel",
+    "Controller",
+    "SensorModel",
+    "Trajectory",
+    "check_plan",
+    "check_stability",
+    "gains_from_bandwidth",
+]
+
+#: Relative tolerance of a uniform time base: |dt_k - dt| <= this * dt.
+UNIFORM_RTOL = 1e-6
+
+
+def _pair(v, what: str, *, positive: bool = False) -> np.ndarray:
+    try:
+        a = np.broadcast_to(np.asarray(v, dtype=float), (2,)).copy()
+    except (TypeError, ValueError):
+        raise InputError(
+            f"{what} must be a number or two numbers (actuators 1, 4), got {v!r}"
+        ) from None
+    if not np.all(np.isfinite(a)) or np.any(a < 0) or (positive and np.any(a == 0)):
+        bound = "positive" if positive else "non-negative"
+        raise InputError(f"{what} must be finite and {bound}, got {a}")
+    return a
+
+
+def _positive(v, what: str, *, allow_none: bool = False) -> float | None:
+    if v is None and allow_none:
+        return None
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be a number, got {v!r}") from None
+    if not math.isfinite(x) or x <= 0:
+        raise InputError(f"{what} must be a finite positive number, got {v!r}")
+    return x
+
+
+# ---------------------------------------------------------------------- trajectories
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A desired actuator motion on a uniform time base (what a planner's Plan holds).
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,) [s]
+        Uniform, increasing.
+    s, sd, sdd : ndarray, shape (n, 2) [m, m/s, m/s^2]
+        Desired lengths, rates and accelerations of actuators (1, 4).
+    """
+
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+
+    @classmethod
+    def from_angles(cls, mech: Mechanism, t, q, qd, qdd) -> Trajectory:
+        """The actuator motion of a (roll, pitch) motion: s = s(q), s_dot, s_ddot.
+
+        Through the closed-form inverse problem, s_dot = G q_dot
+        (:func:`~loadersim.mechanism.differential.rates_from_omega` with omega_x = roll_dot,
+        omega_y = pitch_dot cos(roll)) and
+        :func:`~loadersim.mechanism.differential.accelerations_from_epsilon` (Eq. 3.2).
+
+        Parameters
+        ----------
+        mech : Mechanism
+        t : array-like, shape (n,) [s]
+        q, qd, qdd : array-like, shape (n, 2) [rad, rad/s, rad/s^2]
+        """
+        from ..mechanism.differential import accelerations_from_epsilon, rates_from_omega
+        from ..mechanism.kinematics import inverse
+
+        q = check_array(q, "q", 2)
+        qd = check_array(qd, "qd", 2)
+        qdd = check_array(qdd, "qdd", 2)
+        cr, sr = np.cos(q[..., 0]), np.sin(q[..., 0])
+        s = inverse(mech, q)
+        sd = rates_from_omega(mech, s, np.stack([qd[..., 0], qd[..., 1] * cr], -1))
+        eps = np.stack([qdd[..., 0], qdd[..., 1] * cr - qd[..., 0] * qd[..., 1] * sr], -1)
+        sdd = accelerations_from_epsilon(mech, s, sd, eps)
+        return cls(check_array(t, "t"), s, sd, sdd)
+
+    @classmethod
+    def hold(cls, s, duration_s: float, rate_hz: float = 1000.0) -> Trajectory:
+        """A fixed set-point s, shape (2,) [m], held for ``duration_s`` [s]."""
+        s = check_array(s, "s", 2).reshape(2)
+        n = round(_positive(duration_s, "duration_s") * _positive(rate_hz, "rate_hz")) + 1
+        t = np.arange(n) / rate_hz
+        z = np.zeros((n, 2))
+        return cls(t, np.tile(s, (n, 1)), z, z.copy())
+
+
+def check_plan(mech: Mechanism, plan) -> Trajectory:
+    """Check a plan (any object with ``t, s, sd, sdd``) and return it as a Trajectory.
+
+    Raises
+    ------
+    InputError
+        Missing attributes, wrong shapes, non-finite values, fewer than 2 samples, or
+        a time base that is not uniform and increasing (to ``UNIFORM_RTOL``).
+    WorkspaceError
+        Where the desired lengths leave the strokes.
+    """
+    for name in ("t", "s", "sd", "sdd"):
+        if not hasattr(plan, name):
+            raise InputError(
+                f"the plan has no attribute {name!r}: give an object with t, s, sd, sdd "
+                "(a loadersim Plan or a loadersim.control.controller.Trajectory)"
+            )
+    t = check_array(plan.t, "plan.t")
+    if t.ndim != 1 or t.size < 2:
+        raise InputError(f"plan.t must have shape (n,) with n >= 2, got {t.shape}")
+    arrs = {}
+    for name in ("s", "sd", "sdd"):
+        a = check_array(getattr(plan, name), f"plan.{name}", 2)
+        if a.shape != (t.size, 2):
+            raise InputError(
+                f"plan.{name} must have shape ({t.size}, 2) like plan.t, got {a.shape}"
+            )
+        arrs[name] = a
+    dt = np.diff(t)
+    step = (t[-1] - t[0]) / (t.size - 1)
+    if not step > 0 or np.max(np.abs(dt - step)) > UNIFORM_RTOL * step:
+        k = int(np.argmax(np.abs(dt - step)))
+        raise InputError(
+            f"the plan's time base is not uniform: step {dt[k]:.9g} s at sample {k} against "
+            f"the mean {step:.9g} s; resample the plan onto a uniform, increasing time base"
+        )
+    st = mech.stroke
+    s = arrs["s"]
+    out = (s < st[:, 0]) | (s > st[:, 1])
+    if np.any(out):
+        i, j = (int(x) for x in np.argwhere(out)[0])
+        raise WorkspaceError(
+            f"the plan leaves the stroke of actuator {(1, 4)[j]}: s{(1, 4)[j]} = {s[i, j]:.6g} m "
+            f"at t = {t[i]:.6g} s, outside [{st[j, 0]:g}, {st[j, 1]:g}] m; plan within the strokes"
+        )
+    return Trajectory(t, s, arrs["sd"], arrs["sdd"])
+
+
+# ---------------------------------------------------------------------- gains
+
+
+def gains_from_bandwidth(
+    mech: Mechanism,
+    bandwidth_hz,
+    damping=1.0,
+    integral_hz=0.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """PD(+I) gains that place each actuator's loop at a bandwidth and damping.
+
+    Kp_i = M_ii w^2, Kd_i = 2 zeta w M_ii, Ki_i = Kp_i 2 pi f_I,i with w = 2 pi f and
+    M the actuator-space mass matrix at ``mech.s_reference`` (the coupling M_14 and
+    the change of M over the stroke are neglected: they are small, see docs/servo.md).
+
+    Parameters
+    ----------
+    mech : Mechanism
+    bandwidth_hz : float or array-like, shape (2,) [Hz]
+        f of actuators (1, 4), positive.
+    damping : float or array-like, shape (2,)
+        zeta, non-negative (1: critically damped).
+    integral_hz : float or array-like, shape (2,) [Hz]
+        Integral corner f_I; 0 (default) for PD.
+
+    Returns
+    -------
+    kp : ndarray, shape (2,) [N/m]
+    kd : ndarray, shape (2,) [N s/m]
+    ki : ndarray, shape (2,) [N/(m s)]
+    """
+    f = _pair(bandwidth_hz, "bandwidth_hz", positive=True)
+    zeta = _pair(damping, "damping")
+    fi = _pair(integral_hz, "integral_hz")
+    m = np.diag(mass_matrix(mech, mech.s_reference))
+    w = 2 * np.pi * f
+    kp = m * w**2
+    return kp, 2 * zeta * w * m, kp * 2 * np.pi * fi
+
+
+def _expm(M: np.ndarray) -> np.ndarray:
+    """Matrix exponential of a small matrix: scaling and squaring of a 24-term Taylor series.
+
+    Scaled to norm <= 1/2, where 24 terms leave a truncation below 1e-30; squaring
+    loses a few ulps per step (a few steps for the matrices here).
+    """
+    norm = np.max(np.sum(np.abs(M), axis=1))
+    k = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0 else 0
+    A = M / 2.0**k
+    E = np.eye(M.shape[0])
+    term = np.eye(M.shape[0])
+    for j in range(1, 25):
+        term = term @ A / j
+        E = E + term
+    for _ in range(k):
+        E = E @ E
+    return E
+
+
+def _loop_matrix(m, kp, kd, ki, lag_w, period):
+    """Closed-loop transition (or, with period None, system) matrix of one actuator.
+
+    Plant m x'' = f (f = u without lag, f' = w_a (u - f) with one), about a set-point;
+    u = -kp x - kd v - ki z. Sampled: u_k from x_k, v_k, z_k = z_{k-1} + T x_k, held
+    (ZOH) over T; the plant is discretised exactly (matrix exponential).
+    """
+    lag = lag_w is not None
+    n = 3 if lag else 2
+    A = np.zeros((n, n))
+    A[0, 1] = 1.0
+    B = np.zeros(n)
+    if lag:
+        A[1, 2] = 1.0 / m
+        A[2, 2] = -lag_w
+        B[2] = lag_w
+    else:
+        B[1] = 1.0 / m
+    if period is None:  # continuous: z' = x
+        Ac = np.zeros((n + 1, n + 1))
+        Ac[:n, :n] = A
+        Ac[n, 0] = 1.0
+        K = np.zeros(n + 1)
+        K[0], K[1], K[n] = kp, kd, ki
+        Ac[:n, :] -= np.outer(B, K)
+        return Ac
+    aug = np.zeros((n + 1, n + 1))
+    aug[:n, :n] = A * period
+    aug[:n, n] = B * period
+    E = _expm(aug)
+    Phi, Gam = E[:n, :n], E[:n, n]
+    # State (x_k, v_k, [f_k], z_{k-1}); u_k = -kp x_k - kd v_k - ki (z_{k-1} + T x_k).
+    K = np.zeros(n + 1)
+    K[0], K[1], K[n] = kp + ki * period, kd, ki
+    Ad = np.zeros((n + 1, n + 1))
+    Ad[:n, :n] = Phi
+    Ad[:n, :] -= np.outer(Gam, K)
+    Ad[n, 0] = period
+    Ad[n, n] = 1.0
+    return Ad
+
+
+def check_stability(
+    mech: Mechanism, kp, kd, ki, rate_hz: float | None, lag_hz: float | None = None
+) -> np.ndarray:
+    """Check that each actuator's loop is stable; return its stability margin.
+
+    Each actuator is taken alone (decoupled) with its mass M_ii at the reference pose
+    (gravity is a constant load and does not change stability). Sampled control
+    (``rate_hz``): the spectral radius of the closed-loop transition matrix of the
+    zero-order-hold loop must be < 1. Continuous control (``rate_hz`` None): the
+    eigenvalues must have real parts <= 0 (a pure P loop, a conservative spring,
+    is accepted as marginally stable).
+
+    Returns
+    -------
+    margin : ndarray, shape (2,)
+        1 - spectral radius (sampled) or -max real part [1/s] (continuous).
+
+    Raises
+    ------
+    InputError
+        Negative gains, a zero Kp, or an unstable loop (naming the actuator).
+    """
+    kp = _pair(kp, "kp [N/m]", positive=True)
+    kd = _pair(kd, "kd [N s/m]")
+    ki = _pair(ki, "ki [N/(m s)]")
+    m = np.diag(mass_matrix(mech, mech.s_reference))
+    period = None if rate_hz is None else 1.0 / rate_hz
+    lag_w = None if lag_hz is None else 2 * np.pi * lag_hz
+    margin = np.empty(2)
+    for i in range(2):
+        A = _loop_matrix(m[i], kp[i], kd[i], ki[i], lag_w, period)
+        if ki[i] == 0.0:  # without the integral, z is an uncoupled (harmless) mode
+            A = A[:-1, :-1]
+        ev = np.linalg.eigvals(A)
+        if period is None:
+            margin[i] = -np.max(ev.real)
+            bad = margin[i] < -1e-9 * max(1.0, np.max(np.abs(ev)))
+        else:
+            margin[i] = 1.0 - np.max(np.abs(ev))
+            bad = margin[i] <= 0.0
+        if bad:
+            where = f"at {rate_hz:g} Hz sampled control" if period else "in continuous time"
+            lag = f" with a {lag_hz:g} Hz force lag" if lag_hz else ""
+            raise InputError(
+                f"unstable gains for actuator {(1, 4)[i]} {where}{lag}: kp = {kp[i]:.6g} N/m, "
+                f"kd = {kd[i]:.6g} N s/m, ki = {ki[i]:.6g} N/(m s) (mass {m[i]:.6g} kg; "
+                + (
+                    f"spectral radius {1 - margin[i]:.6g} >= 1"
+                    if period
+                    else f"pole real part {-margin[i]:.6g} 1/s > 0"
+                )
+                + "); lower the bandwidth, add damping or raise the control rate"
+            )
+    return margin
+
+
+# ---------------------------------------------------------------------- plant settings
+
+
+@dataclass(frozen=True)
+class ActuatorModel:
+    """Settings of the actuators in :func:`loadersim.control.servo.simulate`.
+
+    Parameters
+    ----------
+    saturate : bool, default True
+        Clip the commanded force to +-``force_max``.
+    force_max : array-like, shape (2,) [N], optional
+        Default: the design's force limits (``mech.force_max``).
+    lag_hz : float, optional [Hz]
+        Bandwidth f_a of a first-order force lag F' = 2 pi f_a (F_cmd - F); None
+        (default): the force follows the command at once.
+    end_stop_stiffness : float [N/m], default 1e8
+    end_stop_damping : float [N s/m], default 2e5
+        Beyond its stroke an actuator meets a one-sided spring-damper,
+        F_stop = -k p - c p_dot for penetration p > 0 (limited to push the actuator
+        back, never to pull); 1e8 N/m and 2e5 N s/m damp a ~1000 kg actuator mass
+        with zeta ~ 0.3 at ~50 Hz, which 4 RK4 sub-steps of 1 ms resolve.
+    friction : Friction, optional
+        Actuator friction in the plant (see :class:`loadersim.mechanism.dynamics.Friction`);
+        None: the plant design's (``mech.friction``, often None: frictionless).
+    """
+
+    saturate: bool = True
+    force_max: np.ndarray | None = None
+    lag_hz: float | None = None
+    end_stop_stiffness: float = 1e8
+    end_stop_damping: float = 2e5
+    friction: Friction | None = None
+
+    def __post_init__(self):
+        if self.force_max is not None:
+            object.__setattr__(
+                self, "force_max", _pair(self.force_max, "force_max [N]", positive=True)
+            )
+        object.__setattr__(self, "lag_hz", _positive(self.lag_hz, "lag_hz [Hz]", allow_none=True))
+        for name in ("end_stop_stiffness", "end_stop_damping"):
+            v = float(_pair(getattr(self, name), name)[0])
+            object.__setattr__(self, name, v)
+        if self.friction is not None and not isinstance(self.friction, Friction):
+            raise InputError(
+                f"friction must be a Friction or None, got {type(self.friction).__name__}"
+            )
+
+    def limits(self, mech: Mechanism) -> np.ndarray:
+        """The force limits used, shape (2,) [N]."""
+        return mech.force_max.copy() if self.force_max is None else self.force_max.copy()
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """Settings of the length and rate sensors (seeded, reproducible).
+
+    Measured = quantize(true + noise): noise ~ N(0, sigma) drawn at each control
+    instant from ``numpy.random.default_rng(seed)``, then rounded to the
+    resolution (0: no quantization).
+
+    Parameters
+    ----------
+    noise_s : float or array-like, shape (2,) [m]
+    noise_sd : float or array-like, shape (2,) [m/s]
+    resolution_s : float or array-like, shape (2,) [m]
+    resolution_sd : float or array-like, shape (2,) [m/s]
+    seed : int, default 0
+    """
+
+    noise_s: np.ndarray = 0.0
+    noise_sd: np.ndarray = 0.0
+    resolution_s: np.ndarray = 0.0
+    resolution_sd: np.ndarray = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ("noise_s", "noise_sd", "resolution_s", "resolution_sd"):
+            object.__setattr__(self, name, _pair(getattr(self, name), name))
+        check_seed(self.seed)
+
+    def noise(self, n: int) -> np.ndarray:
+        """The noise of n control instants, shape (n, 4): (s1, s4, sd1, sd4) [m, m/s]."""
+        sigma = np.concatenate([self.noise_s, self.noise_sd])
+        if not np.any(sigma):
+            return np.zeros((n, 4))
+        return np.random.default_rng(self.seed).normal(size=(n, 4)) * sigma
+
+    @property
+    def resolution(self) -> np.ndarray:
+        """(s1, s4, sd1, sd4) resolutions, shape (4,)."""
+        return np.concatenate([self.resolution_s, self.resolution_sd])
+
+
+# ---------------------------------------------------------------------- controller
+
+
+class Controller:
+    """PD(+I) servo controller with optional inverse-dynamics feed-forward.
+
+    ``step(t, s_measured, sd_measured)`` returns the commanded forces and updates
+    the integral: call it once per control period inside a real loop. It works on
+    plain floats (no NumPy in the loop), a few microseconds per call.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The controller's model (feed-forward and the masses of the gain rule).
+    kp, kd, ki : float or array-like, shape (2,)
+        Gains [N/m], [N s/m], [N/(m s)] of actuators (1, 4).
+    rate_hz : float, default 1000
+        Control rate 1 / T [Hz]; the loop holds each command for T (ZOH).
+    feedforward : bool, default True
+        Add F_ff = inverse_dynamics(mech, s_des, sd_des, sdd_des) (Eq. 3.7).
+    plan : object with t, s, sd, sdd, optional
+        The desired motion; or set it later with :meth:`set_plan`.
+    friction : Friction, optional
+        Friction the feed-forward compensates (its model of the plant's); None: the
+        design's (``mech.friction``).
+
+    Notes
+    -----
+    The constructor does not judge stability (it depends on the actuator lag and on
+    sampled or continuous use): :func:`loadersim.control.servo.simulate` calls
+    :func:`check_stability`, and so can the user of a real loop.
+    The desired motion at t is interpolated linearly between the plan's samples
+    (held at its ends). The integral is z_k = z_{k-1} + e_k T (backward rectangle),
+    clamped so that |Ki z| <= the design's force limit (anti-windup).
+    """
+
+    def __init__(
+        self,
+        mech: Mechanism,
+        kp,
+        kd,
+        ki=0.0,
+        *,
+        rate_hz: float = 1000.0,
+        feedforward: bool = True,
+        plan=None,
+        friction: Friction | None = None,
+    ):
+        self.mech = mech
+        self.kp = _pair(kp, "kp [N/m]", positive=True)
+        self.kd = _pair(kd, "kd [N s/m]")
+        self.ki = _pair(ki, "ki [N/(m s)]")
+        self.rate_hz = _positive(rate_hz, "rate_hz [Hz]")
+        self.feedforward = bool(feedforward)
+        if friction is not None and not isinstance(friction, Friction):
+            raise InputError(f"friction must be a Friction or None, got {type(friction).__name__}")
+        self.friction = friction
+        self._gains = tuple(float(x) for x in (*self.kp, *self.kd, *self.ki))
+        self._period = 1.0 / self.rate_hz
+        self._zmax = [
+            (float(f) / k if k > 0 else 0.0) for f, k in zip(mech.force_max, self.ki, strict=True)
+        ]
+        self.plan: Trajectory | None = None
+        self._ff = None
+        self._rows = None
+        if plan is not None:
+            self.set_plan(plan)
+        self.reset()
+
+    @classmethod
+    def from_bandwidth(
+        cls, mech: Mechanism, bandwidth_hz=2.0, damping=1.0, integral_hz=0.0, **kwargs
+    ) -> Controller:
+        """A controller with :func:`gains_from_bandwidth` gains; kwargs as the constructor's."""
+        kp, kd, ki = gains_from_bandwidth(mech, bandwidth_hz, damping, integral_hz)
+        return cls(mech, kp, kd, ki, **kwargs)
+
+    @property
+    def period(self) -> float:
+        """Control period T [s]."""
+        return 1.0 / self.rate_hz
+
+    def copy(self, *, feedforward: bool | None = None) -> Controller:
+        """A copy with fresh state (and optionally feed-forward switched)."""
+        c = copy.copy(self)
+        if feedforward is not None:
+            c.feedforward = bool(feedforward)
+        c.reset()
+        return c
+
+    def set_plan(self, plan) -> None:
+        """Set the desired motion (checked by :func:`check_plan`).
+
+        F_ff of the plan's samples is computed at its first use (:attr:`ff`).
+        """
+        traj = check_plan(self.mech, plan)
+        self.plan = traj
+        self._ff = None
+        self._t0 = float(traj.t[0])
+        self._n = traj.t.size
+        self._inv_dt = (self._n - 1) / float(traj.t[-1] - traj.t[0])
+        # Plain Python lists (indexing them is several times cheaper than NumPy
+        # arrays), made at the first call of desired(): the compiled loop needs none.
+        self._rows = None
+
+    @property
+    def ff(self) -> np.ndarray:
+        """Feed-forward forces at the plan's samples, shape (n, 2) [N] (Eq. 3.7).
+
+        ``inverse_dynamics(mech, s, sd, sdd, friction=friction)`` of the plan in the
+        controller's model (computed whether or not feed-forward is switched on).
+        """
+        if self.plan is None:
+            raise InputError("the controller has no plan: call set_plan(plan) first")
+        if self._ff is None:
+            p = self.plan
+            self._ff = inverse_dynamics(self.mech, p.s, p.sd, p.sdd, friction=self.friction)
+        return self._ff
+
+    def reset(self) -> None:
+        """Zero the integral."""
+        self._z1 = 0.0
+        self._z4 = 0.0
+
+    def desired(self, t: float) -> tuple[float, ...]:
+        """(s1, s4, sd1, sd4, Fff1, Fff4) of the plan at t, interpolated linearly."""
+        if self.plan is None:
+            raise InputError("the controller has no plan: call set_plan(plan) first")
+        rows = self._rows
+        if rows is None:
+            p = self.plan
+            rows = self._rows = np.concatenate([p.s, p.sd, self.ff], axis=1).tolist()
+        x = (t - self._t0) * self._inv_dt
+        n = self._n
+        if x <= 0.0:
+            return rows[0]
+        if x >= n - 1:
+            return rows[n - 1]
+        i = int(x)
+        w = x - i
+        a = rows[i]
+        b = rows[i + 1]
+        return tuple(ai + w * (bi - ai) for ai, bi in zip(a, b, strict=True))
+
+    def step(self, t: float, s_measured, sd_measured) -> tuple[float, float]:
+        """Commanded forces at time t from the measured state; updates the integral.
+
+        Parameters
+        ----------
+        t : float [s]
+            On the plan's time base.
+        s_measured : sequence of 2 floats [m]
+            Measured lengths (s1, s4).
+        sd_measured : sequence of 2 floats [m/s]
+            Measured rates.
+
+        Returns
+        -------
+        F : tuple of 2 floats [N]
+            (F1, F4) commanded, positive pushing, before any saturation.
+        """
+        r1, r4, v1, v4, f1, f4 = self.desired(t)
+        e1 = r1 - s_measured[0]
+        e4 = r4 - s_measured[1]
+        kp1, kp4, kd1, kd4, ki1, ki4 = self._gains
+        F1 = kp1 * e1 + kd1 * (v1 - sd_measured[0])
+        F4 = kp4 * e4 + kd4 * (v4 - sd_measured[1])
+        if self.feedforward:
+            F1 += f1
+            F4 += f4
+        if ki1 or ki4:
+            T = self._period
+            zm1, zm4 = self._zmax
+            self._z1 = z1 = min(max(self._z1 + e1 * T, -zm1), zm1)
+            self._z4 = z4 = min(max(self._z4 + e4 * T, -zm4), zm4)
+            F1 += ki1 * z1
+            F4 += ki4 * z4
+        return F1, F4
+
+    def law(self, t: float, s, sd) -> tuple[float, float]:
+        """The stateless part of :meth:`step` (no integral), for continuous-time control."""
+        r1, r4, v1, v4, f1, f4 = self.desired(t)
+        kp1, kp4, kd1, kd4, _, _ = self._gains
+        F1 = kp1 * (r1 - s[0]) + kd1 * (v1 - sd[0])
+        F4 = kp4 * (r4 - s[1]) + kd4 * (v4 - sd[1])
+        if self.feedforward:
+            F1 += f1
+            F4 += f4
+        return F1, F4

@@ -1,0 +1,390 @@
+"""Compiled (Numba) per-sample kernels of the closed-form kinematics and dynamics.
+
+The same formulas as :mod:`loadersim.mechanism.kinematics`,
+:mod:`loadersim.mechanism.differential` and
+:mod:`loadersim.mechanism.dynamics`, written per sample so that Numba compiles each caller to
+one loop without temporaries. They serve the planner (:func:`motion_kernel`, through
+:mod:`loadersim.mechanism._fast`) and the servo loop
+(:mod:`loadersim.control._fast_servo`); the NumPy
+implementations stay the reference they are tested against (``tests/test_fast.py``,
+``tests/test_servo.py``).
+
+A pose is the tuple of :func:`_pose` (the 25 terms the servo loop needs) or
+:func:`_pose_ext` (12 more, for the actuator accelerations): a longer tuple slows the
+inlined stages of the loop by about a third, hence the two.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .dynamics import G_Z
+
+GZ = G_Z  # m/s^2, along z_r (reference-design.md)
+
+_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+#: Inlined by Numba into their caller (constants such as q_ddot = 0 fold away).
+_inline = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
+
+
+def constants(mech) -> np.ndarray:
+    """The design's constants packed into one float64 vector for the kernels."""
+    k = mech._k
+    I = mech.inertia  # noqa: E741
+    return np.array(
+        [
+            k.x0,
+            *k.A1,
+            *k.A2,
+            *k.A3,
+            *k.A4,
+            k.d2,
+            k.d3,
+            k.b23,
+            k.alpha_i,
+            k.beta_i,
+            k.sig_i,
+            *k.b,
+            *k.kvec,
+            mech.mass,
+            *I.ravel(),
+            *mech.stroke.ravel(),
+        ],
+        dtype=float,
+    )
+
+
+def fk_constants(mech) -> np.ndarray:
+    """Constants of the forward position problem: c2, sig_c, alpha, beta, d3, sig_3, sig_1."""
+    k = mech._k
+    return np.array([k.c2, k.sig_c, k.alpha, k.beta, k.d3, k.sig_3, k.sig_1], dtype=float)
+
+
+@_jit
+def _acc(aOy, aOz, ex, ey, ez, wx, wy, wz, rx, ry, rz):
+    """a_P = a_Op + eps x r + omega x (omega x r), a_Op = (0, aOy, aOz)."""
+    oxr_x = wy * rz - wz * ry
+    oxr_y = wz * rx - wx * rz
+    oxr_z = wx * ry - wy * rx
+    ax = (ey * rz - ez * ry) + (wy * oxr_z - wz * oxr_y)
+    ay = aOy + (ez * rx - ex * rz) + (wz * oxr_x - wx * oxr_z)
+    az = aOz + (ex * ry - ey * rx) + (wx * oxr_y - wy * oxr_x)
+    return ax, ay, az
+
+
+@_inline
+def _intersect(p0y, p0z, r0sq, p1y, p1z, r1sq, sign):
+    """Circle (p0, r0) meets circle (p1, r1): the point on side ``sign`` and h^2."""
+    dy = p1y - p0y
+    dz = p1z - p0z
+    L2 = dy * dy + dz * dz
+    L = math.sqrt(L2)
+    a = (r0sq - r1sq + L2) / (2.0 * L)
+    h2 = r0sq - a * a
+    h = sign * math.sqrt(max(h2, 0.0))
+    ey = dy / L
+    ez = dz / L
+    return p0y + a * ey - h * ez, p0z + a * ez + h * ey, h2
+
+
+@_inline
+def _pose_ext(c, phi, th):
+    """_pose with 12 more terms for the accelerations (:func:`_sdd`).
+
+    The loop's _pose returns the 25 it needs only: a longer tuple slows the
+    inlined stages by about a third.
+    """
+    x0 = c[0]
+    a1x, a1y, a1z = c[1], c[2], c[3]
+    a2y, a2z = c[4], c[5]
+    a3y, a3z = c[6], c[7]
+    a4y, a4z = c[8], c[9]
+    d2, d3, b23 = c[10], c[11], c[12]
+    al_i, be_i, sig_i = c[13], c[14], c[15]
+    bx, by, bz = c[16], c[17], c[18]
+    kx, ky, kz = c[19], c[20], c[21]
+    cr = math.cos(phi)
+    sr = math.sin(phi)
+    cp = math.cos(th)
+    sp = math.sin(th)
+    # B2 on circle(A2, d2) and circle(A3 - b23 y_p, d3)
+    p1y = a3y - b23 * cr
+    p1z = a3z - b23 * sr
+    dy = p1y - a2y
+    dz = p1z - a2z
+    L2 = dy * dy + dz * dz
+    L = math.sqrt(L2)
+    iL = 1.0 / L
+    aa = (d2 * d2 - d3 * d3 + L2) * (0.5 * iL)
+    h2 = d2 * d2 - aa * aa
+    ok = 1.0
+    if h2 < 0.0:
+        ok = 0.0
+        h2 = 0.0
+    h = sig_i * math.sqrt(h2)
+    ey = dy * iL
+    ez = dz * iL
+    b2y = a2y + aa * ey - h * ez
+    b2z = a2z + aa * ez + h * ey
+    r2y = b2y - a2y
+    r2z = b2z - a2z
+    c4y = a2y + al_i * r2y - be_i * r2z
+    c4z = a2z + al_i * r2z + be_i * r2y
+    w4y = c4y - a4y
+    w4z = c4z - a4z
+    s4 = math.sqrt(w4y * w4y + w4z * w4z)
+    R00, R02 = cp, sp
+    R10, R11, R12 = sr * sp, cr, -sr * cp
+    R20, R21, R22 = -cr * sp, sr, cr * cp
+    cy = b23 * cr
+    cz = b23 * sr
+    opy = b2y + 0.5 * cy
+    opz = b2z + 0.5 * cz
+    rbx = R00 * bx + R02 * bz
+    rby = R10 * bx + R11 * by + R12 * bz
+    rbz = R20 * bx + R21 * by + R22 * bz
+    rkx = R00 * kx + R02 * kz
+    rky = R10 * kx + R11 * ky + R12 * kz
+    rkz = R20 * kx + R21 * ky + R22 * kz
+    w1x = x0 + rbx - a1x
+    w1y = opy + rby - a1y
+    w1z = opz + rbz - a1z
+    s1 = math.sqrt(w1x * w1x + w1y * w1y + w1z * w1z)
+    r3y = b2y + cy - a3y
+    r3z = b2z + cz - a3z
+    r4y = c4y - a2y
+    r4z = c4z - a2z
+    iden = 1.0 / (r2y * r3z - r2z * r3y)
+    k2 = (r3y * cz - r3z * cy) * iden
+    k3 = (r2y * cz - r2z * cy) * iden
+    u2y, u2z = -k2 * r2z, k2 * r2y
+    u3y, u3z = -k3 * r3z, k3 * r3y
+    u4y, u4z = -k2 * r4z, k2 * r4y
+    uOy = 0.5 * (u2y + u3y)
+    uOz = 0.5 * (u2z + u3z)
+    is1 = 1.0 / s1
+    g10 = (w1y * (uOy - rbz) + w1z * (uOz + rby)) * is1
+    yxbx = cr * rbz - sr * rby
+    yxby = sr * rbx
+    yxbz = -cr * rbx
+    g11 = (w1x * yxbx + w1y * yxby + w1z * yxbz) * is1
+    g40 = (w4y * u4y + w4z * u4z) / s4
+    zk = opz + rkz
+    return (
+        ok, s1, s4, g10, g11, g40, cr, sr, cy, cz, r2y, r2z, r3y, r3z, iden, k2, k3,
+        rkx, rky, rkz, R00, R02, uOy, uOz, zk,
+        rbx, rby, rbz, w1x, w1y, w1z, w4y, w4z, r4y, r4z, u4y, u4z,
+    )  # fmt: skip
+
+
+@_inline
+def _pose(c, phi, th):
+    """Configuration terms at q = (roll, pitch): the inverse problem, G and the four-bar.
+
+    Returns (ok, s1, s4, g10, g11, g40, cr, sr, cy, cz, r2y, r2z, r3y, r3z, 1/den,
+    k2, k3, rkx, rky, rkz, cos pitch, sin pitch, uOy, uOz, zk), with
+    ok = 0.0 where the four-bar cannot be assembled.
+    """
+    P = _pose_ext(c, phi, th)
+    return (
+        P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12],
+        P[13], P[14], P[15], P[16], P[17], P[18], P[19], P[20], P[21], P[22], P[23], P[24],
+    )  # fmt: skip
+
+
+@_inline
+def _fourbar_acc(P, phd, thd, phdd, thdd):
+    """Accelerations of the chain at pose P (from :func:`_pose` or :func:`_pose_ext`).
+
+    Returns (aOy, aOz, eps_x, eps_y, eps_z, omega_x, omega_y, omega_z, psi2_dot,
+    psi2_ddot): a_Op in the plane of the four-bar, the platform's angular
+    acceleration and velocity, and rocker 2's rate and acceleration. The four-bar:
+    psi3_ddot perp(r3) - psi2_ddot perp(r2) = W (docs/derivation.md).
+    """
+    cr, sr, cy, cz = P[6], P[7], P[8], P[9]
+    r2y, r2z, r3y, r3z, iden, k2, k3 = P[10], P[11], P[12], P[13], P[14], P[15], P[16]
+    psd2 = phd * k2
+    psd3 = phd * k3
+    Wy = -phdd * cz - phd * phd * cy + psd3 * psd3 * r3y - psd2 * psd2 * r2y
+    Wz = phdd * cy - phd * phd * cz + psd3 * psd3 * r3z - psd2 * psd2 * r2z
+    Wpy, Wpz = Wz, -Wy
+    psdd2 = (r3y * Wpz - r3z * Wpy) * iden
+    psdd3 = (r2y * Wpz - r2z * Wpy) * iden
+    aOy = 0.5 * ((-psdd2 * r2z - psd2 * psd2 * r2y) + (-psdd3 * r3z - psd3 * psd3 * r3y))
+    aOz = 0.5 * ((psdd2 * r2y - psd2 * psd2 * r2z) + (psdd3 * r3y - psd3 * psd3 * r3z))
+    # epsilon = phdd x_r + thdd y_p + phd thd (x_r x y_p), x_r x y_p = (0, -sr, cr)
+    ex = phdd
+    ey = thdd * cr - phd * thd * sr
+    ez = thdd * sr + phd * thd * cr
+    return aOy, aOz, ex, ey, ez, phd, thd * cr, thd * sr, psd2, psdd2
+
+
+@_inline
+def _genforces(c, P, phd, thd, phdd, thdd, grav):
+    """Generalized forces Q = (Q_roll, Q_pitch) the platform's motion needs (Eqs. 3.6-3.7)."""
+    m = c[22]
+    I00, I01, I02, I10, I11, I12, I20, I21, I22 = (
+        c[23], c[24], c[25], c[26], c[27], c[28], c[29], c[30], c[31],
+    )  # fmt: skip
+    cr, sr = P[6], P[7]
+    rkx, rky, rkz = P[17], P[18], P[19]
+    R00, R02 = P[20], P[21]
+    uOy, uOz = P[22], P[23]
+    aOy, aOz, ex, ey_, ez_, wx, wy, wz, _, _ = _fourbar_acc(P, phd, thd, phdd, thdd)
+    akx, aky, akz = _acc(aOy, aOz, ex, ey_, ez_, wx, wy, wz, rkx, rky, rkz)
+    # I eps + omega x I omega in platform axes: R^T x_r = (cos pitch, 0, sin pitch),
+    # R^T y_p = e_y, R^T (x_r x y_p) = (-sin pitch, 0, cos pitch); of the moment only
+    # x_r . M = R00 t_x + R02 t_z and y_p . M = t_y enter Q.
+    cp, sp = R00, R02
+    wpx = phd * cp
+    wpy = thd
+    wpz = phd * sp
+    epx = phdd * cp - phd * thd * sp
+    epy = thdd
+    epz = phdd * sp + phd * thd * cp
+    iwx = I00 * wpx + I01 * wpy + I02 * wpz
+    iwy = I10 * wpx + I11 * wpy + I12 * wpz
+    iwz = I20 * wpx + I21 * wpy + I22 * wpz
+    tx = I00 * epx + I01 * epy + I02 * epz + (wpy * iwz - wpz * iwy)
+    ty = I10 * epx + I11 * epy + I12 * epz + (wpz * iwx - wpx * iwz)
+    tz = I20 * epx + I21 * epy + I22 * epz + (wpx * iwy - wpy * iwx)
+    Mx = cp * tx + sp * tz
+    Mpitch = ty
+    fx = m * akx
+    fy = m * aky
+    fz = m * (akz - GZ * grav)
+    Q0 = fy * (uOy - rkz) + fz * (uOz + rky) + Mx
+    yxkx = cr * rkz - sr * rky
+    yxky = sr * rkx
+    yxkz = -cr * rkx
+    Q1 = fx * yxkx + fy * yxky + fz * yxkz + Mpitch
+    return Q0, Q1
+
+
+@_jit
+def _forces(c, P, phd, thd, phdd, thdd, grav):
+    """Actuator forces (F1, F4) from G^T F = Q (G triangular: no inverse)."""
+    Q0, Q1 = _genforces(c, P, phd, thd, phdd, thdd, grav)
+    F1 = Q1 / P[4]
+    return F1, (Q0 - P[3] * F1) / P[5]
+
+
+@_inline
+def _mass_q(c, P):
+    """Generalized mass matrix M_q = m V^T V + E^T I E in q = (roll, pitch).
+
+    V = d v_Ok / d q_dot has columns (0, uOy - rkz, uOz + rky) and y_p x r_k;
+    E = (x_r, y_p); with I = R I_p R^T, R^T y_p = e_y and R^T x_r = (cos pitch, 0,
+    sin pitch), so E^T I E needs I_p only.
+    """
+    m = c[22]
+    I00, I01, I02, I11, I21, I22 = c[23], c[24], c[25], c[27], c[30], c[31]
+    cr, sr = P[6], P[7]
+    rkx, rky, rkz = P[17], P[18], P[19]
+    cp, sp = P[20], P[21]
+    vy = P[22] - rkz
+    vz = P[23] + rky
+    yxkx = cr * rkz - sr * rky
+    yxky = sr * rkx
+    yxkz = -cr * rkx
+    m00 = m * (vy * vy + vz * vz) + (cp * cp * I00 + 2.0 * cp * sp * I02 + sp * sp * I22)
+    m01 = m * (vy * yxky + vz * yxkz) + (cp * I01 + sp * I21)
+    m11 = m * (yxkx * yxkx + yxky * yxky + yxkz * yxkz) + I11
+    return m00, m01, m11
+
+
+@_inline
+def _forward_q(c, f, s1, s4):
+    """Direct position problem s -> (roll, pitch), as :func:`.kinematics.forward`.
+
+    Returns (roll, pitch, ok) with ok = 0.0 where the loops do not close.
+    """
+    a1x, a1y, a1z = c[1], c[2], c[3]
+    a2y, a2z, a3y, a3z, a4y, a4z = c[4], c[5], c[6], c[7], c[8], c[9]
+    b23 = c[12]
+    bx, by, bz = c[16], c[17], c[18]
+    c2, sig_c, alpha, beta, d3, sig_3, sig_1 = f[0], f[1], f[2], f[3], f[4], f[5], f[6]
+    c4y, c4z, h2c = _intersect(a2y, a2z, c2 * c2, a4y, a4z, s4 * s4, sig_c)
+    cy = c4y - a2y
+    cz = c4z - a2z
+    b2y = a2y + alpha * cy - beta * cz
+    b2z = a2z + alpha * cz + beta * cy
+    b3y, b3z, h23 = _intersect(b2y, b2z, b23 * b23, a3y, a3z, d3 * d3, sig_3)
+    cr = (b3y - b2y) / b23
+    sr = (b3z - b2z) / b23
+    vx = a1x - c[0]
+    vy = a1y - 0.5 * (b2y + b3y)
+    vz = a1z - 0.5 * (b2z + b3z)
+    uy = cr * vy + sr * vz
+    uz = cr * vz - sr * vy
+    A = vx * bx + uz * bz
+    B = vx * bz - uz * bx
+    C = 0.5 * (bx * bx + by * by + bz * bz + vx * vx + vy * vy + vz * vz - s1 * s1) - uy * by
+    rho2 = A * A + B * B
+    kk2 = rho2 - C * C
+    kk = sig_1 * math.sqrt(max(kk2, 0.0))
+    cp = (A * C - B * kk) / rho2
+    sp = (B * C + A * kk) / rho2
+    ok = 1.0 if (h2c >= 0.0 and h23 >= 0.0 and kk2 >= 0.0) else 0.0
+    return math.atan2(sr, cr), math.atan2(sp, cp), ok
+
+
+@_inline
+def _sdd(c, P, phd, thd, phdd, thdd):
+    """Actuator accelerations of the platform motion (q_dot, q_ddot) at pose P."""
+    s1, s4, g10, g11, g40 = P[1], P[2], P[3], P[4], P[5]
+    uOy, uOz = P[22], P[23]
+    rbx, rby, rbz, w1x, w1y, w1z = P[25], P[26], P[27], P[28], P[29], P[30]
+    w4y, w4z, r4y, r4z, u4y, u4z = P[31], P[32], P[33], P[34], P[35], P[36]
+    aOy, aOz, ex, ey_, ez_, wx, wy, wz, psd2, psdd2 = _fourbar_acc(P, phd, thd, phdd, thdd)
+    vOy = phd * uOy
+    vOz = phd * uOz
+    vbx = wy * rbz - wz * rby
+    vby = vOy + wz * rbx - wx * rbz
+    vbz = vOz + wx * rby - wy * rbx
+    vc4y = phd * u4y
+    vc4z = phd * u4z
+    aC4y = -psdd2 * r4z - psd2 * psd2 * r4y
+    aC4z = psdd2 * r4y - psd2 * psd2 * r4z
+    abx, aby, abz = _acc(aOy, aOz, ex, ey_, ez_, wx, wy, wz, rbx, rby, rbz)
+    sd1 = g10 * phd + g11 * thd
+    sd4 = g40 * phd
+    sdd1 = (vbx * vbx + vby * vby + vbz * vbz + w1x * abx + w1y * aby + w1z * abz - sd1 * sd1) / s1
+    sdd4 = (vc4y * vc4y + vc4z * vc4z + w4y * aC4y + w4z * aC4z - sd4 * sd4) / s4
+    return sdd1, sdd4
+
+
+@_jit
+def motion_kernel(c, q, qd, qdd, s, sd, sdd, omega, v, a, F, ok):
+    """Planner kernel: (q, q_dot, q_ddot) (n, 2) -> s, s_dot, s_ddot, omega, v_Ok, a_Ok, F.
+
+    Writes into the output arrays; ``ok[i]`` is False where sample i cannot be
+    assembled or lies outside the strokes (its other outputs are then undefined).
+    """
+    st10, st11, st40, st41 = c[32], c[33], c[34], c[35]
+    for i in range(q.shape[0]):
+        P = _pose_ext(c, q[i, 0], q[i, 1])
+        if P[0] == 0.0:
+            ok[i] = False
+            continue
+        s1, s4 = P[1], P[2]
+        s[i, 0] = s1
+        s[i, 1] = s4
+        ok[i] = (st10 <= s1 <= st11) and (st40 <= s4 <= st41)
+        phd, thd, phdd, thdd = qd[i, 0], qd[i, 1], qdd[i, 0], qdd[i, 1]
+        sd[i, 0] = P[3] * phd + P[4] * thd
+        sd[i, 1] = P[5] * phd
+        aOy, aOz, ex, ey, ez, wx, wy, wz, _, _ = _fourbar_acc(P, phd, thd, phdd, thdd)
+        omega[i, 0] = wx
+        omega[i, 1] = wy
+        omega[i, 2] = wz
+        rkx, rky, rkz = P[17], P[18], P[19]
+        v[i, 0] = wy * rkz - wz * rky
+        v[i, 1] = phd * P[22] + wz * rkx - wx * rkz
+        v[i, 2] = phd * P[23] + wx * rky - wy * rkx
+        a[i, 0], a[i, 1], a[i, 2] = _acc(aOy, aOz, ex, ey, ez, wx, wy, wz, rkx, rky, rkz)
+        sdd[i, 0], sdd[i, 1] = _sdd(c, P, phd, thd, phdd, thdd)
+        F[i, 0], F[i, 1] = _forces(c, P, phd, thd, phdd, thdd, 1.0)

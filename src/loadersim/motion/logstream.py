@@ -1,0 +1,233 @@
+"""Long cab-motion logs, read block by block into scratch files.
+
+:func:`stream_log` reads a CSV log (Arrow's streaming reader ``pyarrow.csv.open_csv``
+when pyarrow is installed, else NumPy on chunks of lines) or a Parquet log
+(``ParquetFile.iter_batches``) a block at a time, checks it by the rules of
+:func:`loadersim.motion.cablog.read_log` (the same code: ``_LogChecks`` and
+``_check_record`` there, so a file gives the same message either way), and keeps
+t and omega in scratch files (:class:`loadersim._core._scratch.ScratchColumns`). The
+planner of long logs (:mod:`loadersim.planning.blockplan`) reads them back by rows. Memory
+stays bounded by the block size, whatever the length of the log.
+"""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .._core._csv import have_arrow
+from .._core._scratch import ScratchColumns
+from ..errors import LogError
+
+# The reading section of cablog: the same checks and messages as read_log.
+from .cablog import (
+    _REQUIRED,
+    COLUMNS,
+    _check_file,
+    _check_record,
+    _csv_columns,
+    _diagnose_csv,
+    _LogChecks,
+    _open_parquet,
+    _parquet_columns,
+    _raise_empty_cell,
+    _raise_parquet_problem,
+    _read_options,
+    _sniff,
+)
+
+__all__ = ["StreamedLog", "stream_log"]
+
+#: Bytes of CSV text per block of Arrow's streaming reader.
+CSV_BLOCK_BYTES = 1 << 22
+#: Rows per block of the Parquet reader and of the NumPy CSV reader.
+BLOCK_ROWS = 1 << 16
+
+
+class StreamedLog:
+    """A checked cab-motion log in scratch files, read back by rows (SI units).
+
+    Attributes
+    ----------
+    n : int
+        Number of samples (on the uniform grid, after resampling if any).
+    source : str
+        The file's name, as :func:`loadersim.motion.cablog.read_log` gives it.
+    has_omega_z : bool
+    notes : tuple of str
+        What was done to the data on reading.
+    """
+
+    def __init__(self, source: str, t_store, omega_store, omega_factor: float, chk) -> None:
+        self.source = source
+        self._t, self._omega, self._factor = t_store, omega_store, omega_factor
+        self.n = t_store.n
+        self.has_omega_z = chk.has_z
+        self.notes = tuple(chk.notes)
+
+    def read(self, start: int, stop: int):
+        """Rows ``start`` to ``stop``: t (m,) [s] and omega (m, 3) [rad/s]."""
+        t = self._t.read(start, stop)[:, 0]
+        omega = self._omega.read(start, stop)
+        return t, omega * self._factor if self._factor != 1.0 else omega
+
+    def close(self) -> None:
+        """Delete the scratch files."""
+        self._t.close()
+        self._omega.close()
+
+
+def stream_log(path, scratch, *, progress: bool = False, **options) -> StreamedLog:
+    """Read and check a cab-motion log block by block into scratch files in ``scratch``.
+
+    The options and the checks are those of :func:`loadersim.motion.cablog.read_log`; the
+    accelerations are checked (finite) but not kept.
+
+    Parameters
+    ----------
+    path : path-like
+        The log file (.csv, or .parquet).
+    scratch : path-like
+        A directory for the scratch files (the caller removes it).
+    progress : bool
+        Show a progress bar of the rows read (on a terminal).
+    **options
+        The reading options of :func:`loadersim.motion.cablog.read_log`: ``columns``,
+        ``time_unit``, ``omega_unit``, ``acc_unit``, ``resample``, ``check_units``.
+
+    Returns
+    -------
+    StreamedLog
+
+    Raises
+    ------
+    LogError, InputError
+        As :func:`loadersim.motion.cablog.read_log`.
+    """
+    path = Path(path)
+    ro = _read_options(**options)
+    _check_file(path)
+    names = [ro.mapping[c] for c in COLUMNS]
+    if path.suffix.lower() == ".parquet":
+        header, blocks = _parquet_blocks(path, names)
+        chk = _LogChecks(path, ro, header, line0=0, row_word="row")
+        blocks = blocks(chk)
+    else:
+        skip, header = _sniff(path)
+        chk = _LogChecks(path, ro, header, line0=skip + 2, row_word="line")
+        chk.require()
+        blocks = _csv_blocks(path, names, skip, header)
+
+    def new_columns(width: int, name: str) -> ScratchColumns:
+        return ScratchColumns(scratch, name, width)
+
+    stores = (new_columns(1, "t"), new_columns(3, "omega"), None)
+    try:
+        with _progress_bar(progress) as bar:
+            t, omega, _ = _check_record(chk, _counted(blocks, bar), stores, new_columns)
+    except BaseException:
+        for s in stores:
+            if s is not None:
+                s.close()
+        raise
+    return StreamedLog(str(path), t, omega, ro.ws, chk)
+
+
+def _progress_bar(progress: bool):
+    from tqdm import tqdm
+
+    return tqdm(desc="reading", unit=" rows", disable=None if progress else True, leave=False)
+
+
+def _counted(blocks, bar):
+    for raw in blocks:
+        bar.update(len(next(iter(raw.values()))) if raw else 0)
+        yield raw
+
+
+def _csv_blocks(path: Path, names, skip: int, header):
+    """The columns ``names`` of a CSV log, block by block (file names and units)."""
+    idx = {n: header.index(n) for n in names if n in header}
+    usecols = sorted(idx.values())
+    empty: dict[str, int] = {}
+    try:
+        if have_arrow():
+            for block, n0 in _arrow_batches(path, skip, [header[j] for j in usecols]):
+                cols, found = _csv_columns(block, idx, header, n0)
+                for k, v in found.items():
+                    empty.setdefault(k, v)
+                yield cols
+        else:
+            yield from _numpy_blocks(path, skip, idx, usecols)
+    except LogError:
+        raise
+    except Exception:  # the fast parsers' messages vary; find the bad cell ourselves
+        _diagnose_csv(path, skip, len(header), usecols, header)
+    _raise_empty_cell(path, empty, idx, header, skip)
+
+
+def _arrow_batches(path: Path, skip: int, include):
+    """(record batch, its first data row) of Arrow's streaming CSV reader."""
+    import pyarrow as pa
+    import pyarrow.csv as pc
+
+    reader = pc.open_csv(
+        path,
+        read_options=pc.ReadOptions(skip_rows=skip, column_names=None, block_size=CSV_BLOCK_BYTES),
+        parse_options=pc.ParseOptions(),
+        convert_options=pc.ConvertOptions(
+            include_columns=include,
+            column_types={h: pa.float64() for h in include},
+            null_values=[""],  # "nan" etc. parse as NaN, caught by the checks by name
+        ),
+    )
+    n0 = 0
+    for batch in reader:
+        yield batch, n0
+        n0 += batch.num_rows
+
+
+def _numpy_blocks(path: Path, skip: int, idx: dict, usecols):
+    """Without pyarrow: NumPy's reader on chunks of :data:`BLOCK_ROWS` lines."""
+    with open(path, encoding="utf-8", errors="replace", newline="") as f:
+        for _ in range(skip + 1):
+            f.readline()
+        while lines := list(itertools.islice(f, BLOCK_ROWS)):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a chunk of comment lines only: no data
+                data = np.loadtxt(
+                    lines, delimiter=",", usecols=usecols, ndmin=2, comments="#", dtype=float
+                )
+            if data.size:
+                yield {n: np.ascontiguousarray(data[:, usecols.index(j)]) for n, j in idx.items()}
+
+
+def _parquet_blocks(path: Path, names):
+    """The header of a Parquet log, and a generator of its blocks for a checker.
+
+    The problems of a column (not numbers, missing values) are collected over the whole
+    file and raised for the first such column, then a missing required column, as
+    :func:`loadersim.motion.cablog.read_log` does.
+    """
+    pf, header = _open_parquet(path)
+    want = [n for n in names if n in header]
+
+    def blocks(chk):
+        problems: dict = {}
+        complete = all(chk.ro.mapping[c] in header for c in _REQUIRED)
+        n0 = 0
+        for batch in pf.iter_batches(batch_size=BLOCK_ROWS, columns=want):
+            cols, found = _parquet_columns(batch, want, n0)
+            for k, v in found.items():  # a column's first gap, unless it is not numbers
+                if k not in problems or (v[0] == "type" and problems[k][0] != "type"):
+                    problems[k] = v
+            n0 += batch.num_rows
+            if complete and not problems:
+                yield cols
+        _raise_parquet_problem(path, problems, want)
+        chk.require()
+
+    return header, blocks

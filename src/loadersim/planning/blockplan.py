@@ -1,0 +1,755 @@
+"""Planning long logs in blocks: bounded memory, the same plan as the whole-log planner.
+
+:func:`plan_to_directory` plans a log the way :func:`loadersim.planning.planner.plan` does and
+writes ``plan.csv``, ``summary.json`` and the figures as :meth:`Plan.save` does, but
+block by block: it never holds the log or the plan whole, so its memory does not grow
+with the length of the log (an 8-hour ride at 1 kHz plans in well under 1 GB).
+
+How the whole-log mathematics is carried across the block boundaries:
+
+* the log is read and checked block by block (:func:`loadersim.motion.logstream.stream_log`)
+  into scratch files, which later passes read back by rows;
+* the zero-phase filter is ``sosfiltfilt``'s own method: the record is extended at both
+  ends by its odd reflection (scipy's default pad length), filtered forward from
+  ``sosfilt_zi`` times the first value into a scratch file, then backward from the end,
+  block by block, each pass carrying the filter's state ``zi``; the causal filter and
+  the washout (``lfilter``) carry their state the same way, the plain integral its last
+  value: each gives the one-shot result bit for bit;
+* ``np.gradient`` (the accelerations, and the rates of on_limit "clip") sees one
+  sample, for the second derivative two samples, beyond each end of a block;
+* on_limit "scale" bisects over whole passes that write nothing (each stops at its
+  first violation), then writes the plan at the factor found; "clip" first checks
+  whether the limiter has work (its decision is global, as in the whole-log plan),
+  then runs the limiter sequentially with its state carried; violations that touch a
+  block's end are merged with their continuation.
+
+So every column of ``plan.csv`` equals the whole-log plan's bit for bit (the file is
+byte-identical), and the figures are drawn from the same samples: every k-th one, k =
+ceil(n / 20000), as :func:`loadersim.output.plotting.plot_plan` picks them (identical figures).
+
+The summary's statistics are computed in one pass, as the plan is written:
+
+* means, mean squares and RMS from compensated sums of per-block (pairwise) sums;
+  Pearson coefficients and the fidelity's correlations from means and centred
+  co-moments merged block by block (Chan, Golub and LeVeque's update): they agree with
+  the whole-log values to a few units of 1e-15 relative;
+* medians of |N_i| exactly: |N| goes to a scratch file and the order statistics are
+  selected from it by a radix selection on the bits of the doubles
+  (:func:`loadersim._core._scratch.medians`): bit for bit the value of ``np.median``;
+* the fidelity's delay, the peak of the cross-correlation within +-0.5 s, from a
+  second pass over the demand and a scratch copy of the platform's rates: each block's
+  correlation at the 2m + 1 lags by FFT over the block and m samples on each side.
+
+The unfiltered baseline plan (for the power coefficients eta) is a second pass that
+keeps only its power statistics.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections import namedtuple
+from contextlib import closing
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from scipy import fft, signal
+
+from .._core._checks import check_cutoff, check_record_length
+from .._core._csv import RowWriter
+from .._core._json import dumps
+from .._core._scratch import ScratchColumns, medians
+from ..errors import InputError, WorkspaceError
+from ..mechanism.kinematics import pose_from_angles
+from ..output.plotting import decimation_step
+from .metrics import correlation, fidelity_summary, metrics_summary, peak_lag, power_summary
+
+# The whole-log planner's per-block mathematics, shared (see loadersim.planning.planner).
+from .planner import (
+    _OUT_HINT,
+    MIN_PLAN_SAMPLES,
+    PLAN_FIGURES,
+    Plan,
+    Violation,
+    _angle_rates,
+    _clipped_motion,
+    _limiter_input,
+    _limiter_target,
+    _motion_forces,
+    _out_message,
+    _outside,
+    _plan_rows,
+    _slew,
+    _spans,
+    _too_fast,
+    check_time_base,
+    checked_rates,
+    largest_scale,
+    plan_options,
+    violation_order,
+)
+
+__all__ = ["DEFAULT_BLOCK", "plan_to_directory"]
+
+#: Samples per block: about 10 MB of plan columns, and as much CSV text in the writer.
+DEFAULT_BLOCK = 1 << 15
+#: Fewest samples per block.
+MIN_BLOCK = 16
+#: Lags of the fidelity's delay: +-0.5 s (as :func:`loadersim.planning.metrics.delay`).
+MAX_LAG_S = 0.5
+
+
+def plan_to_directory(
+    mech,
+    log,
+    directory,
+    f_gr: float | None = 7.0,
+    *,
+    block: int | None = None,
+    plots: bool = True,
+    progress: bool = False,
+    read_options: dict | None = None,
+    **options,
+) -> dict:
+    """Plan a log block by block and write ``plan.csv``, ``summary.json`` and the figures.
+
+    The result is that of ``plan(mech, log, f_gr, **options).save(directory, baseline)``
+    with ``baseline`` the plan without the filter: the same files, ``plan.csv`` and the
+    figures byte for byte, the summary's statistics to 1e-12 relative (see the module's
+    notes).
+
+    Parameters
+    ----------
+    mech : Mechanism
+    log : path-like or CabLog
+        A log file (.csv or .parquet), read block by block with ``read_options`` (the
+        keywords of :func:`loadersim.motion.cablog.read_log`), or a log in memory (any
+        object with ``t`` (n,) [s] and ``omega`` (n, 2 or 3) [rad/s]).
+    directory : path-like
+        An existing directory for the files (scratch files go there too, and are
+        removed).
+    f_gr : float or None, default 7.0 [Hz]
+        Cut-off of the low-pass filter; None: no filter (and no power coefficients).
+    block : int, optional
+        Samples per block (at least 16; default :data:`DEFAULT_BLOCK`): memory grows
+        with it, not with the log.
+    plots : bool
+        Draw the four figures.
+    progress : bool
+        Show progress bars (on a terminal).
+    **options
+        The other fields of :class:`loadersim.planning.planner.PlanOptions`.
+
+    Returns
+    -------
+    dict
+        The summary (the content of ``summary.json``).
+
+    Raises
+    ------
+    InputError, LogError, WorkspaceError
+        As :func:`loadersim.motion.cablog.read_log` and :func:`loadersim.planning.planner.plan`;
+        nothing is left in ``directory`` then.
+    """
+    opts = plan_options(f_gr, **options)
+    block = DEFAULT_BLOCK if block is None else block
+    if not (isinstance(block, int | np.integer) and block >= MIN_BLOCK):
+        raise InputError(f"block {block!r}: give a whole number of samples >= {MIN_BLOCK}")
+    d = Path(directory)
+    with tempfile.TemporaryDirectory(prefix=".loadersim-scratch-", dir=d) as scratch:
+        src = _open_log(log, scratch, read_options or {}, progress)
+        try:
+            job = _Job(mech, src, int(block), scratch, progress)
+            out = _Output(d, job, opts, plots)
+            try:
+                _plan(job, opts, out)
+                base = None
+                if opts.f_gr is not None:
+                    base = _PowerStats(job, "baseline")
+                    _plan(job, replace(opts, f_gr=None), base, what="baseline")
+                summary = out.finish(base.summary() if base is not None else None)
+            except BaseException:
+                out.abort()
+                raise
+        finally:
+            src.close()
+    return summary
+
+
+# ---------------------------------------------------------------------- the log
+
+
+class _ArrayLog:
+    """A log in memory with the interface of :class:`loadersim.motion.logstream.StreamedLog`."""
+
+    def __init__(self, log) -> None:
+        omega = np.asarray(log.omega, dtype=float)
+        self.source = str(getattr(log, "source", "") or "")
+        check_record_length(np.shape(omega)[0], MIN_PLAN_SAMPLES, self.source, "to plan")
+        self._t, self._w = checked_rates(log.t, omega[:, :2])
+        self.n = self._t.size
+
+    def read(self, start: int, stop: int):
+        return self._t[start:stop], self._w[start:stop]
+
+    def close(self) -> None:
+        pass
+
+
+def _open_log(log, scratch, read_options: dict, progress: bool):
+    if not isinstance(log, str | os.PathLike):
+        return _ArrayLog(log)
+    from ..motion.logstream import stream_log
+
+    src = stream_log(log, scratch, progress=progress, **read_options)
+    try:
+        check_record_length(src.n, MIN_PLAN_SAMPLES, src.source, "to plan")
+        _check_steps(src)
+    except BaseException:
+        src.close()
+        raise
+    return src
+
+
+def _check_steps(src, rows: int = 1 << 18) -> None:
+    """The planner's time-base rule (uniform to 1e-6) over a log read by rows."""
+    lo, hi = np.inf, -np.inf
+    for a in range(0, src.n - 1, rows):
+        dt = np.diff(src.read(a, a + rows + 1)[0])
+        lo, hi = min(lo, dt.min()), max(hi, dt.max())
+    t0, t1 = src.read(0, 1)[0][0], src.read(src.n - 1, src.n)[0][0]
+    check_time_base(lo, hi, (t1 - t0) / (src.n - 1))
+
+
+class _Job:
+    """What every pass shares: the design, the log, the block size, the scratch space."""
+
+    def __init__(self, mech, src, block: int, scratch, progress: bool) -> None:
+        self.mech, self.src, self.block, self.scratch = mech, src, block, scratch
+        self.progress = progress
+        self.n = src.n
+        self.t_first = float(src.read(0, 1)[0][0])
+        self.t_last = float(src.read(self.n - 1, self.n)[0][0])
+        self.duration = self.t_last - self.t_first
+        self.fs = (self.n - 1) / self.duration
+        self.h = 1.0 / self.fs
+        self.opts = None  # the options of the plan being made (set by _plan)
+
+    def ranges(self, desc: str | None = None, *, total: int | None = None, backward=False):
+        """(start, stop) of each block of ``total`` rows (default: the log's), from the
+        first or from the last, with a progress bar named ``desc``."""
+        from tqdm import tqdm
+
+        total = self.n if total is None else total
+        bounds = [(a, min(a + self.block, total)) for a in range(0, total, self.block)]
+        bounds = bounds[::-1] if backward else bounds
+        disable = None if (self.progress and desc) else True
+        yield from tqdm(bounds, desc=desc, disable=disable, leave=False, unit="block")
+
+    def columns(self, width: int, name: str) -> ScratchColumns:
+        return ScratchColumns(self.scratch, name, width)
+
+
+# ---------------------------------------------------------------------- the demand
+
+
+class _Demand:
+    """The low-passed demand (omega_x, omega_y) [rad/s], read back by rows.
+
+    As :func:`loadersim.planning.planner.lowpass`: zero-phase (``sosfiltfilt``'s odd padding,
+    forward then backward pass) or causal (``sosfilt`` from the steady state of the
+    first sample); without a cut-off, the log's own rates.
+    """
+
+    def __init__(self, job: _Job, opts) -> None:
+        self.job, self._store, self._edge = job, None, 0
+        if opts.f_gr is None:
+            return
+        check_cutoff(opts.f_gr, job.fs, opts.order)
+        sos = signal.butter(int(opts.order), opts.f_gr, btype="low", fs=job.fs, output="sos")
+        self._store = job.columns(2, "demand")
+        if opts.zero_phase:
+            self._edge = _pad_length(sos)
+            if job.n <= self._edge:
+                raise InputError(
+                    f"{job.src.source or 'the log'}: {job.n} samples are too few for the "
+                    f"zero-phase filter of order {opts.order} (it pads {self._edge} samples "
+                    "at each end); give a longer log, a lower order or causal filtering"
+                )
+            _forward_backward(job, sos, self._edge, self._store)
+        else:
+            _causal(job, sos, self._store)
+
+    def read(self, start: int, stop: int) -> np.ndarray:
+        if self._store is None:
+            return self.job.src.read(start, stop)[1][:, :2]
+        return self._store.read(start + self._edge, stop + self._edge)
+
+    def close(self) -> None:
+        if self._store is not None:
+            self._store.close()
+
+
+def _pad_length(sos) -> int:
+    """scipy.signal.sosfiltfilt's default pad length for ``sos``."""
+    ntaps = 2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum()))
+    return 3 * ntaps
+
+
+def _causal(job: _Job, sos, store) -> None:
+    """sosfilt from sosfilt_zi times the first sample, block by block into ``store``."""
+    z = None
+    for a, b in job.ranges("filter"):
+        x = job.src.read(a, b)[1][:, :2]
+        if z is None:
+            z = signal.sosfilt_zi(sos)[:, :, None] * x[0]
+        y, z = signal.sosfilt(sos, x, axis=0, zi=z)
+        store.append(y)
+
+
+def _forward_backward(job: _Job, sos, edge: int, store) -> None:
+    """sosfiltfilt of the demand, in blocks: odd extension by ``edge`` samples at both
+    ends, forward pass into ``store``, backward pass in place, each carrying zi."""
+    zi = signal.sosfilt_zi(sos)[:, :, None]
+
+    def extended():  # scipy.signal's odd_ext, piece by piece
+        head = job.src.read(0, edge + 1)[1][:, :2]
+        yield 2 * head[:1] - head[edge:0:-1]
+        for a, b in job.ranges("filter (forward)"):
+            yield job.src.read(a, b)[1][:, :2]
+        tail = job.src.read(job.n - edge - 1, job.n)[1][:, :2]
+        yield 2 * tail[-1:] - tail[-2::-1]
+
+    z = None
+    for x in extended():
+        y, z = signal.sosfilt(sos, x, axis=0, zi=zi * x[:1] if z is None else z)
+        store.append(y)
+    z = zi * store.read(store.n - 1, store.n)
+    for a, b in job.ranges("filter (backward)", total=store.n, backward=True):
+        y, z = signal.sosfilt(sos, store.read(a, b)[::-1], axis=0, zi=z)
+        store.write_at(a, y[::-1])
+
+
+# ---------------------------------------------------------------------- the passes
+
+
+#: One block of the demand and the platform's angles: its first row, t (m,) [s], the log's
+#: (omega_x, omega_y) and the demand (m, 2) [rad/s], q, q_dot, q_ddot (m, 2).
+_Angles = namedtuple("_Angles", "start t w_raw w q qd qdd")
+
+
+def _angle_blocks(job: _Job, demand: _Demand, k: float, desc: str | None = None):
+    """The :data:`_Angles` of each block, the washout's state carried.
+
+    The washout runs one sample beyond the block (not kept in its state) and the
+    gradient for q_ddot sees two samples before it, so each block's values equal the
+    whole-log ones (:func:`loadersim.planning.planner._angles`).
+    """
+    state, tail = None, None
+    opts = job.opts
+    for a, b in job.ranges(desc):
+        t, w_raw = job.src.read(a, b)
+        w = k * demand.read(a, min(b + 1, job.n))
+        q, qd, state = _angle_rates(w, job.fs, opts, state, commit=b - a)
+        win = qd if tail is None else np.concatenate([tail, qd])
+        lo = 0 if tail is None else tail.shape[0]
+        qdd = np.gradient(win, job.h, axis=0, edge_order=2)[lo : lo + b - a]
+        tail = win[: lo + b - a][-2:]
+        m = b - a
+        yield _Angles(a, t, w_raw[:, :2], w[:m], q[:m], qd[:m], qdd)
+
+
+def _plans(job: _Job, demand: _Demand, k: float, desc: str | None = None):
+    """(start, block Plan) of the plan at scale k, or (start, None) at a block that
+    leaves the workspace."""
+    for g in _angle_blocks(job, demand, k, desc):
+        s, sd, sdd, omega, v, acc, F, inside = _motion_forces(job.mech, g.q, g.qd, g.qdd)
+        if not inside.all():
+            yield g.start, None
+            continue
+        motion = (g.q, g.qd, g.qdd, s, sd, sdd, omega, v, acc, F)
+        yield g.start, _plan_rows(job.mech, g.t, g.w_raw, g.w, motion, job.opts, k)
+
+
+def _fits(job: _Job, demand: _Demand, k: float) -> bool:
+    """Whether the plan at scale k stays in the workspace without a violation (stops at
+    the first block that does not)."""
+    for _, p in _plans(job, demand, k, f"scale {k:.6g}"):
+        if p is None or p.violations:
+            return False
+    return True
+
+
+def _needs_limiter(job: _Job, demand: _Demand) -> bool:
+    """on_limit "clip": whether any sample leaves the workspace or is too fast."""
+    for g in _angle_blocks(job, demand, 1.0, "clip check"):
+        motion = _motion_forces(job.mech, g.q, g.qd, g.qdd)
+        if _too_fast(job.mech, motion[1], motion[-1]):  # s_dot, inside
+            return True
+    return False
+
+
+def _workspace_error(job: _Job, demand: _Demand, k: float) -> WorkspaceError:
+    """The whole-log planner's error for a demand leaving the workspace: where it
+    first does, in how many spans and for how long (a pass of its own)."""
+    first, count, spans, prev_bad = None, 0, 0, False
+    for g in _angle_blocks(job, demand, k):
+        s = pose_from_angles(job.mech, g.q, strict=False).s
+        bad = _outside(job.mech, s)
+        if first is None and bad.any():
+            j = int(np.flatnonzero(bad)[0])
+            first = (g.t[j], g.q[j], s[j])
+        count += int(bad.sum())
+        spans += len(_spans(bad)) - int(prev_bad and bool(bad[0]))
+        prev_bad = bool(bad[-1])
+    if first is None:  # the compiled kernel saw the lengths a hair outside
+        return WorkspaceError("the demand leaves the workspace" + _OUT_HINT)
+    msg = _out_message(job.mech, *first, spans, count, job.n, job.duration)
+    return WorkspaceError(msg + _OUT_HINT)
+
+
+def _clipped_plans(job: _Job, demand: _Demand):
+    """(start, block Plan) of on_limit "clip" when the limiter has work (three passes:
+    the targets, the limiter in place, the rates and the rest)."""
+    mech, step = job.mech, job.mech.speed_max * job.h
+    target = job.columns(2, "limiter")
+    try:
+        held, last, smooth = None, None, np.ones(2, dtype=bool)
+        for g in _angle_blocks(job, demand, 1.0, "limiter"):
+            motion = _motion_forces(mech, g.q, g.qd, g.qdd)
+            x = _limiter_input(mech, g.q, motion[0], motion[-1])  # s, inside
+            x, held = _limiter_target(mech, x, held)
+            ext = x if last is None else np.concatenate([last[None], x])
+            smooth &= np.all(np.abs(np.diff(ext, axis=0)) <= step, axis=0)
+            last = x[-1]
+            target.append(x)
+        prev = None
+        for a, b in job.ranges():
+            y, prev = _slew(target.read(a, b), step, smooth, prev)
+            target.write_at(a, y)
+        for a, b in job.ranges("plan"):
+            win = target.read(a - 2, b + 2)
+            lo = a - max(0, a - 2)
+            sd_w = np.gradient(win, job.h, axis=0, edge_order=2)
+            sdd_w = np.gradient(sd_w, job.h, axis=0, edge_order=2)
+            s, sd, sdd = (x[lo : lo + b - a] for x in (win, sd_w, sdd_w))
+            q, qd, qdd, omega, v, acc, F = _clipped_motion(mech, s, sd, sdd)
+            t, w_raw = job.src.read(a, b)
+            motion = (q, qd, qdd, s, sd, sdd, omega, v, acc, F)
+            yield (
+                a,
+                _plan_rows(mech, t, w_raw[:, :2], 1.0 * demand.read(a, b), motion, job.opts, 1.0),
+            )
+    finally:
+        target.close()
+
+
+def _plan(job: _Job, opts, sink, what: str = "plan") -> None:
+    """Plan the log with ``opts`` and hand each block's Plan to ``sink.add``."""
+    job.opts = opts
+    demand = _Demand(job, opts)
+    try:
+        k = 1.0
+        if opts.on_limit == "scale":
+            k = largest_scale(lambda x: _fits(job, demand, x))
+        if opts.on_limit == "clip" and _needs_limiter(job, demand):
+            blocks = _clipped_plans(job, demand)
+        else:
+            blocks = _plans(job, demand, k, what)
+        with closing(blocks):
+            for a, p in blocks:
+                if p is None:  # on_limit "report" (the others never leave the workspace here)
+                    raise _workspace_error(job, demand, k)
+                sink.add(a, p)
+        sink.scale = k
+    finally:
+        demand.close()
+
+
+# ---------------------------------------------------------------------- one-pass statistics
+
+
+def _row_sums(x: np.ndarray) -> np.ndarray:
+    """Column sums of x (m, k), pairwise over contiguous rows (as the whole-log metrics)."""
+    return np.ascontiguousarray(x.T).sum(axis=1)
+
+
+class _Sum:
+    """A sum of per-block sums (k,), compensated (Neumaier) across the blocks."""
+
+    def __init__(self, k: int) -> None:
+        self.s, self.c = np.zeros(k), np.zeros(k)
+
+    def add(self, x) -> None:
+        t = self.s + x
+        big = np.abs(self.s) >= np.abs(x)
+        self.c += np.where(big, (self.s - t) + x, (x - t) + self.s)
+        self.s = t
+
+    @property
+    def value(self) -> np.ndarray:
+        return self.s + self.c
+
+
+class _Moments:
+    """Count, means and centred co-moments of k signals, merged block by block (Chan,
+    Golub and LeVeque): the co-moments of the whole record without a second pass."""
+
+    def __init__(self, k: int) -> None:
+        self.n, self.mean, self.C = 0, np.zeros(k), np.zeros((k, k))
+
+    def add(self, x: np.ndarray) -> None:
+        rows = np.ascontiguousarray(x.T)
+        m = rows.shape[1]
+        mu = rows.mean(axis=1)
+        d = rows - mu[:, None]
+        c = d @ d.T
+        if self.n == 0:
+            self.n, self.mean, self.C = m, mu, c
+            return
+        n = self.n + m
+        delta = mu - self.mean
+        self.mean = self.mean + delta * (m / n)
+        self.C = self.C + c + np.outer(delta, delta) * (self.n * m / n)
+        self.n = n
+
+
+class _PowerStats:
+    """Median, mean and RMS of |N_i| in one pass (the median exactly, from a scratch
+    copy of |N|): :func:`loadersim.planning.metrics.power_stats` of the whole record."""
+
+    def __init__(self, job: _Job, name: str) -> None:
+        self.job = job
+        self.n = 0
+        self.sums = {key: _Sum(2) for key in ("abs", "signed", "square")}
+        self.peak = np.zeros(2)
+        self.abs_power = job.columns(2, f"{name}-power")
+        self.scale = 1.0
+
+    def add(self, start: int, p: Plan) -> None:
+        a = np.abs(p.N)
+        self.abs_power.append(a)
+        self.sums["abs"].add(_row_sums(a))
+        self.sums["signed"].add(_row_sums(p.N))
+        self.sums["square"].add(_row_sums(p.N * p.N))
+        self.peak = np.maximum(self.peak, a.max(axis=0))
+        self.n += a.shape[0]
+
+    def summary(self) -> dict:
+        """The dict of :func:`loadersim.planning.metrics.power_stats`."""
+        try:
+            med = medians(self.abs_power.blocks, self.n, [0, 1])
+        finally:
+            self.abs_power.close()
+        s = self.sums
+        return power_summary(
+            med,
+            s["abs"].value / self.n,
+            s["signed"].value / self.n,
+            s["square"].value / self.n,
+            self.peak,
+        )
+
+
+class _Violations:
+    """The violations of a plan made block by block: a span that reaches the end of a
+    block and one that starts the next, of the same kind, actuator and limit, are one."""
+
+    def __init__(self) -> None:
+        self.closed: list[Violation] = []
+        self.open: dict[tuple, Violation] = {}
+
+    def add(self, found, t_first: float, t_last: float) -> None:
+        still = {}
+        for v in found:
+            key = (v.kind, v.actuator, v.limit)
+            if v.t_start == t_first and key in self.open:
+                v = _joined(self.open.pop(key), v)
+            if v.t_end == t_last:
+                still[key] = v
+            else:
+                self.closed.append(v)
+        self.closed.extend(self.open.values())
+        self.open = still
+
+    def result(self) -> list[Violation]:
+        return sorted(self.closed + list(self.open.values()), key=violation_order)
+
+
+def _joined(a: Violation, b: Violation) -> Violation:
+    """One violation of the spans a and b that follow each other."""
+    low = a.peak < a.limit  # below a stroke's lower end: the peak is the smallest length
+    peak = min(a.peak, b.peak) if low else max(a.peak, b.peak)
+    return Violation(a.kind, a.actuator, a.t_start, b.t_end, peak, a.limit)
+
+
+class _Decimated:
+    """Every k-th sample of a plan (k = :func:`loadersim.output.plotting.decimation_step` of n,
+    counted from the first), as the figures of the whole-log plan use them."""
+
+    FIELDS = (
+        "t",
+        "omega_raw",
+        "omega_demand",
+        "omega",
+        "q",
+        "qd",
+        "qdd",
+        "s",
+        "sd",
+        "sdd",
+        "v_Ok",
+        "a_Ok",
+        "F",
+        "N",
+    )
+
+    def __init__(self, n: int) -> None:
+        self.k = decimation_step(n)
+        self.parts: dict[str, list] = {f: [] for f in self.FIELDS}
+
+    def add(self, start: int, p: Plan) -> None:
+        sl = slice((-start) % self.k, None, self.k)
+        for f in self.FIELDS:
+            self.parts[f].append(getattr(p, f)[sl].copy())  # a view would keep the block
+
+    def plan(self, mech, opts, scale, violations, source) -> Plan:
+        cols = {f: np.concatenate(v) for f, v in self.parts.items()}
+        return Plan(
+            mech=mech, options=opts, scale=scale, violations=violations, source=source, **cols
+        )
+
+
+class _PlanStats(_PowerStats):
+    """Everything :func:`.metrics.plan_metrics` reports, gathered block by block."""
+
+    def __init__(self, job: _Job) -> None:
+        super().__init__(job, "plan")
+        # omega_x, omega_y of the platform, sd1, sd4, omega_x, omega_y of the log
+        self.moments = _Moments(6)
+        self.err2, self.raw2 = _Sum(2), _Sum(2)
+        self.ext = {
+            "speed": np.zeros(2),
+            "force": np.zeros(2),
+            "q_min": np.full(2, np.inf),
+            "q_max": np.full(2, -np.inf),
+            "s_min": np.full(2, np.inf),
+            "s_max": np.full(2, -np.inf),
+        }
+        self.violations = _Violations()
+        self.actual = job.columns(2, "platform-rates")
+
+    def add(self, start: int, p: Plan) -> None:
+        super().add(start, p)
+        act = p.omega[:, :2]
+        self.moments.add(np.concatenate([act, p.sd, p.omega_raw], axis=1))
+        self.err2.add(_row_sums((act - p.omega_raw) ** 2))
+        self.raw2.add(_row_sums(p.omega_raw**2))
+        e = self.ext
+        e["speed"] = np.maximum(e["speed"], np.abs(p.sd).max(axis=0))
+        e["force"] = np.maximum(e["force"], np.abs(p.F).max(axis=0))
+        for name, x in (("q", p.q), ("s", p.s)):
+            e[f"{name}_min"] = np.minimum(e[f"{name}_min"], x.min(axis=0))
+            e[f"{name}_max"] = np.maximum(e[f"{name}_max"], x.max(axis=0))
+        self.violations.add(p.violations, float(p.t[0]), float(p.t[-1]))
+        self.actual.append(act)
+
+    def pearson(self) -> np.ndarray:
+        C = self.moments.C
+        d = np.diag(C)
+        return correlation(C[:2, 2:4], d[:2], d[2:4])
+
+    def fidelity(self) -> dict:
+        C, n = self.moments.C, self.n
+        corr = [
+            float(correlation(C[4 + i, i], C[4 + i, 4 + i : 5 + i], C[i, i : i + 1])[0, 0])
+            for i in range(2)
+        ]
+        try:
+            delays = _delays(self.job, self.actual, self.moments.mean)
+        finally:
+            self.actual.close()
+        return fidelity_summary(self.err2.value / n, self.raw2.value / n, corr, delays)
+
+
+def _delays(job: _Job, actual, means) -> list[float]:
+    """The delay [s] of the platform's (omega_x, omega_y) behind the log's: the peak of
+    their cross-correlation within +-MAX_LAG_S, summed block by block (FFT of each block
+    of the log against the platform's rates over the block and m samples each side)."""
+    n = job.n
+    m = min(int(MAX_LAG_S * job.fs), n - 1)
+    r = np.zeros((2 * m + 1, 2))
+    for a, b in job.ranges():
+        x = job.src.read(a, b)[1][:, :2] - means[4:6]
+        lo, hi = max(0, a - m), min(n, b + m)
+        y = actual.read(lo, hi) - means[:2]
+        y = np.pad(y, ((lo - (a - m), (b + m) - hi), (0, 0)))
+        size = fft.next_fast_len(y.shape[0], real=True)
+        c = fft.irfft(fft.rfft(y, size, axis=0) * np.conj(fft.rfft(x, size, axis=0)), size, axis=0)
+        r += c[: 2 * m + 1]
+    lags = np.concatenate([np.arange(0, m + 1), np.arange(-m, 0)])
+    return [peak_lag(lags, np.concatenate([r[m:, i], r[:m, i]]), job.fs) for i in range(2)]
+
+
+# ---------------------------------------------------------------------- the output
+
+
+class _Output:
+    """The sink of the plan's blocks: plan.csv as it comes, the statistics, the figures'
+    samples; :meth:`finish` writes summary.json and the figures."""
+
+    def __init__(self, directory: Path, job: _Job, opts, plots: bool) -> None:
+        self.d, self.job, self.opts, self.plots = directory, job, opts, plots
+        self.stats = _PlanStats(job)
+        self.sample = _Decimated(job.n)
+        self.scale = 1.0
+        self._written = ["plan.csv"]
+        self._f = open(directory / "plan.csv", "wb")  # closed in finish() or abort()
+        self._rows = None
+
+    def add(self, start: int, p: Plan) -> None:
+        cols = p.columns()
+        if self._rows is None:
+            comment = f"loadersim plan v1; source: {self.job.src.source}"
+            self._f.write(f"# {comment}\n".encode() + (",".join(cols) + "\n").encode())
+            self._rows = RowWriter(self._f)
+        self._rows.write(cols)
+        self.stats.add(start, p)
+        self.sample.add(start, p)
+
+    def finish(self, baseline_power: dict | None) -> dict:
+        """Complete plan.csv, draw the figures, write and return the summary."""
+        self._rows.close()
+        self._f.close()
+        job, st = self.job, self.stats
+        st.scale = self.scale
+        p = self.sample.plan(
+            job.mech, self.opts, self.scale, st.violations.result(), job.src.source
+        )
+        if self.plots:
+            self._written += [name for name, _ in PLAN_FIGURES]
+            p.save_figures(self.d)
+        metrics = metrics_summary(
+            p,
+            samples=job.n,
+            rate_hz=job.fs,
+            duration_s=job.duration,
+            pearson=st.pearson(),
+            power=st.summary(),
+            extremes=st.ext,
+            fidelity=st.fidelity(),
+            baseline_power=baseline_power,
+        )
+        summary = p.summary(metrics, self.plots)
+        self._written.append("summary.json")
+        (self.d / "summary.json").write_text(dumps(summary, indent=2))
+        return summary
+
+    def abort(self) -> None:
+        """Drop what was written."""
+        if self._rows is not None:
+            self._rows.abort()
+        self._f.close()
+        for name in self._written:
+            (self.d / name).unlink(missing_ok=True)

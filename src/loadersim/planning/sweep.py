@@ -1,0 +1,464 @@
+"""Cut-off studies: the metrics of a plan as functions of the filter cut-off f_gr (Figs. 6-7).
+
+For each f_gr the log is planned with the same options, and the Pearson
+coefficients (Fig. 6), the power coefficients eta_i = median|N_i| / median|N_i|
+without the filter (Fig. 7, with the mean and RMS ratios beside them) and the
+peak actuator speeds, forces and powers are kept; the sweep names the highest
+cut-off that keeps every actuator within the design's limits.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._core._checks import check_cutoff
+from ..errors import InputError, LoadersimError, WorkspaceError
+from ..mechanism.geometry import Mechanism
+from .planner import PlanOptions, check_log_length, plan_from_rates
+
+__all__ = ["SweepResult", "parse_cutoffs", "sweep"]
+
+
+#: Most cut-offs one sweep takes (each is a whole plan of the log).
+MAX_CUTOFFS = 10_000
+
+
+def parse_cutoffs(text: str) -> list[float]:
+    """Cut-offs from ``start:stop:step`` (stop included) or a comma list, in Hz.
+
+    The count of a range is worked out before any list is built, so a range of
+    billions is refused at once; empty items and repeated cut-offs are refused too.
+
+    >>> parse_cutoffs("1:3:0.5")
+    [1.0, 1.5, 2.0, 2.5, 3.0]
+    >>> parse_cutoffs("2, 7,10")
+    [2.0, 7.0, 10.0]
+    """
+    text = str(text).strip()
+    if not text:
+        raise InputError("--fgr '': no cut-off given")
+    values = _range(text) if ":" in text else _list(text)
+    # 12 significant digits: a range's rounding (0.1 + 0.2) leaves no trace.
+    values = [float(f"{v:.12g}") for v in values]
+    seen = set()
+    for v in values:
+        if v in seen:
+            raise InputError(f"--fgr {text!r}: cut-off {v:g} Hz is given twice; give each once")
+        seen.add(v)
+    return values
+
+
+def _number(item: str, text: str) -> float:
+    """One cut-off or bound of ``--fgr text``: a finite number > 0 [Hz]."""
+    try:
+        v = float(item)
+    except ValueError:
+        raise InputError(
+            f"--fgr {text!r}: {item.strip()!r} is not a number; give start:stop:step in Hz "
+            "(e.g. 0.5:20:0.5) or a comma list (e.g. 2,5,7)"
+        ) from None
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(f"--fgr {text!r}: {item.strip()!r}: every cut-off must be a number > 0 Hz")
+    return v
+
+
+def _range(text: str) -> list[float]:
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise InputError(
+            f"--fgr {text!r}: give start:stop:step in Hz (e.g. 0.5:20:0.5) or a comma list "
+            "(e.g. 2,5,7)"
+        )
+    start, stop, step = (_number(p, text) for p in parts)
+    if stop < start:
+        raise InputError(f"--fgr {text}: give start:stop:step with step > 0 and stop >= start")
+    count = (stop - start) / step  # counted before anything is built
+    if count >= MAX_CUTOFFS:
+        raise InputError(f"--fgr {text!r}: {count + 1:.4g} cut-offs; give at most {MAX_CUTOFFS}")
+    n = math.floor(count + 1e-9) + 1
+    return [start + i * step for i in range(n)]
+
+
+def _list(text: str) -> list[float]:
+    items = text.split(",")
+    if len(items) > MAX_CUTOFFS:
+        raise InputError(
+            f"--fgr {text[:40]!r}...: {len(items)} cut-offs; give at most {MAX_CUTOFFS}"
+        )
+    for i, item in enumerate(items):
+        if not item.strip():
+            raise InputError(
+                f"--fgr {text!r}: item {i + 1} is empty; give cut-offs separated by single commas"
+            )
+    return [_number(item, text) for item in items]
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    """Metrics of the plans of one log over a set of cut-offs.
+
+    Attributes
+    ----------
+    f_gr : ndarray, shape (k,) [Hz]
+    pearson : ndarray, shape (k, 2, 2)
+        P[i, j] = corr(omega_i, sdot_j), rows omega_x, omega_y; columns sd1, sd4.
+    eta, eta_mean, eta_rms : ndarray, shape (k, 2)
+        Power coefficients of actuators 1 and 4: the median (the paper's), mean
+        and RMS of |N_i| with the filter over those without it.
+    peak_speed, peak_force, peak_power : ndarray, shape (k, 2) [m/s, N, W]
+    within_limits : ndarray of bool, shape (k,)
+        No violation of the strokes, speeds and forces.
+    rms_error : ndarray, shape (k, 2) [rad/s]
+        RMS of (performed - demanded) (omega_x, omega_y).
+    errors : list of str
+        For each cut-off, why it could not be planned ("" if it could).
+    baseline : dict
+        Metrics of the plan without the filter.
+    metrics : list of dict
+        Full metrics of each cut-off's plan (None where it failed).
+    options : PlanOptions
+        The options of every plan (f_gr aside).
+    """
+
+    mech: Mechanism
+    f_gr: np.ndarray
+    pearson: np.ndarray
+    eta: np.ndarray
+    eta_mean: np.ndarray
+    eta_rms: np.ndarray
+    peak_speed: np.ndarray
+    peak_force: np.ndarray
+    peak_power: np.ndarray
+    within_limits: np.ndarray
+    rms_error: np.ndarray
+    errors: list
+    baseline: dict
+    metrics: list
+    options: PlanOptions
+
+    @property
+    def recommended_f_gr(self) -> float | None:
+        """The highest cut-off whose plan keeps every actuator within its limits [Hz]."""
+        ok = self.f_gr[self.within_limits]
+        return float(ok.max()) if ok.size else None
+
+    def as_dict(self) -> dict:
+        """JSON-ready summary (the per-cut-off arrays as lists)."""
+        return {
+            "options": {**self.options.as_dict(), "f_gr_hz": None},
+            "f_gr_hz": self.f_gr.tolist(),
+            "recommended_f_gr_hz": self.recommended_f_gr,
+            "pearson": self.pearson.tolist(),
+            "pearson_layout": "pearson[k][i][j] = corr(omega_i, sd_j), i in (x, y), j in (1, 4)",
+            "eta_median": self.eta.tolist(),
+            "eta_mean": self.eta_mean.tolist(),
+            "eta_rms": self.eta_rms.tolist(),
+            "peak_speed_m_s": self.peak_speed.tolist(),
+            "peak_force_N": self.peak_force.tolist(),
+            "peak_power_W": self.peak_power.tolist(),
+            "within_limits": self.within_limits.tolist(),
+            "rms_error_rad_s": self.rms_error.tolist(),
+            "errors": self.errors,
+            "limits": {
+                "speed_m_s": self.mech.speed_max.tolist(),
+                "force_N": self.mech.force_max.tolist(),
+            },
+            "baseline_without_filter": self.baseline,
+        }
+
+    def save(self, directory, *, comparison: list | None = None) -> dict:
+        """Write ``summary.json``, ``sweep.csv`` and the figures (Figs. 6, 7, limits)."""
+        from pathlib import Path
+
+        from .._core._csv import write_columns
+        from .._core._json import dumps
+        from ..output.plotting import close
+
+        d = Path(directory)
+        cols = {"f_gr": self.f_gr}
+        for i, w in enumerate(("omega_x", "omega_y")):
+            for j, a in enumerate(("sd1", "sd4")):
+                cols[f"pearson_{w}_{a}"] = self.pearson[:, i, j]
+        for j, a in enumerate(("1", "4")):
+            cols[f"eta{a}_median"] = self.eta[:, j]
+            cols[f"eta{a}_mean"] = self.eta_mean[:, j]
+            cols[f"eta{a}_rms"] = self.eta_rms[:, j]
+            cols[f"peak_sd{a}"] = self.peak_speed[:, j]
+            cols[f"peak_F{a}"] = self.peak_force[:, j]
+            cols[f"peak_N{a}"] = self.peak_power[:, j]
+        cols["within_limits"] = self.within_limits.astype(float)
+        with open(d / "sweep.csv", "wb") as f:
+            write_columns(f, cols, comment="loadersim sweep v1")
+        figures = [
+            ("fig6.png", "Pearson coefficients vs cut-off f_gr (cf. the paper's Fig. 6)"),
+            ("fig7.png", "Power coefficients vs cut-off f_gr (cf. the paper's Fig. 7)"),
+            ("limits.png", "Peak actuator speed, force and power vs f_gr, with the limits"),
+        ]
+        for name, _ in figures:
+            fig = self.plot(name.removesuffix(".png"))
+            fig.savefig(d / name, dpi=100)
+            close(fig)
+        summary = {
+            "kind": "sweep",
+            "title": "loadersim: cut-off study (Figs. 6 and 7)",
+            "source": self.baseline.get("source", ""),
+            "design": self.mech.name,
+            "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),
+            "sweep": self.as_dict(),
+            "figures": [list(f) for f in figures],
+        }
+        if comparison:
+            summary["comparison"] = comparison
+        (d / "summary.json").write_text(dumps(summary, indent=2))
+        return summary
+
+    def plot(self, kind: str = "fig6"):
+        """ "fig6" (Pearson vs f_gr), "fig7" (power coefficients vs f_gr) or "limits"."""
+        from ..output.plotting import plot_sweep
+
+        return plot_sweep(self, kind)
+
+
+#: What the sweep's workers share (set before they fork; read-only in them).
+_STATE = None
+
+
+def _one(fg: float):
+    """Plan and metrics of one cut-off: ("", metrics) or (why it failed, None)."""
+    from .metrics import plan_metrics
+
+    mech, t, w, options, source, baseline_power = _STATE
+    try:
+        p = plan_from_rates(mech, t, w, PlanOptions(f_gr=fg, **options), source=source)
+    except WorkspaceError as exc:
+        return str(exc), None
+    return "", plan_metrics(p, baseline_power=baseline_power)
+
+
+def _workers(workers: int | None, k: int) -> int:
+    """Worker processes: ``workers``, or one per core (at most 2 per 4 cut-offs); 1 where
+    processes cannot be forked (the shared state is inherited, never pickled)."""
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return 1
+    if workers is None:
+        workers = min(len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1, 8)
+        workers = max(1, min(workers, k // 2))
+    if not (isinstance(workers, int) and workers >= 1):
+        raise InputError(f"workers {workers!r}: give a positive whole number")
+    return workers
+
+
+#: Signals a worker leaves to its parent (the parent ends the workers; see _stop).
+_PARENT_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: prctl(2) option: the signal the kernel sends a process when its parent ends.
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> bool:
+    """Ask the kernel to SIGKILL this process when its parent ends (Linux only).
+
+    Returns
+    -------
+    bool
+        True if ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` took effect.
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return False
+    args = (ctypes.c_ulong(a) for a in (signal.SIGKILL, 0, 0, 0))
+    return prctl(ctypes.c_int(_PR_SET_PDEATHSIG), *args) == 0
+
+
+def _watch_parent(parent: int, period_s: float = 0.5) -> None:
+    """Poll for the parent's end (where prctl is missing) and exit then."""
+    while os.getppid() == parent:
+        time.sleep(period_s)
+    os._exit(1)
+
+
+def _worker_start(parent: int) -> None:
+    """Initializer of a sweep worker: die with the parent, leave SIGINT and SIGTERM to it.
+
+    The parent (the CLI) turns those signals into a clean exit and ends the workers
+    itself; a Ctrl-C on the terminal, which reaches the whole process group, must not
+    make each worker print a traceback. The worker is forked with the signals
+    blocked (:func:`_forking`), so none arrives before it ignores them.
+    """
+    for s in _PARENT_SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _PARENT_SIGNALS)
+    if not _die_with_parent():
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    if os.getppid() != parent:  # the parent ended before prctl took effect
+        os._exit(1)
+
+
+@contextmanager
+def _forking():
+    """Block SIGINT and SIGTERM in this thread while the pool forks its workers.
+
+    A signal that arrives meanwhile is delivered when the block ends (to the parent,
+    which then stops the pool), never to a worker that has not yet ignored it.
+    """
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _PARENT_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """End the pool now: cancel what is queued and SIGKILL the workers (they hold nothing
+    worth cleaning up; each plans into its own memory)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
+        p.kill()
+    pool.shutdown(wait=True, cancel_futures=True)
+    for p in procs:
+        p.join(timeout=5.0)
+
+
+def _map_parallel(n_workers: int, f: list[float], bar) -> list:
+    """``[_one(fg) for fg in f]`` on ``n_workers`` forked processes that die with this one.
+
+    On any exception (SIGTERM's and Ctrl-C's included) the workers are ended before
+    it propagates, so no worker outlives the run.
+    """
+    ctx = multiprocessing.get_context("fork")
+    pool = ProcessPoolExecutor(
+        n_workers, mp_context=ctx, initializer=_worker_start, initargs=(os.getpid(),)
+    )
+    try:
+        with _forking():
+            it = pool.map(_one, f)
+        results = list(bar(it))
+    except BrokenProcessPool:
+        _stop(pool)
+        raise LoadersimError(
+            "sweep: a worker process died (killed from outside, or by the system for lack "
+            "of memory); free some memory or sweep a shorter log"
+        ) from None
+    except BaseException:
+        _stop(pool)
+        raise
+    pool.shutdown(wait=True)
+    return results
+
+
+def sweep(
+    mech: Mechanism,
+    log,
+    f_grs,
+    *,
+    progress: bool = False,
+    workers: int | None = None,
+    **options,
+) -> SweepResult:
+    """Plan a log at each cut-off and collect the metrics (the paper's Figs. 6-7).
+
+    Parameters
+    ----------
+    mech : Mechanism
+    log : CabLog
+        Any object with ``t`` (n,) and ``omega`` (n, >= 2).
+    f_grs : sequence of float [Hz]
+        Cut-offs, each in (0, Nyquist).
+    progress : bool
+        Show a progress bar (tqdm, on standard error, when it is a terminal).
+    workers : int, optional
+        Processes planning cut-offs in parallel (default: one per available core, up
+        to 8); the result does not depend on it.
+    **options
+        The other fields of :class:`~loadersim.planning.planner.PlanOptions` (not f_gr).
+
+    Returns
+    -------
+    SweepResult
+    """
+    from tqdm import tqdm
+
+    if "f_gr" in options:
+        raise InputError("give the cut-offs as f_grs, not f_gr")
+    f = np.asarray(list(f_grs), dtype=float)
+    if f.ndim != 1 or f.size == 0:
+        raise InputError("f_grs must be a non-empty sequence of cut-offs [Hz]")
+    check_log_length(log)
+    t = np.asarray(log.t, dtype=float)
+    w = np.asarray(log.omega, dtype=float)[:, :2]
+    fs = (t.size - 1) / (t[-1] - t[0])
+    try:
+        base_opts = PlanOptions(f_gr=None, **options)
+    except TypeError as exc:
+        raise InputError(f"unknown planning option: {exc}") from None
+    for fg in (f.min(), f.max()):  # before any planning: within (0, Nyquist), realisable
+        check_cutoff(float(fg), fs, base_opts.order)
+    source = str(getattr(log, "source", "") or "")
+    baseline = plan_from_rates(mech, t, w, base_opts, source=source)
+    k = f.size
+    pear = np.full((k, 2, 2), np.nan)
+    eta, eta_mean, eta_rms, ps, pf, pp, rms = (np.full((k, 2), np.nan) for _ in range(7))
+    within = np.zeros(k, dtype=bool)
+    global _STATE
+    from .metrics import power_stats
+
+    _STATE = (mech, t, w, options, source, power_stats(baseline.N))
+    n_workers = _workers(workers, k)
+
+    def bar(it):
+        return tqdm(
+            it, total=k, desc="sweep f_gr", unit="cut-off", disable=None if progress else True
+        )
+
+    try:
+        if n_workers > 1:
+            results = _map_parallel(n_workers, f.tolist(), bar)
+        else:
+            results = [_one(float(fg)) for fg in bar(f)]
+    finally:
+        _STATE = None
+    errors = [e for e, _ in results]
+    metrics = [m for _, m in results]
+    for i, m in enumerate(metrics):
+        if m is None:
+            continue
+        pear[i] = m["pearson"]["matrix"]
+        pc = m["power_coefficients"]
+        eta[i], eta_mean[i], eta_rms[i] = pc["eta_median_abs"], pc["eta_mean_abs"], pc["eta_rms"]
+        ps[i] = m["peaks"]["speed_m_s"]
+        pf[i] = m["peaks"]["force_N"]
+        pp[i] = m["peaks"]["power_W"]
+        rms[i] = m["fidelity"]["rms_error"]
+        within[i] = m["within_limits"]
+    return SweepResult(
+        mech=mech,
+        f_gr=f,
+        pearson=pear,
+        eta=eta,
+        eta_mean=eta_mean,
+        eta_rms=eta_rms,
+        peak_speed=ps,
+        peak_force=pf,
+        peak_power=pp,
+        within_limits=within,
+        rms_error=rms,
+        errors=errors,
+        baseline=baseline.metrics(),
+        metrics=metrics,
+        options=base_opts,
+    )
