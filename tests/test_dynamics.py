@@ -499,8 +499,8 @@ def test_singular_configurations_are_reported(mech):
     exercised directly; a pose 1e-12 m inside a widened stroke's dead point gives
     finite forces of ~3e9 N, which are returned as they are.
     """
-    from loadersim.mechanism.dynamics import _check_finite
+    from loadersim.mechanism.dynamics import check_finite_results
 
     s = np.array([[0.5, 0.55], [0.51, 0.56]])
     with pytest.raises(WorkspaceError, match=r"singular configuration at sample \(1,\)"):
-        _check_finite([np.array([[1.0, 2.0], [np.inf, 0.0]])], s, s.shape)
+        check_finite_results([np.array([[1.0, 2.0], [np.inf, 0.0]])], s, s.shape)

@@ -85,12 +85,12 @@ def _refuse_values(a: np.ndarray, name: str, max_abs: float, unit: str):
 
 
 def check_mechanism(mech, name: str = "mech"):
-    """Refuse a ``mech`` that is not a :class:`~loadersim.mechanism.geometry.Mechanism`."""
-    from ..mechanism.geometry import (
-        Mechanism,  # geometry does not import this module; avoids a cycle
-    )
+    """Refuse a ``mech`` that is not a :class:`~loadersim.mechanism.geometry.Mechanism`.
 
-    if not isinstance(mech, Mechanism):
+    Asks the class for its ``is_mechanism`` flag instead of importing it: this module
+    sits below the design, which the stages above it import (docs/architecture.md).
+    """
+    if getattr(type(mech), "is_mechanism", False) is not True:
         raise InputError(
             f"{name} must be a Mechanism (e.g. Mechanism.reference() or "
             f"Mechanism.from_toml(path)), got {type(mech).__name__}"

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..motion.cablog import COLUMNS, LogWriter, read_log
-from ..motion.ride import DEFAULT_SCENARIO, RideModel, _road, generate_chunks, ride_source
+from ..motion.ride import DEFAULT_SCENARIO, RideModel, generate_chunks, ride_source, road_chunks
 from ._common import Measurement, peak_memory_mb, timed
 
 __all__ = ["run"]
@@ -103,7 +103,7 @@ def _recursion(d, rate: float, seconds: float) -> Measurement:
     """The compiled model loop against ``simulate_reference`` on the same road."""
     model = RideModel(d.params, rate)
     n = round(seconds * rate)
-    road = _road(d.params, rate, n, d.terrain_class, d.speed, d.seed, n)
+    road = road_chunks(d.params, rate, n, d.terrain_class, d.speed, d.seed, n)
     u = next(u for u, start in road if start >= 0)  # the record's road
     model.simulate(u[:, :10])  # compile or load the cached kernel
     t_fast = timed(lambda: model.simulate(u), repeat=5)

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from ..control.controller import ActuatorModel, Controller, Trajectory
-from ..control.servo import _fast_loop, simulate
+from ..control.servo import fast_loop, simulate
 from ..mechanism.geometry import Mechanism
 from ._common import Measurement, timed
 
@@ -124,7 +124,7 @@ def run(quick: bool = False) -> list[Measurement]:
     noise = np.zeros((n_ctrl + 1, 4))
     y0 = np.concatenate([plan.s[0], plan.sd[0], run_ctl.ff[0]])
     t_loop = timed(
-        lambda: _fast_loop(mech, run_ctl, act, noise, np.zeros(4), n_ctrl, sub, False, y0),
+        lambda: fast_loop(mech, run_ctl, act, noise, np.zeros(4), n_ctrl, sub, False, y0),
         repeat=7,
     )
     rows.append(

@@ -145,9 +145,9 @@ def demo(
     from ..motion.spectra import compare_with_paper, format_comparison
     from ..output.report import write_report
     from ..planning.sweep import sweep
-    from .planning import _print_plan, _print_sweep
+    from .planning import print_plan, print_sweep
     from .ride import lift_off_line
-    from .servo import _print as _print_simulation
+    from .servo import print_simulation as _print_simulation
 
     mech = load_design(design)
     with output_dir(out, "demo", option="--out", inputs=[design]) as tmp:
@@ -174,7 +174,7 @@ def demo(
         print("\n== cut-off sweep, f_gr = 0.5 ... 20 Hz (Figs. 6 and 7)")
         f_list = np.round(np.arange(0.5, 20.0 + 1e-9, 0.5), 12).tolist()
         sw = sweep(mech, log, f_list, progress=True)
-        _print_sweep(sw)
+        print_sweep(sw)
 
         plans = {}
         cutoffs = [PAPER_F_GR]
@@ -192,7 +192,7 @@ def demo(
             p = plan(mech, log, f_gr=fg)
             plans[fg] = p.save(d, baseline_power=sw.baseline["power_W"])
             p7 = p if fg == PAPER_F_GR else p7
-            _print_plan(plans[fg])
+            print_plan(plans[fg])
         print("\n== servo simulation of the 7 Hz plan -> simulation/")
         ctl = Controller.from_bandwidth(mech, 5.0, 1.0, rate_hz=1000.0)
         with_ff, without_ff = compare_feedforward(mech, p7, ctl)

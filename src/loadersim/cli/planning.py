@@ -76,7 +76,7 @@ def _num(x, spec: str) -> str:
     return format("n/a", f">{width}" if width else "")
 
 
-def _print_plan(summary: dict) -> None:
+def print_plan(summary: dict) -> None:
     m = summary["metrics"]
     p = m["pearson"]
     pk = m["peaks"]
@@ -196,7 +196,7 @@ def plan_command(
     if json:
         echo_json(summary["metrics"])
         return
-    _print_plan(summary)
+    print_plan(summary)
     print(
         f"written to {output}/: plan.csv, summary.json, inputs.png, angles.png, actuators.png, "
         "path.png"
@@ -254,11 +254,11 @@ def sweep_command(
     if json:
         echo_json(summary["sweep"])
         return
-    _print_sweep(sw)
+    print_sweep(sw)
     print(f"written to {output}/: summary.json, sweep.csv, fig6.png, fig7.png, limits.png")
 
 
-def _print_sweep(sw) -> None:
+def print_sweep(sw) -> None:
     import numpy as np
 
     print(

@@ -58,7 +58,7 @@ def read_plan_csv(path: Path):
     return Trajectory(t=data[:, 0], s=data[:, 1:3], sd=data[:, 3:5], sdd=data[:, 5:7])
 
 
-def _print(summary: dict) -> None:
+def print_simulation(summary: dict) -> None:
     m = summary["metrics"]
     st = summary["settings"]
     other = summary.get("without_feedforward") or summary.get("with_feedforward")
@@ -162,6 +162,6 @@ def simulate_command(
     if json:
         echo_json(summary)
         return
-    _print(summary)
+    print_simulation(summary)
     figs = ", ".join(f[0] for f in summary["figures"])
     print(f"written to {output}/: summary.json, simulation.csv, {figs}")

@@ -29,16 +29,16 @@ import math
 import numpy as np
 
 from ..mechanism._kernels import (
-    _forces,
-    _forward_q,
-    _genforces,
-    _jit,
-    _mass_q,
-    _pose,
-    _pose_ext,
-    _sdd,
     constants,
     fk_constants,
+    forces_kernel,
+    forward_q,
+    genforces,
+    jit,
+    mass_q,
+    pose_ext,
+    pose_kernel,
+    sdd_kernel,
 )
 
 __all__ = ["constants", "fk_constants", "inverse_dynamics_s", "plant_accelerations", "run_loop"]
@@ -49,7 +49,7 @@ P_FMAX1, P_FMAX4, P_SAT, P_CONT, P_FF = range(8, 13)
 N_PP = 13
 
 
-@_jit
+@jit
 def _stop(s, sd, lo, hi, k, cdamp):
     """One-sided spring-damper beyond the stroke [lo, hi]; pushes back only."""
     if s > hi:
@@ -59,7 +59,7 @@ def _stop(s, sd, lo, hi, k, cdamp):
     return 0.0
 
 
-@_jit
+@jit
 def _friction(sd, cv, cc, vs):
     if vs > 0.0:
         return cv * sd + cc * math.tanh(sd / vs)
@@ -71,7 +71,7 @@ def _friction(sd, cv, cc, vs):
     return cv * sd + cc * sg
 
 
-@_jit
+@jit
 def _desired(rows, t0, inv_dt, t, j):
     """Column j of the plan rows at t, interpolated as Controller.desired does."""
     n = rows.shape[0]
@@ -85,7 +85,7 @@ def _desired(rows, t0, inv_dt, t, j):
     return rows[i, j] + w * (rows[i + 1, j] - rows[i, j])
 
 
-@_jit
+@jit
 def _saturate(F, fmax, on):
     if on and F > fmax:
         return fmax, 1.0
@@ -94,7 +94,7 @@ def _saturate(F, fmax, on):
     return F, 0.0
 
 
-@_jit
+@jit
 def _law(g, pp, rows, t0, inv_dt, t, s1, s4, v1, v4):
     """PD law on the true state (continuous-time control), with feed-forward if on."""
     F1 = g[0] * (_desired(rows, t0, inv_dt, t, 0) - s1) + g[2] * (
@@ -109,10 +109,10 @@ def _law(g, pp, rows, t0, inv_dt, t, s1, s4, v1, v4):
     return F1, F4
 
 
-@_jit
+@jit
 def _core(c, pp, phi, th, phd, thd, fa1, fa4, u1, u4):
     """Time derivative of the state (q, q_dot, F_act) under the command u."""
-    P = _pose(c, phi, th)
+    P = pose_kernel(c, phi, th)
     sd1 = P[3] * phd + P[4] * thd
     sd4 = P[5] * phd
     lag = pp[P_LAG]
@@ -128,8 +128,8 @@ def _core(c, pp, phi, th, phd, thd, fa1, fa4, u1, u4):
     F1 += _stop(P[1], sd1, c[32], c[33], k, cd) - _friction(sd1, pp[P_CV1], pp[P_CC1], pp[P_VS])
     F4 += _stop(P[2], sd4, c[34], c[35], k, cd) - _friction(sd4, pp[P_CV4], pp[P_CC4], pp[P_VS])
     # M_q q_ddot = G^T F - Q(q, q_dot, q_ddot = 0)
-    b0, b1 = _genforces(c, P, phd, thd, 0.0, 0.0, 1.0)
-    m00, m01, m11 = _mass_q(c, P)
+    b0, b1 = genforces(c, P, phd, thd, 0.0, 0.0, 1.0)
+    m00, m01, m11 = mass_q(c, P)
     r0 = P[3] * F1 + P[5] * F4 - b0
     r1 = P[4] * F1 - b1
     idet = 1.0 / (m00 * m11 - m01 * m01)
@@ -140,11 +140,11 @@ def _core(c, pp, phi, th, phd, thd, fa1, fa4, u1, u4):
     return phd, thd, phdd, thdd, dfa1, dfa4
 
 
-@_jit
+@jit
 def _rhs(c, pp, g, rows, t0, inv_dt, t, phi, th, phd, thd, fa1, fa4, u1, u4):
     """_core under the held command u, or (continuous control) under the law at (t, state)."""
     if pp[P_CONT] != 0.0:
-        P = _pose(c, phi, th)
+        P = pose_kernel(c, phi, th)
         sd1 = P[3] * phd + P[4] * thd
         sd4 = P[5] * phd
         u1, u4 = _law(g, pp, rows, t0, inv_dt, t, P[1], P[2], sd1, sd4)
@@ -154,7 +154,7 @@ def _rhs(c, pp, g, rows, t0, inv_dt, t, phi, th, phd, thd, fa1, fa4, u1, u4):
     return _core(c, pp, phi, th, phd, thd, fa1, fa4, u1, u4)
 
 
-@_jit
+@jit
 def inverse_dynamics_s(c, f, s, sd, sdd, fr, out):
     """Actuator forces (Eq. 3.7) of states (s, s_dot, s_ddot), each (n, 2), into out (n, 2).
 
@@ -164,15 +164,15 @@ def inverse_dynamics_s(c, f, s, sd, sdd, fr, out):
     """
     bad = 0
     for i in range(s.shape[0]):
-        phi, th, ok = _forward_q(c, f, s[i, 0], s[i, 1])
-        P = _pose_ext(c, phi, th)
+        phi, th, ok = forward_q(c, f, s[i, 0], s[i, 1])
+        P = pose_ext(c, phi, th)
         g10, g11, g40 = P[3], P[4], P[5]
         phd = sd[i, 1] / g40
         thd = (sd[i, 0] - g10 * phd) / g11
-        b1, b4 = _sdd(c, P, phd, thd, 0.0, 0.0)
+        b1, b4 = sdd_kernel(c, P, phd, thd, 0.0, 0.0)
         phdd = (sdd[i, 1] - b4) / g40
         thdd = (sdd[i, 0] - b1 - g10 * phdd) / g11
-        F1, F4 = _forces(c, P, phd, thd, phdd, thdd, 1.0)
+        F1, F4 = forces_kernel(c, P, phd, thd, phdd, thdd, 1.0)
         out[i, 0] = F1 + _friction(sd[i, 0], fr[0], fr[2], fr[4])
         out[i, 1] = F4 + _friction(sd[i, 1], fr[1], fr[3], fr[4])
         if ok == 0.0:
@@ -182,14 +182,14 @@ def inverse_dynamics_s(c, f, s, sd, sdd, fr, out):
     return bad
 
 
-@_jit
+@jit
 def _quantize(x, r):
     if r > 0.0:
         return math.floor(x / r + 0.5) * r
     return x
 
 
-@_jit
+@jit
 def run_loop(
     c, pp, g, rows, t0, inv_dt, period, n_ctrl, nsub, y0, noise, res,
     out_q, out_qd, out_s, out_sd, out_ref, out_fcmd, out_f, out_stop, out_sat,
@@ -224,7 +224,7 @@ def run_loop(
     u4 = 0.0
     for k in range(n_ctrl + 1):
         t = t0 + k * period
-        P = _pose(c, phi, th)
+        P = pose_kernel(c, phi, th)
         if P[0] == 0.0 or not (math.isfinite(phi) and math.isfinite(th)):
             return 1, k
         s1, s4 = P[1], P[2]
@@ -318,7 +318,7 @@ def plant_accelerations(c, pp, q, qd, F):
     return out
 
 
-@_jit
+@jit
 def _accel_many(c, pp, q, qd, F, out):
     g = np.zeros(8)
     rows = np.zeros((2, 6))

@@ -356,7 +356,7 @@ def _feedforward(mech: Mechanism, s, sd, sdd, friction) -> np.ndarray:
     return out
 
 
-def _fast_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous, y0):
+def fast_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous, y0):
     """The compiled loop of :mod:`loadersim.control._fast_servo` (state in q = (roll, pitch))."""
     from . import _fast_servo as fs
 
@@ -503,7 +503,7 @@ def simulate(
     y0 = np.array([*s0, *sd0, *fa0])
     noise = sen.noise(n_ctrl + 1)
     res = sen.resolution
-    loop = _fast_loop if method == "fast" else _reference_loop
+    loop = fast_loop if method == "fast" else _reference_loop
     rec = loop(mech, ctl, act, noise, res, n_ctrl, substeps, continuous, y0)
     t = float(traj.t[0]) + np.arange(n_ctrl + 1) * ctl.period
     settings = {

@@ -9,8 +9,8 @@ one loop without temporaries. They serve the planner (:func:`motion_kernel`, thr
 implementations stay the reference they are tested against (``tests/test_fast.py``,
 ``tests/test_servo.py``).
 
-A pose is the tuple of :func:`_pose` (the 25 terms the servo loop needs) or
-:func:`_pose_ext` (12 more, for the actuator accelerations): a longer tuple slows the
+A pose is the tuple of :func:`pose_kernel` (the 25 terms the servo loop needs) or
+:func:`pose_ext` (12 more, for the actuator accelerations): a longer tuple slows the
 inlined stages of the loop by about a third, hence the two.
 """
 
@@ -25,7 +25,7 @@ from .dynamics import G_Z
 
 GZ = G_Z  # m/s^2, along z_r (reference-design.md)
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 #: Inlined by Numba into their caller (constants such as q_ddot = 0 fold away).
 _inline = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
 
@@ -63,7 +63,7 @@ def fk_constants(mech) -> np.ndarray:
     return np.array([k.c2, k.sig_c, k.alpha, k.beta, k.d3, k.sig_3, k.sig_1], dtype=float)
 
 
-@_jit
+@jit
 def _acc(aOy, aOz, ex, ey, ez, wx, wy, wz, rx, ry, rz):
     """a_P = a_Op + eps x r + omega x (omega x r), a_Op = (0, aOy, aOz)."""
     oxr_x = wy * rz - wz * ry
@@ -91,10 +91,10 @@ def _intersect(p0y, p0z, r0sq, p1y, p1z, r1sq, sign):
 
 
 @_inline
-def _pose_ext(c, phi, th):
-    """_pose with 12 more terms for the accelerations (:func:`_sdd`).
+def pose_ext(c, phi, th):
+    """pose_kernel with 12 more terms for the accelerations (:func:`sdd_kernel`).
 
-    The loop's _pose returns the 25 it needs only: a longer tuple slows the
+    The loop's pose_kernel returns the 25 it needs only: a longer tuple slows the
     inlined stages by about a third.
     """
     x0 = c[0]
@@ -181,14 +181,14 @@ def _pose_ext(c, phi, th):
 
 
 @_inline
-def _pose(c, phi, th):
+def pose_kernel(c, phi, th):
     """Configuration terms at q = (roll, pitch): the inverse problem, G and the four-bar.
 
     Returns (ok, s1, s4, g10, g11, g40, cr, sr, cy, cz, r2y, r2z, r3y, r3z, 1/den,
     k2, k3, rkx, rky, rkz, cos pitch, sin pitch, uOy, uOz, zk), with
     ok = 0.0 where the four-bar cannot be assembled.
     """
-    P = _pose_ext(c, phi, th)
+    P = pose_ext(c, phi, th)
     return (
         P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11], P[12],
         P[13], P[14], P[15], P[16], P[17], P[18], P[19], P[20], P[21], P[22], P[23], P[24],
@@ -197,7 +197,7 @@ def _pose(c, phi, th):
 
 @_inline
 def _fourbar_acc(P, phd, thd, phdd, thdd):
-    """Accelerations of the chain at pose P (from :func:`_pose` or :func:`_pose_ext`).
+    """Accelerations of the chain at pose P (from :func:`pose_kernel` or :func:`pose_ext`).
 
     Returns (aOy, aOz, eps_x, eps_y, eps_z, omega_x, omega_y, omega_z, psi2_dot,
     psi2_ddot): a_Op in the plane of the four-bar, the platform's angular
@@ -223,7 +223,7 @@ def _fourbar_acc(P, phd, thd, phdd, thdd):
 
 
 @_inline
-def _genforces(c, P, phd, thd, phdd, thdd, grav):
+def genforces(c, P, phd, thd, phdd, thdd, grav):
     """Generalized forces Q = (Q_roll, Q_pitch) the platform's motion needs (Eqs. 3.6-3.7)."""
     m = c[22]
     I00, I01, I02, I10, I11, I12, I20, I21, I22 = (
@@ -264,16 +264,16 @@ def _genforces(c, P, phd, thd, phdd, thdd, grav):
     return Q0, Q1
 
 
-@_jit
-def _forces(c, P, phd, thd, phdd, thdd, grav):
+@jit
+def forces_kernel(c, P, phd, thd, phdd, thdd, grav):
     """Actuator forces (F1, F4) from G^T F = Q (G triangular: no inverse)."""
-    Q0, Q1 = _genforces(c, P, phd, thd, phdd, thdd, grav)
+    Q0, Q1 = genforces(c, P, phd, thd, phdd, thdd, grav)
     F1 = Q1 / P[4]
     return F1, (Q0 - P[3] * F1) / P[5]
 
 
 @_inline
-def _mass_q(c, P):
+def mass_q(c, P):
     """Generalized mass matrix M_q = m V^T V + E^T I E in q = (roll, pitch).
 
     V = d v_Ok / d q_dot has columns (0, uOy - rkz, uOz + rky) and y_p x r_k;
@@ -297,7 +297,7 @@ def _mass_q(c, P):
 
 
 @_inline
-def _forward_q(c, f, s1, s4):
+def forward_q(c, f, s1, s4):
     """Direct position problem s -> (roll, pitch), as :func:`.kinematics.forward`.
 
     Returns (roll, pitch, ok) with ok = 0.0 where the loops do not close.
@@ -333,7 +333,7 @@ def _forward_q(c, f, s1, s4):
 
 
 @_inline
-def _sdd(c, P, phd, thd, phdd, thdd):
+def sdd_kernel(c, P, phd, thd, phdd, thdd):
     """Actuator accelerations of the platform motion (q_dot, q_ddot) at pose P."""
     s1, s4, g10, g11, g40 = P[1], P[2], P[3], P[4], P[5]
     uOy, uOz = P[22], P[23]
@@ -357,7 +357,7 @@ def _sdd(c, P, phd, thd, phdd, thdd):
     return sdd1, sdd4
 
 
-@_jit
+@jit
 def motion_kernel(c, q, qd, qdd, s, sd, sdd, omega, v, a, F, ok):
     """Planner kernel: (q, q_dot, q_ddot) (n, 2) -> s, s_dot, s_ddot, omega, v_Ok, a_Ok, F.
 
@@ -366,7 +366,7 @@ def motion_kernel(c, q, qd, qdd, s, sd, sdd, omega, v, a, F, ok):
     """
     st10, st11, st40, st41 = c[32], c[33], c[34], c[35]
     for i in range(q.shape[0]):
-        P = _pose_ext(c, q[i, 0], q[i, 1])
+        P = pose_ext(c, q[i, 0], q[i, 1])
         if P[0] == 0.0:
             ok[i] = False
             continue
@@ -386,5 +386,5 @@ def motion_kernel(c, q, qd, qdd, s, sd, sdd, omega, v, a, F, ok):
         v[i, 1] = phd * P[22] + wz * rkx - wx * rkz
         v[i, 2] = phd * P[23] + wx * rky - wy * rkx
         a[i, 0], a[i, 1], a[i, 2] = _acc(aOy, aOz, ex, ey, ez, wx, wy, wz, rkx, rky, rkz)
-        sdd[i, 0], sdd[i, 1] = _sdd(c, P, phd, thd, phdd, thdd)
-        F[i, 0], F[i, 1] = _forces(c, P, phd, thd, phdd, thdd, 1.0)
+        sdd[i, 0], sdd[i, 1] = sdd_kernel(c, P, phd, thd, phdd, thdd)
+        F[i, 0], F[i, 1] = forces_kernel(c, P, phd, thd, phdd, thdd, 1.0)

@@ -67,7 +67,7 @@ class _Geometry:
     den: np.ndarray  # cross(r2, r3): zero where the rockers are parallel
 
 
-def _geometry(pose: Pose) -> _Geometry:
+def chain_geometry(pose: Pose) -> _Geometry:
     k = pose.mech._k
     b2y, b2z = pose._B2
     cr, sr = pose._cr, pose._sr
@@ -102,7 +102,7 @@ def _geometry(pose: Pose) -> _Geometry:
     )
 
 
-def _chain(g: _Geometry, qd: np.ndarray, qdd: np.ndarray | None):
+def chain_rates(g: _Geometry, qd: np.ndarray, qdd: np.ndarray | None):
     """Rates of everything from (q_dot, q_ddot); q_ddot None: velocity level only.
 
     Returns a dict with ``sd`` (..., 2), ``omega``, ``v_Ok`` (..., 3) and, with
@@ -169,13 +169,13 @@ def _chain(g: _Geometry, qd: np.ndarray, qdd: np.ndarray | None):
     return out
 
 
-def _G(g: _Geometry) -> np.ndarray:
+def G_matrix(g: _Geometry) -> np.ndarray:
     """G = ds/dq, shape (..., 2, 2): rows (s1, s4), columns (roll, pitch)."""
     shape = g.s1.shape
     one = np.ones(shape)
     zero = np.zeros(shape)
-    dphi = _chain(g, np.stack([one, zero], axis=-1), None)["sd"]
-    dth = _chain(g, np.stack([zero, one], axis=-1), None)["sd"]
+    dphi = chain_rates(g, np.stack([one, zero], axis=-1), None)["sd"]
+    dth = chain_rates(g, np.stack([zero, one], axis=-1), None)["sd"]
     return np.stack([dphi, dth], axis=-1)
 
 
@@ -199,10 +199,10 @@ def joint_jacobian(mech: Mechanism, s) -> np.ndarray:
     s : array-like, shape (..., 2) [m], or a Pose
         Actuator lengths.
     """
-    return _G(_geometry(_pose(mech, s)))
+    return G_matrix(chain_geometry(_pose(mech, s)))
 
 
-def _omega_and_v(g, G):
+def omega_and_v(g, G):
     """E G^-1 and V G^-1 (Eqs. 3.2 and 3.5), each shape (..., 3, 2)."""
     shape = g.s1.shape
     cols_w, cols_v = [], []
@@ -210,7 +210,7 @@ def _omega_and_v(g, G):
         e = np.zeros((*shape, 2))
         e[..., j] = 1.0
         qd = _solve_q_rates(G, e)
-        r = _chain(g, qd, None)
+        r = chain_rates(g, qd, None)
         cols_w.append(r["omega"])
         cols_v.append(r["v_Ok"])
     return np.stack(cols_w, axis=-1), np.stack(cols_v, axis=-1)
@@ -225,8 +225,8 @@ def jacobian_omega(mech: Mechanism, s) -> np.ndarray:
     s : array-like, shape (..., 2) [m], or a Pose
         Actuator lengths (s1, s4).
     """
-    g = _geometry(_pose(mech, s))
-    return _omega_and_v(g, _G(g))[0]
+    g = chain_geometry(_pose(mech, s))
+    return omega_and_v(g, G_matrix(g))[0]
 
 
 def jacobian_v(mech: Mechanism, s) -> np.ndarray:
@@ -238,8 +238,8 @@ def jacobian_v(mech: Mechanism, s) -> np.ndarray:
     s : array-like, shape (..., 2) [m], or a Pose
         Actuator lengths (s1, s4).
     """
-    g = _geometry(_pose(mech, s))
-    return _omega_and_v(g, _G(g))[1]
+    g = chain_geometry(_pose(mech, s))
+    return omega_and_v(g, G_matrix(g))[1]
 
 
 def rates_from_omega(mech: Mechanism, s, omega_xy) -> np.ndarray:
@@ -263,7 +263,7 @@ def rates_from_omega(mech: Mechanism, s, omega_xy) -> np.ndarray:
     pose = _pose(mech, s)
     w = check_array(omega_xy, "omega_xy", 2)
     qd = np.stack([w[..., 0], w[..., 1] / pose._cr], axis=-1)
-    return np.einsum("...ij,...j->...i", _G(_geometry(pose)), qd)
+    return np.einsum("...ij,...j->...i", G_matrix(chain_geometry(pose)), qd)
 
 
 @dataclass(frozen=True)
@@ -311,16 +311,16 @@ def platform_motion(mech: Mechanism, s, sd, sdd=None) -> PlatformMotion:
     """
     pose = _pose(mech, s)
     sd = check_array(sd, "sd", 2)
-    g = _geometry(pose)
-    G = _G(g)
+    g = chain_geometry(pose)
+    G = G_matrix(g)
     qd = _solve_q_rates(G, sd)
-    vel = _chain(g, qd, None)
+    vel = chain_rates(g, qd, None)
     if sdd is None:
         return PlatformMotion(qd=qd, omega=vel["omega"], v_Ok=vel["v_Ok"])
     sdd = check_array(sdd, "sdd", 2)
-    bias = _chain(g, qd, np.zeros_like(qd))["sdd"]
+    bias = chain_rates(g, qd, np.zeros_like(qd))["sdd"]
     qdd = _solve_q_rates(G, sdd - bias)
-    acc = _chain(g, qd, qdd)
+    acc = chain_rates(g, qd, qdd)
     return PlatformMotion(
         qd=qd,
         omega=acc["omega"],
@@ -352,10 +352,10 @@ def accelerations_from_epsilon(mech: Mechanism, s, sd, epsilon_xy) -> np.ndarray
     pose = _pose(mech, s)
     sd = check_array(sd, "sd", 2)
     e = check_array(epsilon_xy, "epsilon_xy", 2)
-    g = _geometry(pose)
-    G = _G(g)
+    g = chain_geometry(pose)
+    G = G_matrix(g)
     qd = _solve_q_rates(G, sd)
     qdd = np.stack(
         [e[..., 0], (e[..., 1] + qd[..., 0] * qd[..., 1] * pose._sr) / pose._cr], axis=-1
     )
-    return _chain(g, qd, qdd)["sdd"]
+    return chain_rates(g, qd, qdd)["sdd"]

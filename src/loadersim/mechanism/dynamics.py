@@ -33,16 +33,17 @@ sample and for a million.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 
+from .._core._blocks import block_slices
 from .._core._checks import check_array, check_mechanism
-from ..errors import DesignError, InputError, WorkspaceError
-from .geometry import MAX_FORCE_N, Mechanism
-from .kinematics import _forward_block, _raise_first, _stroke_ok, check_strokes
+from ..errors import InputError, WorkspaceError
+from .geometry import Mechanism
+from .kinematics import check_strokes, forward_block, raise_first, stroke_ok
+from .parameters import ActuatorPartInertia, Friction, LinkInertia, RockerInertia
 
 __all__ = [
     "ActuatorPartInertia",
@@ -62,199 +63,6 @@ __all__ = [
 #: Gravitational acceleration along z_r [m/s^2] (reference-design.md).
 G_Z = -9.81  # m/s^2, gravity along z_r (reference-design.md); the one value every module uses
 GRAVITY = np.array([0.0, 0.0, G_Z])
-#: Samples per block of the kernels: the ~100 temporaries of a block stay in cache.
-_BLOCK = 8192
-
-
-# ---------------------------------------------------------------------- options
-
-
-def _number(v, what: str, *, positive: bool = False) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise DesignError(f"{what} must be a number, got {v!r}") from None
-    if not math.isfinite(x) or x < 0 or (positive and x == 0):
-        bound = "positive" if positive else "non-negative"
-        raise DesignError(f"{what} must be a finite {bound} number, got {v!r}")
-    return x
-
-
-@dataclass(frozen=True)
-class RockerInertia:
-    """Mass properties of a rocker (2 or 3), which turns about x_r through A2 (A3).
-
-    Parameters
-    ----------
-    mass : float [kg]
-    centre : array-like, shape (3,) [m]
-        Mass centre at the reference pose, base coordinates.
-    inertia : array-like, shape (3, 3) [kg m^2]
-        Inertia tensor about the mass centre in base axes at the reference pose
-        (symmetric, positive semi-definite). Only I_xx enters the actuator forces;
-        the whole tensor enters the bearing moments of :mod:`loadersim.mechanism.reactions`.
-    """
-
-    mass: float
-    centre: np.ndarray
-    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
-
-    def __post_init__(self):
-        object.__setattr__(self, "mass", _number(self.mass, "rocker mass [kg]"))
-        try:
-            c = np.array(self.centre, dtype=float)
-            inertia = np.array(self.inertia, dtype=float)
-        except (TypeError, ValueError):
-            raise DesignError("rocker centre and inertia must be numeric arrays") from None
-        if c.shape != (3,) or not np.all(np.isfinite(c)):
-            raise DesignError(
-                f"rocker centre must be three finite numbers [m], got {self.centre!r}"
-            )
-        if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
-            raise DesignError(
-                f"rocker inertia must be a finite 3x3 array [kg m^2], got shape {inertia.shape}"
-            )
-        if not np.allclose(
-            inertia, inertia.T, rtol=0, atol=1e-12 * max(1.0, np.abs(inertia).max())
-        ):
-            raise DesignError("rocker inertia must be symmetric")
-        tol = 1e-12 * max(1.0, np.abs(inertia).max())
-        ev = np.linalg.eigvalsh(inertia)
-        if ev.min() < -tol:
-            raise DesignError("rocker inertia must be positive semi-definite")
-        if ev[0] + ev[1] < ev[2] - tol:
-            raise DesignError(
-                f"rocker inertia is not that of a rigid body: its principal moments {ev} "
-                "break the triangle inequality I1 + I2 >= I3"
-            )
-        c.setflags(write=False)
-        inertia.setflags(write=False)
-        object.__setattr__(self, "centre", c)
-        object.__setattr__(self, "inertia", inertia)
-
-
-@dataclass(frozen=True)
-class ActuatorPartInertia:
-    """Mass properties of a cylinder or a piston: a slender body on the actuator axis.
-
-    Parameters
-    ----------
-    mass : float [kg]
-    distance : float [m]
-        Position of the mass centre on the axis: for a cylinder, its distance from
-        the frame joint A1 (A4); for a piston, its distance from the far joint B1
-        (C4), measured towards A1 (A4).
-    inertia : float [kg m^2]
-        Moment of inertia about the mass centre, about any axis normal to the
-        actuator axis. The moment about the axis itself is neglected (slender
-        body; the piston's spin about it is the mechanism's local mobility).
-    """
-
-    mass: float
-    distance: float
-    inertia: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(self, "mass", _number(self.mass, "actuator part mass [kg]"))
-        object.__setattr__(self, "distance", _number(self.distance, "actuator part distance [m]"))
-        object.__setattr__(self, "inertia", _number(self.inertia, "actuator part inertia [kg m^2]"))
-
-
-@dataclass(frozen=True)
-class LinkInertia:
-    """Masses of the links the paper treats as massless; each None = massless.
-
-    Parameters
-    ----------
-    rocker2, rocker3 : RockerInertia, optional
-    cylinder1, piston1, cylinder4, piston4 : ActuatorPartInertia, optional
-    """
-
-    rocker2: RockerInertia | None = None
-    rocker3: RockerInertia | None = None
-    cylinder1: ActuatorPartInertia | None = None
-    piston1: ActuatorPartInertia | None = None
-    cylinder4: ActuatorPartInertia | None = None
-    piston4: ActuatorPartInertia | None = None
-
-    def __post_init__(self):
-        for name in ("rocker2", "rocker3"):
-            v = getattr(self, name)
-            if v is not None and not isinstance(v, RockerInertia):
-                raise DesignError(f"{name} must be a RockerInertia or None, got {type(v).__name__}")
-        for name in ("cylinder1", "piston1", "cylinder4", "piston4"):
-            v = getattr(self, name)
-            if v is not None and not isinstance(v, ActuatorPartInertia):
-                raise DesignError(
-                    f"{name} must be an ActuatorPartInertia or None, got {type(v).__name__}"
-                )
-
-
-@dataclass(frozen=True)
-class Friction:
-    """Viscous and Coulomb friction in the actuators (off unless given).
-
-    F_fric,i = c_i s_dot_i + F_c,i sign(s_dot_i), or with ``velocity_scale`` v_s
-    the smooth F_c,i tanh(s_dot_i / v_s) (differentiable, for simulation). The
-    actuator must deliver F = F_dyn + F_fric; the joints see only F_dyn.
-
-    Parameters
-    ----------
-    viscous : array-like, shape (2,) or float [N s/m]
-        c for actuators (1, 4).
-    coulomb : array-like, shape (2,) or float [N]
-        F_c for actuators (1, 4).
-    velocity_scale : float, optional [m/s]
-        v_s of the tanh law; None (default) uses sign(s_dot), which is 0 at rest.
-    """
-
-    viscous: np.ndarray = 0.0
-    coulomb: np.ndarray = 0.0
-    velocity_scale: float | None = None
-
-    def __post_init__(self):
-        for name in ("viscous", "coulomb"):
-            try:
-                a = np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (2,)).copy()
-            except (TypeError, ValueError):
-                raise DesignError(
-                    f"friction {name} must be a number or two numbers (actuators 1, 4), "
-                    f"got {getattr(self, name)!r}"
-                ) from None
-            if not np.all(np.isfinite(a)) or np.any(a < 0):
-                raise DesignError(f"friction {name} must be finite and non-negative, got {a}")
-            if np.any(a > MAX_FORCE_N):  # N s/m: MAX_FORCE_N at 1 m/s
-                raise DesignError(
-                    f"friction {name} {a.max():g} is beyond the plausible {MAX_FORCE_N:g} "
-                    f"{'N s/m' if name == 'viscous' else 'N'} (docs/conventions.md, design ranges)"
-                )
-            a.setflags(write=False)
-            object.__setattr__(self, name, a)
-        if self.velocity_scale is not None:
-            v = _number(self.velocity_scale, "friction velocity_scale [m/s]", positive=True)
-            object.__setattr__(self, "velocity_scale", v)
-
-    def as_dict(self) -> dict:
-        """Plain-number form, units in the keys (for JSON summaries)."""
-        return {
-            "viscous_N_s_m": self.viscous.tolist(),
-            "coulomb_N": self.coulomb.tolist(),
-            "velocity_scale_m_s": self.velocity_scale,
-        }
-
-    def force(self, sd) -> np.ndarray:
-        """Friction force each actuator must overcome, shape (..., 2) [N].
-
-        Parameters
-        ----------
-        sd : array-like, shape (..., 2) [m/s]
-        """
-        sd = check_array(sd, "sd", 2)
-        if self.velocity_scale is None:
-            law = np.sign(sd)
-        else:
-            law = np.tanh(sd / self.velocity_scale)
-        return self.viscous * sd + self.coulomb * law
 
 
 # ---------------------------------------------------------------------- kernels
@@ -276,14 +84,14 @@ def _scale(c, a):
     return (c * a[0], c * a[1], c * a[2])
 
 
-def _pose_block(k, s1, s4):
+def pose_block(k, s1, s4):
     """Configuration terms of one block of states (1-D arrays), in components.
 
     Returns a SimpleNamespace with the assembly flag ``ok``, the planar vectors
     (y, z) of the four-bar, the columns of R, r_b = B1 - O_p, r_k = O_k - O_p, the actuator unit
     vectors e1, e4, the four-bar ratios k2 = psi2_dot / roll_dot, k3, and G = ds/dq.
     """
-    cr, sr, cp, sp, c4y, c4z, b2y, b2z, ok = _forward_block(k, s1, s4)
+    cr, sr, cp, sp, c4y, c4z, b2y, b2z, ok = forward_block(k, s1, s4)
     p = SimpleNamespace(ok=ok, cr=cr, sr=sr, s1=s1, s4=s4)
     cy = k.b23 * cr
     cz = k.b23 * sr
@@ -320,10 +128,10 @@ def _pose_block(k, s1, s4):
     return p
 
 
-def _rates_block(p, sd1, sd4, sdd1, sdd4, legs: bool):
+def rates_block(p, sd1, sd4, sdd1, sdd4, legs: bool):
     """Velocities and accelerations of every body from (s_dot, s_ddot) (Eqs. 3.2-3.5).
 
-    The same closed forms as :func:`loadersim.mechanism.differential._chain`, in components:
+    The same closed forms as :func:`loadersim.mechanism.differential.chain_rates`, in components:
     q_dot = G^-1 s_dot, s_ddot = G q_ddot + c(q, q_dot), q_ddot = G^-1 (s_ddot - c).
     """
     r = SimpleNamespace()
@@ -429,7 +237,7 @@ def _rocker_constants(mech: Mechanism, rk: RockerInertia, pivot: str, tip: str):
     return a, b, J, rk.mass
 
 
-def _rocker_moment(consts, r, psdd, grav: bool, inert: bool):
+def rocker_moment(consts, r, psdd, grav: bool, inert: bool):
     """x_r moment that a rocker's inertia and weight need: J_A psi_ddot - m (r_c x g)_x."""
     a, b, J, m = consts
     out = 0.0
@@ -441,7 +249,7 @@ def _rocker_moment(consts, r, psdd, grav: bool, inert: bool):
     return out
 
 
-class _Model:
+class DynamicsModel:
     """The constants of one (mechanism, links) pair that the force kernel needs."""
 
     def __init__(self, mech: Mechanism, links: LinkInertia | None):
@@ -465,7 +273,7 @@ class _Model:
         return self.leg1 or self.leg4
 
 
-def _platform_torque(mdl: _Model, p, omega, eps, inert: bool, gyro: bool):
+def platform_torque(mdl: DynamicsModel, p, omega, eps, inert: bool, gyro: bool):
     """I eps (inert) + omega x I omega (gyro) with I = R I_p R^T, via platform axes."""
     xp, yp, zp = p.xp, p.yp, p.zp
 
@@ -488,7 +296,7 @@ def _platform_torque(mdl: _Model, p, omega, eps, inert: bool, gyro: bool):
     return tuple(xp[i] * t[0] + yp[i] * t[1] + zp[i] * t[2] for i in range(3))
 
 
-def _forces_block(mdl: _Model, p, r, sd, sdd, grav=True, inert=True, gyro=True):
+def forces_block(mdl: DynamicsModel, p, r, sd, sdd, grav=True, inert=True, gyro=True):
     """Actuator forces (F1, F4) of one block from G^T F = Q (Eqs. 3.6-3.7)."""
     m = mdl.m
     a = r.a_Ok
@@ -502,7 +310,7 @@ def _forces_block(mdl: _Model, p, r, sd, sdd, grav=True, inert=True, gyro=True):
         f = (0.0, 0.0, 0.0)
     M = _cross(p.rk, f)
     if inert or gyro:
-        M = _add(M, _platform_torque(mdl, p, r.omega, r.eps, inert, gyro))
+        M = _add(M, platform_torque(mdl, p, r.omega, r.eps, inert, gyro))
     Qroll = 0.0
     if mdl.leg1 and (grav or inert):
         lk = mdl.links
@@ -518,9 +326,9 @@ def _forces_block(mdl: _Model, p, r, sd, sdd, grav=True, inert=True, gyro=True):
         )
         Qroll = Qroll + p.k2 * (p.r4[0] * f4[2] - p.r4[1] * f4[1])
     if mdl.r2 is not None and (grav or inert):
-        Qroll = Qroll + p.k2 * _rocker_moment(mdl.r2, p.r2, r.psdd[0], grav, inert)
+        Qroll = Qroll + p.k2 * rocker_moment(mdl.r2, p.r2, r.psdd[0], grav, inert)
     if mdl.r3 is not None and (grav or inert):
-        Qroll = Qroll + p.k3 * _rocker_moment(mdl.r3, p.r3, r.psdd[1], grav, inert)
+        Qroll = Qroll + p.k3 * rocker_moment(mdl.r3, p.r3, r.psdd[1], grav, inert)
     Qroll = Qroll + p.uOp[1] * f[1] + p.uOp[2] * f[2] + M[0]
     Qpitch = p.cr * M[1] + p.sr * M[2]
     F1 = Qpitch / p.G01
@@ -539,7 +347,7 @@ MAX_RATE = 1e100
 _UNITS = {"s": "m", "sd": "m/s", "sdd": "m/s^2", "F": "N"}
 
 
-def _states(*arrays_names):
+def check_states(*arrays_names):
     # The lengths take any magnitude: _run checks them against the strokes first.
     arrays = [
         check_array(a, n, 2, max_abs=np.inf if n == "s" else MAX_RATE, unit=_UNITS[n])
@@ -555,39 +363,38 @@ def _states(*arrays_names):
     return flat, shape
 
 
-def _check_workspace(mech, s, ok_all, shape):
+def check_workspace(mech, s, ok_all, shape):
     """Raise WorkspaceError outside the workspace, as :func:`.kinematics.forward` does."""
-    within = _stroke_ok(mech, s)
+    within = stroke_ok(mech, s)
     if not np.all(ok_all & within):
         lead = shape[:-1]
-        _raise_first(mech, s.reshape(shape), ok_all.reshape(lead), within.reshape(lead))
+        raise_first(mech, s.reshape(shape), ok_all.reshape(lead), within.reshape(lead))
 
 
 def _run(mech, links, s, sd, sdd, outputs, shape, nout=1):
     """Loop over blocks: ``outputs(mdl, p, r, sd, sdd) -> nout (F1, F4) pairs``."""
     check_mechanism(mech)
     check_strokes(mech, s)  # before computing: lengths far outside would overflow
-    mdl = _Model(mech, links)
+    mdl = DynamicsModel(mech, links)
     n = s.shape[0]
     results = [np.empty((n, 2)) for _ in range(nout)]
     ok = np.empty(n, dtype=bool)
     with np.errstate(invalid="ignore", divide="ignore"):
-        for i0 in range(0, n, _BLOCK):
-            sl = slice(i0, i0 + _BLOCK)
+        for sl in block_slices(n):
             sb, sdb, sddb = s[sl], sd[sl], sdd[sl]
-            p = _pose_block(mdl.k, sb[:, 0], sb[:, 1])
+            p = pose_block(mdl.k, sb[:, 0], sb[:, 1])
             ok[sl] = p.ok
-            r = _rates_block(p, sdb[:, 0], sdb[:, 1], sddb[:, 0], sddb[:, 1], mdl.legs)
+            r = rates_block(p, sdb[:, 0], sdb[:, 1], sddb[:, 0], sddb[:, 1], mdl.legs)
             res = outputs(mdl, p, r, (sdb[:, 0], sdb[:, 1]), (sddb[:, 0], sddb[:, 1]))
             for out, (F1, F4) in zip(results, res, strict=True):
                 out[sl, 0] = F1
                 out[sl, 1] = F4
-    _check_workspace(mech, s, ok, shape)
-    _check_finite(results, s, shape)
+    check_workspace(mech, s, ok, shape)
+    check_finite_results(results, s, shape)
     return results
 
 
-def _check_finite(results, s, shape):
+def check_finite_results(results, s, shape):
     """Raise WorkspaceError at a singular configuration (non-finite forces)."""
     for out in results:
         bad = ~np.all(np.isfinite(out), axis=-1)
@@ -643,9 +450,9 @@ def inverse_dynamics(
     WorkspaceError
         Where s cannot be assembled or lies outside the strokes.
     """
-    (s, sd, sdd), shape = _states((s, "s"), (sd, "sd"), (sdd, "sdd"))
+    (s, sd, sdd), shape = check_states((s, "s"), (sd, "sd"), (sdd, "sdd"))
     (F,) = _run(
-        mech, links, s, sd, sdd, lambda mdl, p, r, v, a: (_forces_block(mdl, p, r, v, a),), shape
+        mech, links, s, sd, sdd, lambda mdl, p, r, v, a: (forces_block(mdl, p, r, v, a),), shape
     )
     F = F.reshape(*shape[:-1], 2)
     fr = design_friction(mech, friction)
@@ -695,13 +502,13 @@ def force_split(
     Each part is computed on its own (not as a difference), from the same
     kinematics. Parameters are those of :func:`inverse_dynamics`.
     """
-    (s, sd, sdd), shape = _states((s, "s"), (sd, "sd"), (sdd, "sdd"))
+    (s, sd, sdd), shape = check_states((s, "s"), (sd, "sd"), (sdd, "sdd"))
 
     def parts(mdl, p, r, v, a):
         return (
-            _forces_block(mdl, p, r, v, a, grav=True, inert=False, gyro=False),
-            _forces_block(mdl, p, r, v, a, grav=False, inert=True, gyro=False),
-            _forces_block(mdl, p, r, v, a, grav=False, inert=False, gyro=True),
+            forces_block(mdl, p, r, v, a, grav=True, inert=False, gyro=False),
+            forces_block(mdl, p, r, v, a, grav=False, inert=True, gyro=False),
+            forces_block(mdl, p, r, v, a, grav=False, inert=False, gyro=True),
         )
 
     Fg, Fi, Fw = (x.reshape(*shape[:-1], 2) for x in _run(mech, links, s, sd, sdd, parts, shape, 3))
@@ -755,14 +562,14 @@ def _space_blocks(mdl, p, r, v, a):
     Inverse dynamics is affine in s_ddot, F = M s_ddot + h + g, so each column of M
     is the pure inertia force of a unit s_ddot at rest: exact, no differences.
     """
-    h = _forces_block(mdl, p, r, v, a, grav=False, inert=True, gyro=True)
-    g = _forces_block(mdl, p, r, v, a, grav=True, inert=False, gyro=False)
+    h = forces_block(mdl, p, r, v, a, grav=False, inert=True, gyro=True)
+    g = forces_block(mdl, p, r, v, a, grav=True, inert=False, gyro=False)
     zero = np.zeros_like(p.s1)
     one = np.ones_like(p.s1)
     cols = []
     for e in ((one, zero), (zero, one)):
-        rj = _rates_block(p, zero, zero, e[0], e[1], mdl.legs)
-        cols.append(_forces_block(mdl, p, rj, (zero, zero), e, grav=False, inert=True, gyro=False))
+        rj = rates_block(p, zero, zero, e[0], e[1], mdl.legs)
+        cols.append(forces_block(mdl, p, rj, (zero, zero), e, grav=False, inert=True, gyro=False))
     return h, g, cols[0], cols[1]
 
 
@@ -782,7 +589,7 @@ def actuator_space_dynamics(
     links : LinkInertia, optional
         As in :func:`inverse_dynamics`.
     """
-    (s, sd), shape = _states((s, "s"), (sd, "sd"))
+    (s, sd), shape = check_states((s, "s"), (sd, "sd"))
     h, g, m0, m1 = _run(mech, links, s, sd, np.zeros_like(s), _space_blocks, shape, 4)
     M = np.stack([m0, m1], axis=-1)  # M[:, i, j] = F_i of s_ddot = e_j
     # Symmetric in exact arithmetic (G^-T (V^T m V + E^T I E) G^-1); the columns differ
@@ -833,7 +640,7 @@ def forward_dynamics(
     -------
     sdd : ndarray, shape (..., 2) [m/s^2]
     """
-    (s, sd, F), shape = _states((s, "s"), (sd, "sd"), (F, "F"))
+    (s, sd, F), shape = check_states((s, "s"), (sd, "sd"), (F, "F"))
     d = actuator_space_dynamics(mech, s, sd, links=links)
     rhs = F - d.h - d.g
     fr = design_friction(mech, friction)

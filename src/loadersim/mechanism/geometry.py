@@ -19,18 +19,17 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 from types import MappingProxyType, SimpleNamespace
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ..errors import DesignError
+from .parameters import MAX_FORCE_N, POINT_NAMES, Friction
 
 __all__ = ["POINT_NAMES", "ActuatorLimits", "Mechanism"]
 
 #: Names of the joint centres (and platform points) a design gives, in base coordinates.
 DESIGN_POINTS = ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4", "Ok")
-#: Names of the points a pose reports (``Op`` is the midpoint of B2B3).
-POINT_NAMES = ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4", "Op", "Ok")
 
 #: Geometric tolerance of the planar conditions and of derived-point checks [m]:
 #: far below any manufacturing tolerance, far above rounding of metre-sized inputs.
@@ -53,8 +52,6 @@ MAX_MASS_KG = 1e5
 MAX_INERTIA_KG_M2 = 1e7
 #: Largest actuator speed limit [m/s]: hydraulic cylinders move below 1-2 m/s.
 MAX_SPEED_M_S = 10.0
-#: Largest actuator force limit [N] (also bounds the friction, N and N s/m): 10 MN.
-MAX_FORCE_N = 1e7
 
 _X = np.array([1.0, 0.0, 0.0])
 
@@ -174,7 +171,7 @@ class Mechanism:
         Revolute axes at ``A2`` and ``A3``; both must be along x_r.
     name, description : str
         Free text.
-    friction : loadersim.mechanism.dynamics.Friction, optional
+    friction : loadersim.mechanism.parameters.Friction, optional
         Friction in the actuators (viscous and Coulomb). None (default, and the
         paper): frictionless. The dynamics, the planner and the servo simulation use
         it whenever they are not given a friction of their own.
@@ -185,6 +182,9 @@ class Mechanism:
         If a point is missing, a link has zero length, a limit is inverted, or the
         geometry breaks the planar conditions of the closed form.
     """
+
+    #: What :func:`loadersim._core._checks.check_mechanism` asks of a design's class.
+    is_mechanism: ClassVar[bool] = True
 
     points: Any
     mass: float
@@ -244,8 +244,6 @@ class Mechanism:
         object.__setattr__(self, "axes", MappingProxyType(axes))
 
         if self.friction is not None:
-            from .dynamics import Friction  # dynamics builds on this module
-
             if not isinstance(self.friction, Friction):
                 raise DesignError(
                     f"friction must be a Friction or None, got {type(self.friction).__name__}"
@@ -568,8 +566,6 @@ class Mechanism:
             raise DesignError("missing key inertia_kg_m2 in [platform]")
         friction = None
         if has_friction:
-            from .dynamics import Friction
-
             friction = Friction(viscous=viscous, coulomb=coulomb)
         return cls(
             points=points,

@@ -21,17 +21,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._core._blocks import block_slices
 from .._core._checks import check_array, check_mechanism
 from ..errors import WorkspaceError
-from .geometry import POINT_NAMES, Mechanism
+from .parameters import POINT_NAMES
+
+if TYPE_CHECKING:  # annotations only: the design imports this module for its methods
+    from .geometry import Mechanism
 
 __all__ = ["Pose", "forward", "inverse", "pose_from_angles"]
-
-#: Samples per block of the vectorised kernels: keeps the temporaries in cache.
-_BLOCK = 8192
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,7 +144,7 @@ def _intersect(p0y, p0z, r0sq, p1y, p1z, r1sq, sign):
     return p0y + a * ey - h * ez, p0z + a * ez + h * ey, h2
 
 
-def _forward_block(k, s1, s4):
+def forward_block(k, s1, s4):
     """Direct position problem on 1-D arrays; returns the planar intermediates."""
     # 1. Rocker 2 from s4: C4 on circle(A2, c2) and circle(A4, s4).
     c4y, c4z, h2c = _intersect(k.A2[0], k.A2[1], k.c2**2, k.A4[0], k.A4[1], s4 * s4, k.sig_c)
@@ -173,7 +175,7 @@ def _forward_block(k, s1, s4):
     return cr, sr, cp, sp, c4y, c4z, b2y, b2z, ok
 
 
-def _stroke_ok(mech: Mechanism, s: np.ndarray) -> np.ndarray:
+def stroke_ok(mech: Mechanism, s: np.ndarray) -> np.ndarray:
     st = mech.stroke
     return np.all((s >= st[:, 0]) & (s <= st[:, 1]), axis=-1)
 
@@ -182,7 +184,7 @@ def _at(where: tuple) -> str:
     return f" at sample {where}" if where else ""
 
 
-def _raise_first(mech, s, assembled, within):
+def raise_first(mech, s, assembled, within):
     """Raise WorkspaceError for the first sample not ``assembled & within``.
 
     A length outside its stroke is named as such (the stroke is what the user can
@@ -198,7 +200,7 @@ def _raise_first(mech, s, assembled, within):
     for i, name in enumerate(("s1", "s4")):
         if not st[i, 0] <= si[i] <= st[i, 1]:
             with np.errstate(all="ignore"):  # one sample, however far outside
-                closes = bool(_forward_block(mech._k, si[:1], si[1:])[8][0])
+                closes = bool(forward_block(mech._k, si[:1], si[1:])[8][0])
             raise WorkspaceError(
                 f"{name} = {si[i]:.6g} m{_at(where)} is outside the stroke "
                 f"[{st[i, 0]:g}, {st[i, 1]:g}] m of actuator {(1, 4)[i]}"
@@ -214,9 +216,9 @@ def check_strokes(mech: Mechanism, s: np.ndarray) -> np.ndarray:
     Checked before the closed form runs, so that lengths far outside (1e308 m)
     never reach it: they would overflow.
     """
-    within = _stroke_ok(mech, s)
+    within = stroke_ok(mech, s)
     if not np.all(within):
-        _raise_first(mech, s, np.ones(within.shape, dtype=bool), within)
+        raise_first(mech, s, np.ones(within.shape, dtype=bool), within)
     return within
 
 
@@ -258,17 +260,16 @@ def forward(mech: Mechanism, s, *, strict: bool = True) -> Pose:
     ok = np.empty(n, dtype=bool)
     k = mech._k
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        for i0 in range(0, n, _BLOCK):
-            sl = slice(i0, i0 + _BLOCK)
-            res = _forward_block(k, flat[sl, 0], flat[sl, 1])
+        for sl in block_slices(n):
+            res = forward_block(k, flat[sl, 0], flat[sl, 1])
             for o, r in zip(out, res[:8], strict=True):
                 o[sl] = r
             ok[sl] = res[8]
     cr, sr, cp, sp, c4y, c4z, b2y, b2z = (o.reshape(shape) for o in out)
     assembled = ok.reshape(shape)
-    within = _stroke_ok(mech, s)
+    within = stroke_ok(mech, s)
     if strict and not np.all(assembled & within):
-        _raise_first(mech, s, assembled, within)
+        raise_first(mech, s, assembled, within)
     nan = np.where(assembled, 0.0, np.nan)
     roll = np.arctan2(sr, cr) + nan
     pitch = np.arctan2(sp, cp) + nan
@@ -342,8 +343,7 @@ def pose_from_angles(mech: Mechanism, q, *, strict: bool = True) -> Pose:
     ok = np.empty(n, dtype=bool)
     k = mech._k
     with np.errstate(invalid="ignore", divide="ignore"):
-        for i0 in range(0, n, _BLOCK):
-            sl = slice(i0, i0 + _BLOCK)
+        for sl in block_slices(n):
             res = _inverse_block(k, *(f[sl] for f in flat))
             for o, r in zip(out, res[:6], strict=True):
                 o[sl] = r
@@ -353,7 +353,7 @@ def pose_from_angles(mech: Mechanism, q, *, strict: bool = True) -> Pose:
     s = np.stack([s1, s4], axis=-1)
     s[~assembled] = np.nan
     within = np.zeros(shape, dtype=bool)
-    within[assembled] = _stroke_ok(mech, s[assembled])
+    within[assembled] = stroke_ok(mech, s[assembled])
     if strict and not np.all(assembled & within):
         idx = tuple(int(i) for i in np.argwhere(~(assembled & within))[0])
         qi = q[idx]
@@ -363,7 +363,7 @@ def pose_from_angles(mech: Mechanism, q, *, strict: bool = True) -> Pose:
                 "assembled on the branch of the reference pose; "
                 "use strict=False for a validity mask"
             )
-        _raise_first(mech, s, assembled, within)
+        raise_first(mech, s, assembled, within)
     return Pose(
         mech,
         roll.copy(),

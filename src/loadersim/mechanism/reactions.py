@@ -36,19 +36,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._core._blocks import block_slices
 from .dynamics import (
-    _BLOCK,
     G_Z,
+    DynamicsModel,
     LinkInertia,
-    _check_finite,
-    _check_workspace,
-    _forces_block,
-    _Model,
-    _platform_torque,
-    _pose_block,
-    _rates_block,
-    _rocker_moment,
-    _states,
+    check_finite_results,
+    check_states,
+    check_workspace,
+    forces_block,
+    platform_torque,
+    pose_block,
+    rates_block,
+    rocker_moment,
 )
 from .geometry import Mechanism
 
@@ -195,21 +195,20 @@ def joint_reactions(
     InputError, WorkspaceError
         As :func:`loadersim.mechanism.dynamics.inverse_dynamics`.
     """
-    (s, sd, sdd), shape = _states((s, "s"), (sd, "sd"), (sdd, "sdd"))
-    mdl = _Model(mech, links)
+    (s, sd, sdd), shape = check_states((s, "s"), (sd, "sd"), (sdd, "sdd"))
+    mdl = DynamicsModel(mech, links)
     n = s.shape[0]
     names = (*JOINT_NAMES, "moment_A2", "moment_A3")
     out = {k: np.empty((n, 3)) for k in names}
     F = np.empty((n, 2))
     ok = np.empty(n, dtype=bool)
     with np.errstate(invalid="ignore", divide="ignore"):
-        for i0 in range(0, n, _BLOCK):
-            sl = slice(i0, i0 + _BLOCK)
+        for sl in block_slices(n):
             ok[sl], F[sl], res = _reactions_block(mech, mdl, s[sl], sd[sl], sdd[sl])
             for k in names:
                 out[k][sl] = res[k]
-    _check_workspace(mech, s, ok, shape)
-    _check_finite([F, *out.values()], s, shape)
+    check_workspace(mech, s, ok, shape)
+    check_finite_results([F, *out.values()], s, shape)
     lead = shape[:-1]
     out = {k: v.reshape(*lead, 3) for k, v in out.items()}
     return JointReactions(**out, F=F.reshape(*lead, 2))
@@ -218,10 +217,10 @@ def joint_reactions(
 def _reactions_block(mech, mdl, s, sd, sdd):
     """Joint forces of one block of states (1-D batch): (assembled, F, dict of (n, 3))."""
     lk = mdl.links
-    p = _pose_block(mdl.k, s[:, 0], s[:, 1])
-    r = _rates_block(p, sd[:, 0], sd[:, 1], sdd[:, 0], sdd[:, 1], legs=True)
+    p = pose_block(mdl.k, s[:, 0], s[:, 1])
+    r = rates_block(p, sd[:, 0], sd[:, 1], sdd[:, 0], sdd[:, 1], legs=True)
     sdt, sddt = (sd[:, 0], sd[:, 1]), (sdd[:, 0], sdd[:, 1])
-    F1, F4 = _forces_block(mdl, p, r, sdt, sddt)
+    F1, F4 = forces_block(mdl, p, r, sdt, sddt)
     F1 = np.broadcast_to(F1, s[:, 0].shape)
     F4 = np.broadcast_to(F4, s[:, 0].shape)
     # 1. Legs.
@@ -240,13 +239,13 @@ def _reactions_block(mech, mdl, s, sd, sdd):
     c = b23 * yp  # B3 - B2
     r_Op_B2 = 0.5 * c  # Op - B2
     f = m * (_v(r.a_Ok) - _G)
-    tau = _v(_platform_torque(mdl, p, r.omega, r.eps, True, True))
+    tau = _v(platform_torque(mdl, p, r.omega, r.eps, True, True))
     T = np.cross(r_Op_B2 + rk, f) + tau - np.cross(r_Op_B2 + rb, R_B1)
     R_B3 = np.cross(T, c) / b23**2
     # Along the coupler: rocker 3's moment about x_r, cross2(r3, R_B3) = -M3.
     M3 = 0.0
     if mdl.r3 is not None:
-        M3 = _rocker_moment(mdl.r3, p.r3, r.psdd[1], True, True)
+        M3 = rocker_moment(mdl.r3, p.r3, r.psdd[1], True, True)
     r3y, r3z = p.r3
     lam = (-M3 - (r3y * R_B3[:, 2] - r3z * R_B3[:, 1])) / (r3y * p.sr - r3z * p.cr)
     R_B3 = R_B3 + lam[:, None] * yp

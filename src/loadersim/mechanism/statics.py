@@ -83,7 +83,7 @@ class StaticsMap:
         """Two maps side by side, F1 and F4 in kN, with the measured ranges. Returns the Axes."""
         from ..output.plotting import plot_statics
 
-        return plot_statics(self, axes=axes)
+        return plot_statics(self, axes=axes, measured=(MEASURED_ROLL_RANGE, MEASURED_PITCH_RANGE))
 
 
 def statics_map(

@@ -48,13 +48,13 @@ def singularity_measures(mech: Mechanism, pose) -> dict[str, np.ndarray]:
         Eq. 3.3 matrix [[h1.x_r, h4.x_r], [h1.y_r, h4.y_r]], dimensionless since all
         its entries are in rad/m).
     """
-    from .differential import _G, _geometry, _omega_and_v
+    from .differential import G_matrix, chain_geometry, omega_and_v
 
-    g = _geometry(pose)
+    g = chain_geometry(pose)
     k = mech._k
     cy, cz = g.c
-    G = _G(g)
-    Jw = _omega_and_v(g, G)[0]
+    G = G_matrix(g)
+    Jw = omega_and_v(g, G)[0]
     with np.errstate(invalid="ignore"):
         cond = np.linalg.cond(Jw[..., :2, :]) if Jw.size else np.empty(pose.shape)
     return {

@@ -45,7 +45,7 @@ __all__ = [
 
 #: Canonical column names, in file order.
 COLUMNS = ("t", "omega_x", "omega_y", "omega_z", "a_x", "a_y", "a_z")
-_REQUIRED = ("t", "omega_x", "omega_y", "a_x", "a_y", "a_z")
+REQUIRED_COLUMNS = ("t", "omega_x", "omega_y", "a_x", "a_y", "a_z")
 
 #: Unit factors to SI, by option value.
 TIME_UNITS = {"s": 1.0, "ms": 1e-3}
@@ -296,7 +296,7 @@ def _unit(value: str, table: dict, what: str) -> float:
         raise InputError(f"{what} must be one of {', '.join(table)}, got {value!r}") from None
 
 
-def _sniff(path: Path) -> tuple[int, list[str]]:
+def sniff(path: Path) -> tuple[int, list[str]]:
     """Leading comment lines and the header's column names of a CSV log."""
     try:
         with open(path, "rb") as f:
@@ -330,7 +330,7 @@ def _sniff(path: Path) -> tuple[int, list[str]]:
     return skip, header
 
 
-def _diagnose_csv(path: Path, skip: int, ncol: int, usecols: list[int], header: list[str]):
+def diagnose_csv(path: Path, skip: int, ncol: int, usecols: list[int], header: list[str]):
     """Find the first cell that is not a number (slow path, only after a failed parse)."""
     with open(path, newline="", encoding="utf-8", errors="replace") as f:
         for _ in range(skip + 1):
@@ -362,7 +362,7 @@ def _read_csv(path: Path, names: list[str], required: tuple[str, ...] = ()):
     Without a ``required`` column in the header nothing is parsed (the caller names
     the missing column: a one-byte file lacks ``t``, its rows are not the problem).
     """
-    skip, header = _sniff(path)
+    skip, header = sniff(path)
     if any(n not in header for n in required):
         return {}, skip, header
     idx = {}
@@ -387,8 +387,8 @@ def _read_csv(path: Path, names: list[str], required: tuple[str, ...] = ()):
                     null_values=[""],  # "nan" etc. parse as NaN, caught below by name
                 ),
             )
-            cols, empty = _csv_columns(tbl, idx, header)
-            _raise_empty_cell(path, empty, idx, header, skip)
+            cols, empty = csv_columns(tbl, idx, header)
+            raise_empty_cell(path, empty, idx, header, skip)
             del tbl
         else:
             data = np.loadtxt(
@@ -400,11 +400,11 @@ def _read_csv(path: Path, names: list[str], required: tuple[str, ...] = ()):
     except LogError:
         raise
     except Exception:  # the fast parsers' messages vary; find the bad cell ourselves
-        _diagnose_csv(path, skip, ncol, usecols, header)
+        diagnose_csv(path, skip, ncol, usecols, header)
     return cols, skip, header
 
 
-def _open_parquet(path: Path):
+def open_parquet(path: Path):
     """The ``pyarrow.parquet.ParquetFile`` of a Parquet log, and its column names."""
     if not _have_arrow():
         raise LogError(f"{path}: reading Parquet needs pyarrow (pip install 'loadersim[parquet]')")
@@ -421,10 +421,10 @@ def _open_parquet(path: Path):
 
 def _read_parquet(path: Path, names: list[str]):
     """Columns ``names`` found in a Parquet log, and its column names."""
-    pf, header = _open_parquet(path)
+    pf, header = open_parquet(path)
     want = [n for n in names if n in header]
-    cols, problems = _parquet_columns(pf.read(columns=want), want)
-    _raise_parquet_problem(path, problems, want)
+    cols, problems = parquet_columns(pf.read(columns=want), want)
+    raise_parquet_problem(path, problems, want)
     return cols, header
 
 
@@ -452,7 +452,7 @@ class _ReadOptions:
         return ACC_UNITS[self.acc_unit]
 
 
-def _read_options(
+def log_read_options(
     columns=None,
     time_unit="s",
     omega_unit="rad/s",
@@ -472,17 +472,17 @@ def _read_options(
     return _ReadOptions(mapping, time_unit, omega_unit, acc_unit, bool(resample), check_units)
 
 
-def _check_file(path: Path) -> None:
+def check_file(path: Path) -> None:
     if not path.is_file():
         raise LogError(f"{path}: no such file" if not path.exists() else f"{path}: not a file")
 
 
-class _LogChecks:
+class LogChecks:
     """The rules a cab-motion log meets, checked block by block.
 
     :func:`read_log` runs them on the whole record as one block, the streaming reader
     of long logs (:mod:`loadersim.motion.logstream`) on the blocks of the file, through
-    :func:`_check_record`. Each rule records the first row that breaks it, and the
+    :func:`check_record`. Each rule records the first row that breaks it, and the
     errors are raised in a fixed order once a pass is through, so a file gives the
     same message however it is split.
     """
@@ -509,7 +509,7 @@ class _LogChecks:
     def require(self) -> None:
         """Refuse a log whose header lacks one of the required columns."""
         m = self.ro.mapping
-        for c in _REQUIRED:
+        for c in REQUIRED_COLUMNS:
             if m[c] not in self.header:
                 hint = f" (mapped from {c!r})" if m[c] != c else ""
                 raise LogError(
@@ -696,12 +696,12 @@ def _median_step(t_store) -> float:
     return medians(steps, t_store.n - 1, [0])[0]
 
 
-def _check_record(chk: _LogChecks, raw_blocks, stores, new_columns):
+def check_record(chk: LogChecks, raw_blocks, stores, new_columns):
     """Check a log block by block and store it on a uniform time grid.
 
     Parameters
     ----------
-    chk : _LogChecks
+    chk : LogChecks
     raw_blocks : iterable of dict
         The file's columns (file names and units), block after block.
     stores : tuple
@@ -725,7 +725,7 @@ def _check_record(chk: _LogChecks, raw_blocks, stores, new_columns):
     return stores
 
 
-def _resampled(chk: _LogChecks, stores, h: float, new_columns, rows: int = READ_ROWS):
+def _resampled(chk: LogChecks, stores, h: float, new_columns, rows: int = READ_ROWS):
     """The record linearly interpolated onto t0 + h k (``np.interp``, window by window:
     every output sample sees the two input samples around it, so it equals the one-shot
     interpolation bit for bit)."""
@@ -758,7 +758,7 @@ def _resampled(chk: _LogChecks, stores, h: float, new_columns, rows: int = READ_
     return (*out, None) if stores[2] is None else tuple(out)
 
 
-def _csv_columns(tbl, idx: dict, header, offset: int = 0):
+def csv_columns(tbl, idx: dict, header, offset: int = 0):
     """Float columns of an Arrow CSV table or batch, and the first empty cell of each.
 
     Returns ``cols`` {name: array} and ``empty`` {name: first row with an empty cell,
@@ -773,7 +773,7 @@ def _csv_columns(tbl, idx: dict, header, offset: int = 0):
     return cols, empty
 
 
-def _raise_empty_cell(path: Path, empty: dict, idx: dict, header, skip: int) -> None:
+def raise_empty_cell(path: Path, empty: dict, idx: dict, header, skip: int) -> None:
     """Refuse the first column (in the order of ``idx``) that has an empty cell."""
     for n, j in idx.items():
         if n in empty:
@@ -784,7 +784,7 @@ def _raise_empty_cell(path: Path, empty: dict, idx: dict, header, skip: int) -> 
             )
 
 
-def _parquet_columns(tbl, want, offset: int = 0):
+def parquet_columns(tbl, want, offset: int = 0):
     """Float columns of a Parquet table or batch, and what is wrong with each.
 
     Returns ``cols`` and ``problems`` {name: ("type", arrow type) or ("null", row)}.
@@ -804,7 +804,7 @@ def _parquet_columns(tbl, want, offset: int = 0):
     return cols, problems
 
 
-def _raise_parquet_problem(path: Path, problems: dict, want) -> None:
+def raise_parquet_problem(path: Path, problems: dict, want) -> None:
     """Refuse the first column (in the order of ``want``) that is not numbers or has a gap."""
     for n in want:
         if n in problems:
@@ -856,19 +856,19 @@ def read_log(
         One line naming the file, the column and row, the value, and what to change.
     """
     path = Path(path)
-    ro = _read_options(columns, time_unit, omega_unit, acc_unit, resample, check_units)
+    ro = log_read_options(columns, time_unit, omega_unit, acc_unit, resample, check_units)
     mapping = ro.mapping
-    _check_file(path)
+    check_file(path)
     names = [mapping[c] for c in COLUMNS]
     if path.suffix.lower() == ".parquet":
         raw, header = _read_parquet(path, names)
-        chk = _LogChecks(path, ro, header, line0=0, row_word="row")  # rows counted from 0
+        chk = LogChecks(path, ro, header, line0=0, row_word="row")  # rows counted from 0
     else:
-        raw, skip, header = _read_csv(path, names, tuple(mapping[c] for c in _REQUIRED))
-        chk = _LogChecks(path, ro, header, line0=skip + 2, row_word="line")
+        raw, skip, header = _read_csv(path, names, tuple(mapping[c] for c in REQUIRED_COLUMNS))
+        chk = LogChecks(path, ro, header, line0=skip + 2, row_word="line")
     chk.require()
     stores = (MemoryColumns(1), MemoryColumns(3), MemoryColumns(3))
-    t, omega, acc = _check_record(chk, [raw], stores, lambda width, _: MemoryColumns(width))
+    t, omega, acc = check_record(chk, [raw], stores, lambda width, _: MemoryColumns(width))
     omega, acc = omega.array(), acc.array()
     return CabLog(
         t=t.array()[:, 0],

@@ -3,8 +3,8 @@
 :func:`stream_log` reads a CSV log (Arrow's streaming reader ``pyarrow.csv.open_csv``
 when pyarrow is installed, else NumPy on chunks of lines) or a Parquet log
 (``ParquetFile.iter_batches``) a block at a time, checks it by the rules of
-:func:`loadersim.motion.cablog.read_log` (the same code: ``_LogChecks`` and
-``_check_record`` there, so a file gives the same message either way), and keeps
+:func:`loadersim.motion.cablog.read_log` (the same code: ``LogChecks`` and
+``check_record`` there, so a file gives the same message either way), and keeps
 t and omega in scratch files (:class:`loadersim._core._scratch.ScratchColumns`). The
 planner of long logs (:mod:`loadersim.planning.blockplan`) reads them back by rows. Memory
 stays bounded by the block size, whatever the length of the log.
@@ -24,19 +24,19 @@ from ..errors import LogError
 
 # The reading section of cablog: the same checks and messages as read_log.
 from .cablog import (
-    _REQUIRED,
     COLUMNS,
-    _check_file,
-    _check_record,
-    _csv_columns,
-    _diagnose_csv,
-    _LogChecks,
-    _open_parquet,
-    _parquet_columns,
-    _raise_empty_cell,
-    _raise_parquet_problem,
-    _read_options,
-    _sniff,
+    REQUIRED_COLUMNS,
+    LogChecks,
+    check_file,
+    check_record,
+    csv_columns,
+    diagnose_csv,
+    log_read_options,
+    open_parquet,
+    parquet_columns,
+    raise_empty_cell,
+    raise_parquet_problem,
+    sniff,
 )
 
 __all__ = ["StreamedLog", "stream_log"]
@@ -108,16 +108,16 @@ def stream_log(path, scratch, *, progress: bool = False, **options) -> StreamedL
         As :func:`loadersim.motion.cablog.read_log`.
     """
     path = Path(path)
-    ro = _read_options(**options)
-    _check_file(path)
+    ro = log_read_options(**options)
+    check_file(path)
     names = [ro.mapping[c] for c in COLUMNS]
     if path.suffix.lower() == ".parquet":
         header, blocks = _parquet_blocks(path, names)
-        chk = _LogChecks(path, ro, header, line0=0, row_word="row")
+        chk = LogChecks(path, ro, header, line0=0, row_word="row")
         blocks = blocks(chk)
     else:
-        skip, header = _sniff(path)
-        chk = _LogChecks(path, ro, header, line0=skip + 2, row_word="line")
+        skip, header = sniff(path)
+        chk = LogChecks(path, ro, header, line0=skip + 2, row_word="line")
         chk.require()
         blocks = _csv_blocks(path, names, skip, header)
 
@@ -127,7 +127,7 @@ def stream_log(path, scratch, *, progress: bool = False, **options) -> StreamedL
     stores = (new_columns(1, "t"), new_columns(3, "omega"), None)
     try:
         with _progress_bar(progress) as bar:
-            t, omega, _ = _check_record(chk, _counted(blocks, bar), stores, new_columns)
+            t, omega, _ = check_record(chk, _counted(blocks, bar), stores, new_columns)
     except BaseException:
         for s in stores:
             if s is not None:
@@ -156,7 +156,7 @@ def _csv_blocks(path: Path, names, skip: int, header):
     try:
         if have_arrow():
             for block, n0 in _arrow_batches(path, skip, [header[j] for j in usecols]):
-                cols, found = _csv_columns(block, idx, header, n0)
+                cols, found = csv_columns(block, idx, header, n0)
                 for k, v in found.items():
                     empty.setdefault(k, v)
                 yield cols
@@ -165,8 +165,8 @@ def _csv_blocks(path: Path, names, skip: int, header):
     except LogError:
         raise
     except Exception:  # the fast parsers' messages vary; find the bad cell ourselves
-        _diagnose_csv(path, skip, len(header), usecols, header)
-    _raise_empty_cell(path, empty, idx, header, skip)
+        diagnose_csv(path, skip, len(header), usecols, header)
+    raise_empty_cell(path, empty, idx, header, skip)
 
 
 def _arrow_batches(path: Path, skip: int, include):
@@ -212,22 +212,22 @@ def _parquet_blocks(path: Path, names):
     file and raised for the first such column, then a missing required column, as
     :func:`loadersim.motion.cablog.read_log` does.
     """
-    pf, header = _open_parquet(path)
+    pf, header = open_parquet(path)
     want = [n for n in names if n in header]
 
     def blocks(chk):
         problems: dict = {}
-        complete = all(chk.ro.mapping[c] in header for c in _REQUIRED)
+        complete = all(chk.ro.mapping[c] in header for c in REQUIRED_COLUMNS)
         n0 = 0
         for batch in pf.iter_batches(batch_size=BLOCK_ROWS, columns=want):
-            cols, found = _parquet_columns(batch, want, n0)
+            cols, found = parquet_columns(batch, want, n0)
             for k, v in found.items():  # a column's first gap, unless it is not numbers
                 if k not in problems or (v[0] == "type" and problems[k][0] != "type"):
                     problems[k] = v
             n0 += batch.num_rows
             if complete and not problems:
                 yield cols
-        _raise_parquet_problem(path, problems, want)
+        raise_parquet_problem(path, problems, want)
         chk.require()
 
     return header, blocks

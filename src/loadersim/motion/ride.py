@@ -635,7 +635,7 @@ def _ride(duration, rate, terrain_class, speed, seed, params, chunk, *, states=F
     fs = float(rate)
     model = RideModel(p, fs)
     x = model.initial_state()
-    for u, start in _road(p, fs, round(duration * fs), terrain_class, speed, seed, chunk):
+    for u, start in road_chunks(p, fs, round(duration * fs), terrain_class, speed, seed, chunk):
         try:
             y, x, off, *xs = model.simulate(u, x, states=states)
         except RideRangeError as e:
@@ -645,7 +645,7 @@ def _ride(duration, rate, terrain_class, speed, seed, params, chunk, *, states=F
         yield u, start, y, off, (xs[0] if states else None)
 
 
-def _road(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
+def road_chunks(p: RideParameters, fs, n_total, terrain_class, speed, seed, chunk):
     """The road at the contacts, chunk by chunk: yields ``(u, start)``.
 
     ``u`` (6, m) is the height under the front-left, front-right wheels and the mean

@@ -56,9 +56,12 @@ def plot_workspace(wm, ax=None, *, coverage=None):
     return ax
 
 
-def plot_statics(sm, axes=None):
-    """Gravity forces F1, F4 [kN] over the workspace, one panel each, measured box dashed."""
-    from ..mechanism.workspace import MEASURED_PITCH_RANGE, MEASURED_ROLL_RANGE
+def plot_statics(sm, axes=None, *, measured: tuple[float, float] | None = None):
+    """Gravity forces F1, F4 [kN] over the workspace, one panel each.
+
+    ``measured``: the measured (roll, pitch) ranges [rad, peak to peak], drawn as a
+    dashed box (the caller passes them: this module only draws).
+    """
 
     plt = _pyplot()
     if axes is None:
@@ -70,7 +73,8 @@ def plot_statics(sm, axes=None):
         im = ax.pcolormesh(R, P, f, shading="auto", cmap="RdBu_r", vmin=-lim, vmax=lim)
         ax.figure.colorbar(im, ax=ax, label=f"{name} at rest [kN], + = pushing")
         ax.contour(R, P, f, levels=[0.0], colors="k", linewidths=0.8)
-        _measured_box(ax, MEASURED_ROLL_RANGE, MEASURED_PITCH_RANGE, "measured ranges")
+        if measured is not None:
+            _measured_box(ax, measured[0], measured[1], "measured ranges")
         ax.set_xlabel("roll [deg]")
         ax.set_ylabel("pitch [deg]")
         ax.set_title(f"{name}: holding force of design '{sm.mech.name}'")
@@ -90,12 +94,14 @@ def _decimate_for_plot(t, *arrays, max_points: int = 20_000):
     return (t[::k], *(a[::k] for a in arrays))
 
 
-def plot_plan(plan, kind: str = "actuators"):
+def plot_plan(plan, kind: str = "actuators", *, workspace=None, coverage=None):
     """A figure of a :class:`~loadersim.planning.planner.Plan`; returns the Figure.
 
     kind: "inputs" (demanded omega, raw and filtered, and what the platform does),
     "angles" (roll and pitch), "actuators" (lengths, rates, forces, powers, with
-    the design's limits) or "path" (the path through the workspace map).
+    the design's limits) or "path" (the path through ``workspace``, a
+    :class:`~loadersim.mechanism.workspace.WorkspaceMap` the caller computes, with the
+    measured box of ``coverage``).
     """
     plt = _pyplot()
     t = plan.t
@@ -150,11 +156,10 @@ def plot_plan(plan, kind: str = "actuators"):
         fig.suptitle(f"Actuators ({title}); dashed: the design's limits")
         return fig
     if kind == "path":
-        from ..mechanism.workspace import coverage, workspace_map
-
-        wm = workspace_map(mech, n=121)
+        if workspace is None:
+            raise ValueError('plot_plan(kind="path") needs the workspace map (workspace=...)')
         fig, ax = plt.subplots(figsize=(7.5, 6.0), layout="constrained")
-        plot_workspace(wm, ax=ax, coverage=coverage(mech))
+        plot_workspace(workspace, ax=ax, coverage=coverage)
         _, q = _decimate_for_plot(t, plan.q)
         ax.plot(
             np.rad2deg(q[:, 0]), np.rad2deg(q[:, 1]), lw=0.5, color="w", alpha=0.8, label="plan"

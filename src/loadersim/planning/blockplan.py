@@ -67,26 +67,26 @@ from .metrics import correlation, fidelity_summary, metrics_summary, peak_lag, p
 
 # The whole-log planner's per-block mathematics, shared (see loadersim.planning.planner).
 from .planner import (
-    _OUT_HINT,
     MIN_PLAN_SAMPLES,
+    OUT_HINT,
     PLAN_FIGURES,
     Plan,
     Violation,
-    _angle_rates,
-    _clipped_motion,
-    _limiter_input,
-    _limiter_target,
-    _motion_forces,
-    _out_message,
-    _outside,
-    _plan_rows,
-    _slew,
-    _spans,
-    _too_fast,
+    angle_rates,
     check_time_base,
     checked_rates,
+    clipped_motion,
     largest_scale,
+    limiter_input,
+    limiter_target,
+    motion_forces,
+    out_message,
+    outside_strokes,
     plan_options,
+    plan_rows,
+    slew_limit,
+    too_fast,
+    true_spans,
     violation_order,
 )
 
@@ -351,7 +351,7 @@ def _angle_blocks(job: _Job, demand: _Demand, k: float, desc: str | None = None)
     for a, b in job.ranges(desc):
         t, w_raw = job.src.read(a, b)
         w = k * demand.read(a, min(b + 1, job.n))
-        q, qd, state = _angle_rates(w, job.fs, opts, state, commit=b - a)
+        q, qd, state = angle_rates(w, job.fs, opts, state, commit=b - a)
         win = qd if tail is None else np.concatenate([tail, qd])
         lo = 0 if tail is None else tail.shape[0]
         qdd = np.gradient(win, job.h, axis=0, edge_order=2)[lo : lo + b - a]
@@ -364,12 +364,12 @@ def _plans(job: _Job, demand: _Demand, k: float, desc: str | None = None):
     """(start, block Plan) of the plan at scale k, or (start, None) at a block that
     leaves the workspace."""
     for g in _angle_blocks(job, demand, k, desc):
-        s, sd, sdd, omega, v, acc, F, inside = _motion_forces(job.mech, g.q, g.qd, g.qdd)
+        s, sd, sdd, omega, v, acc, F, inside = motion_forces(job.mech, g.q, g.qd, g.qdd)
         if not inside.all():
             yield g.start, None
             continue
         motion = (g.q, g.qd, g.qdd, s, sd, sdd, omega, v, acc, F)
-        yield g.start, _plan_rows(job.mech, g.t, g.w_raw, g.w, motion, job.opts, k)
+        yield g.start, plan_rows(job.mech, g.t, g.w_raw, g.w, motion, job.opts, k)
 
 
 def _fits(job: _Job, demand: _Demand, k: float) -> bool:
@@ -384,8 +384,8 @@ def _fits(job: _Job, demand: _Demand, k: float) -> bool:
 def _needs_limiter(job: _Job, demand: _Demand) -> bool:
     """on_limit "clip": whether any sample leaves the workspace or is too fast."""
     for g in _angle_blocks(job, demand, 1.0, "clip check"):
-        motion = _motion_forces(job.mech, g.q, g.qd, g.qdd)
-        if _too_fast(job.mech, motion[1], motion[-1]):  # s_dot, inside
+        motion = motion_forces(job.mech, g.q, g.qd, g.qdd)
+        if too_fast(job.mech, motion[1], motion[-1]):  # s_dot, inside
             return True
     return False
 
@@ -396,17 +396,17 @@ def _workspace_error(job: _Job, demand: _Demand, k: float) -> WorkspaceError:
     first, count, spans, prev_bad = None, 0, 0, False
     for g in _angle_blocks(job, demand, k):
         s = pose_from_angles(job.mech, g.q, strict=False).s
-        bad = _outside(job.mech, s)
+        bad = outside_strokes(job.mech, s)
         if first is None and bad.any():
             j = int(np.flatnonzero(bad)[0])
             first = (g.t[j], g.q[j], s[j])
         count += int(bad.sum())
-        spans += len(_spans(bad)) - int(prev_bad and bool(bad[0]))
+        spans += len(true_spans(bad)) - int(prev_bad and bool(bad[0]))
         prev_bad = bool(bad[-1])
     if first is None:  # the compiled kernel saw the lengths a hair outside
-        return WorkspaceError("the demand leaves the workspace" + _OUT_HINT)
-    msg = _out_message(job.mech, *first, spans, count, job.n, job.duration)
-    return WorkspaceError(msg + _OUT_HINT)
+        return WorkspaceError("the demand leaves the workspace" + OUT_HINT)
+    msg = out_message(job.mech, *first, spans, count, job.n, job.duration)
+    return WorkspaceError(msg + OUT_HINT)
 
 
 def _clipped_plans(job: _Job, demand: _Demand):
@@ -417,16 +417,16 @@ def _clipped_plans(job: _Job, demand: _Demand):
     try:
         held, last, smooth = None, None, np.ones(2, dtype=bool)
         for g in _angle_blocks(job, demand, 1.0, "limiter"):
-            motion = _motion_forces(mech, g.q, g.qd, g.qdd)
-            x = _limiter_input(mech, g.q, motion[0], motion[-1])  # s, inside
-            x, held = _limiter_target(mech, x, held)
+            motion = motion_forces(mech, g.q, g.qd, g.qdd)
+            x = limiter_input(mech, g.q, motion[0], motion[-1])  # s, inside
+            x, held = limiter_target(mech, x, held)
             ext = x if last is None else np.concatenate([last[None], x])
             smooth &= np.all(np.abs(np.diff(ext, axis=0)) <= step, axis=0)
             last = x[-1]
             target.append(x)
         prev = None
         for a, b in job.ranges():
-            y, prev = _slew(target.read(a, b), step, smooth, prev)
+            y, prev = slew_limit(target.read(a, b), step, smooth, prev)
             target.write_at(a, y)
         for a, b in job.ranges("plan"):
             win = target.read(a - 2, b + 2)
@@ -434,12 +434,12 @@ def _clipped_plans(job: _Job, demand: _Demand):
             sd_w = np.gradient(win, job.h, axis=0, edge_order=2)
             sdd_w = np.gradient(sd_w, job.h, axis=0, edge_order=2)
             s, sd, sdd = (x[lo : lo + b - a] for x in (win, sd_w, sdd_w))
-            q, qd, qdd, omega, v, acc, F = _clipped_motion(mech, s, sd, sdd)
+            q, qd, qdd, omega, v, acc, F = clipped_motion(mech, s, sd, sdd)
             t, w_raw = job.src.read(a, b)
             motion = (q, qd, qdd, s, sd, sdd, omega, v, acc, F)
             yield (
                 a,
-                _plan_rows(mech, t, w_raw[:, :2], 1.0 * demand.read(a, b), motion, job.opts, 1.0),
+                plan_rows(mech, t, w_raw[:, :2], 1.0 * demand.read(a, b), motion, job.opts, 1.0),
             )
     finally:
         target.close()

@@ -30,12 +30,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal
 
+from .._core._blocks import block_slices
 from .._core._checks import check_array, check_cutoff, check_record_length
 from ..errors import InputError, WorkspaceError
-from ..mechanism.differential import _chain, _geometry, platform_motion
+from ..mechanism.differential import chain_geometry, chain_rates, platform_motion
 from ..mechanism.dynamics import inverse_dynamics
 from ..mechanism.geometry import Mechanism
-from ..mechanism.kinematics import _BLOCK, forward, pose_from_angles
+from ..mechanism.kinematics import forward, pose_from_angles
 
 __all__ = [
     "ON_LIMIT",
@@ -143,7 +144,7 @@ class Violation:
         )
 
 
-def _spans(mask: np.ndarray) -> list[tuple[int, int]]:
+def true_spans(mask: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) indices of each run of True in a 1-D mask."""
     if not mask.any():
         return []
@@ -173,12 +174,12 @@ def find_violations(mech: Mechanism, t, s, sd, F) -> list[Violation]:
             ("min", s[:, i] < st[i, 0], s[:, i], st[i, 0]),
             ("max", s[:, i] > st[i, 1], s[:, i], st[i, 1]),
         ):
-            for a, b in _spans(mask):
+            for a, b in true_spans(mask):
                 seg = val[a : b + 1]
                 peak = seg.min() if lo_hi == "min" else seg.max()
                 out.append(Violation("stroke", act, float(t[a]), float(t[b]), float(peak), lim))
         for kind, val, lim in (("speed", sd[:, i], vmax[i]), ("force", F[:, i], fmax[i])):
-            for a, b in _spans(np.abs(val) > lim):
+            for a, b in true_spans(np.abs(val) > lim):
                 peak = np.abs(val[a : b + 1]).max()
                 out.append(Violation(kind, act, float(t[a]), float(t[b]), float(peak), float(lim)))
     return sorted(out, key=violation_order)
@@ -410,7 +411,12 @@ class Plan:
         """One figure of the plan: "inputs", "angles", "actuators" or "path". Returns the Figure."""
         from ..output.plotting import plot_plan
 
-        return plot_plan(self, kind)
+        if kind != "path":
+            return plot_plan(self, kind)
+        from ..mechanism.workspace import coverage, workspace_map
+
+        wm = workspace_map(self.mech, n=121)
+        return plot_plan(self, kind, workspace=wm, coverage=coverage(self.mech))
 
     def to_csv(self, path) -> None:
         """Write :meth:`columns` to ``path`` as CSV, every number at full precision."""
@@ -492,13 +498,12 @@ def _motion(mech: Mechanism, q, qd, qdd):
     omega = np.empty((n, 3))
     v = np.empty((n, 3))
     a = np.empty((n, 3))
-    for i0 in range(0, n, _BLOCK):
-        sl = slice(i0, i0 + _BLOCK)
+    for sl in block_slices(n):
         pose = pose_from_angles(mech, q[sl], strict=False)
         s[sl] = pose.s
         if not pose.assembled.all():
             continue  # reported by the caller
-        c = _chain(_geometry(pose), qd[sl], qdd[sl])
+        c = chain_rates(chain_geometry(pose), qd[sl], qdd[sl])
         sd[sl], sdd[sl] = c["sd"], c["sdd"]
         omega[sl], v[sl], a[sl] = c["omega"], c["v_Ok"], c["a_Ok"]
     return s, sd, sdd, omega, v, a
@@ -506,12 +511,12 @@ def _motion(mech: Mechanism, q, qd, qdd):
 
 def _angles(t, w, fs, opts: PlanOptions):
     """(q, q_dot, q_ddot) from the demanded (omega_x, omega_y), shape (n, 2)."""
-    q, qd, _ = _angle_rates(w, fs, opts)
+    q, qd, _ = angle_rates(w, fs, opts)
     qdd = np.gradient(qd, 1.0 / fs, axis=0, edge_order=2)
     return q, qd, qdd
 
 
-def _angle_rates(w, fs, opts: PlanOptions, state=None, commit: int | None = None):
+def angle_rates(w, fs, opts: PlanOptions, state=None, commit: int | None = None):
     """(q, q_dot) from the demand w (m, 2) through the washouts of roll and pitch,
     from ``state`` (None: at rest); also the state after ``commit`` samples
     (:func:`_washout_run`)."""
@@ -525,21 +530,21 @@ def _angle_rates(w, fs, opts: PlanOptions, state=None, commit: int | None = None
     return q, qd, (s_roll, s_pitch)
 
 
-def _outside(mech, s) -> np.ndarray:
+def outside_strokes(mech, s) -> np.ndarray:
     """Where lengths s (n, 2) cannot be assembled or leave the strokes, shape (n,)."""
     st = mech.stroke
     return ~np.isfinite(s).all(axis=1) | ((s < st[:, 0]) | (s > st[:, 1])).any(axis=1)
 
 
 def _first_out(t, q, s, mech) -> str:
-    bad = _outside(mech, s)
+    bad = outside_strokes(mech, s)
     k = int(np.flatnonzero(bad)[0])
-    return _out_message(
-        mech, t[k], q[k], s[k], len(_spans(bad)), int(bad.sum()), t.size, t[-1] - t[0]
+    return out_message(
+        mech, t[k], q[k], s[k], len(true_spans(bad)), int(bad.sum()), t.size, t[-1] - t[0]
     )
 
 
-def _out_message(mech, t_k, q_k, s_k, spans: int, count: int, n: int, duration) -> str:
+def out_message(mech, t_k, q_k, s_k, spans: int, count: int, n: int, duration) -> str:
     """Where the demand first leaves the workspace (time t_k, pose q_k, lengths s_k) and
     how much of it does: ``count`` of the ``n`` samples, in ``spans`` spans."""
     st = mech.stroke
@@ -557,7 +562,7 @@ def _out_message(mech, t_k, q_k, s_k, spans: int, count: int, n: int, duration) 
 
 
 #: What a plan that leaves the workspace may do instead.
-_OUT_HINT = "; plan with on_limit 'scale' or 'clip', or a stronger washout"
+OUT_HINT = "; plan with on_limit 'scale' or 'clip', or a stronger washout"
 
 
 #: Use the compiled kernel when Numba is there (the benchmarks switch it off to time the
@@ -565,7 +570,7 @@ _OUT_HINT = "; plan with on_limit 'scale' or 'clip', or a stronger washout"
 _FAST = True
 
 
-def _motion_forces(mech, q, qd, qdd, fast: bool | None = None):
+def motion_forces(mech, q, qd, qdd, fast: bool | None = None):
     """(s, sd, sdd, omega, v_Ok, a_Ok, F, inside) of (q, q_dot, q_ddot).
 
     The compiled kernel (:mod:`loadersim.mechanism._fast`) when Numba is there and ``fast``
@@ -590,34 +595,34 @@ def _motion_forces(mech, q, qd, qdd, fast: bool | None = None):
 
 def _assemble(mech, t, w_raw, w_dem, q, qd, qdd, opts, scale, clip_action, fast=None):
     fs = (t.size - 1) / (t[-1] - t[0])
-    s, sd, sdd, omega, v, a, F, inside = _motion_forces(mech, q, qd, qdd, fast)
+    s, sd, sdd, omega, v, a, F, inside = motion_forces(mech, q, qd, qdd, fast)
     clipped = None
     if clip_action:
         clipped = np.zeros(s.shape, dtype=bool)
-        if _too_fast(mech, sd, inside):
-            s = _limiter_input(mech, q, s, inside)
+        if too_fast(mech, sd, inside):
+            s = limiter_input(mech, q, s, inside)
             s, sd, sdd, clipped = _limit_actuators(mech, s, fs)
-            q, qd, qdd, omega, v, a, F = _clipped_motion(mech, s, sd, sdd)
+            q, qd, qdd, omega, v, a, F = clipped_motion(mech, s, sd, sdd)
     elif not inside.all():
         s = pose_from_angles(mech, q, strict=False).s
-        raise WorkspaceError(_first_out(t, q, s, mech) + _OUT_HINT)
+        raise WorkspaceError(_first_out(t, q, s, mech) + OUT_HINT)
     motion = (q, qd, qdd, s, sd, sdd, omega, v, a, F)
-    return _plan_rows(mech, t, w_raw, w_dem, motion, opts, scale, clipped)
+    return plan_rows(mech, t, w_raw, w_dem, motion, opts, scale, clipped)
 
 
-def _too_fast(mech, sd, inside) -> bool:
+def too_fast(mech, sd, inside) -> bool:
     """Whether the limiter of on_limit "clip" has work: a sample outside the workspace
     (``inside`` False) or faster than the design's speed limit."""
     return bool((np.abs(sd) > mech.speed_max).any()) if inside.all() else True
 
 
-def _limiter_input(mech, q, s, inside):
+def limiter_input(mech, q, s, inside):
     """The lengths the limiter follows: the kernel's inside the workspace, elsewhere those
     of :func:`pose_from_angles` (NaN where the pose cannot be assembled)."""
     return np.where(inside[:, None], s, pose_from_angles(mech, q, strict=False).s)
 
 
-def _clipped_motion(mech, s, sd, sdd):
+def clipped_motion(mech, s, sd, sdd):
     """(q, q_dot, q_ddot, omega, v_Ok, a_Ok, F) of limited actuator motion (s, s_dot, s_ddot)."""
     pose = forward(mech, s)
     pm = platform_motion(mech, pose, sd, sdd)
@@ -625,7 +630,7 @@ def _clipped_motion(mech, s, sd, sdd):
     return pose.q, pm.qd, pm.qdd, pm.omega, pm.v_Ok, pm.a_Ok, F
 
 
-def _plan_rows(mech, t, w_raw, w_dem, motion, opts, scale, clipped=None) -> Plan:
+def plan_rows(mech, t, w_raw, w_dem, motion, opts, scale, clipped=None) -> Plan:
     """A :class:`Plan` of the samples t: ``motion`` is (q, qd, qdd, s, sd, sdd, omega, v_Ok,
     a_Ok, F); the powers and the violations follow."""
     q, qd, qdd, s, sd, sdd, omega, v, a, F = motion
@@ -659,17 +664,17 @@ def _limit_actuators(mech, s, fs):
     integral of s_dot) and where the limiter acted."""
     h = 1.0 / fs
     step = mech.speed_max * h
-    target, _ = _limiter_target(mech, s)
+    target, _ = limiter_target(mech, s)
     # An actuator whose target never steps by more than vmax h follows it as it is.
     smooth = np.all(np.abs(np.diff(target, axis=0)) <= step, axis=0)
-    out, _ = _slew(target, step, smooth)
+    out, _ = slew_limit(target, step, smooth)
     acted = ~(np.abs(out - s) <= 1e-12)  # NaN (not assembled) counts as acted
     sd = np.gradient(out, h, axis=0, edge_order=2)
     sdd = np.gradient(sd, h, axis=0, edge_order=2)
     return out, sd, sdd, acted
 
 
-def _limiter_target(mech, s, held=None):
+def limiter_target(mech, s, held=None):
     """What the limiter follows: s (m, 2) where it can be assembled, else the last length
     that could, clipped to the strokes.
 
@@ -690,7 +695,7 @@ def _limiter_target(mech, s, held=None):
     return np.clip(x, st[:, 0], st[:, 1]), x[-1].copy()
 
 
-def _slew(target, step, smooth, prev=None):
+def slew_limit(target, step, smooth, prev=None):
     """The sequential rate limiter: each step is the target's, clipped to +-step (2,).
 
     Columns with ``smooth`` True are the target as it is. ``prev``: the limiter's last
