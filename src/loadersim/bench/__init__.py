@@ -18,4 +18,5 @@ SUITES = {
     "ride": "loadersim.bench.ride",
     "planning": "loadersim.bench.planning",
     "servo": "loadersim.bench.servo",
+    "startup": "loadersim.bench.startup",
 }

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from ..mechanism.geometry import Mechanism
+if TYPE_CHECKING:  # the design (NumPy) is imported when a command loads it, not for --help
+    from ..mechanism.geometry import Mechanism
 
 app = typer.Typer(
     name="loadersim",
@@ -50,6 +51,8 @@ def png_output(path: Path, what: str) -> Path:
 
 def load_design(path: Path | None) -> Mechanism:
     """The design from ``--design``, or the reference design."""
+    from ..mechanism.geometry import Mechanism
+
     return Mechanism.reference() if path is None else Mechanism.from_toml(path)
 
 

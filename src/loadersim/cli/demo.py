@@ -21,7 +21,6 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 from ._app import DesignOption, app, load_design
@@ -39,6 +38,8 @@ def pose_table(mech) -> list[dict]:
     2x2 matrix of Eq. 3.3 (omega_x, omega_y) -> (sdot1, sdot4); F1, F4 [N], the
     actuator forces that hold the cab at rest there.
     """
+    import numpy as np
+
     from ..mechanism.kinematics import pose_from_angles
     from ..mechanism.statics import gravity_forces
     from ..mechanism.workspace import (
@@ -71,6 +72,8 @@ def pose_table(mech) -> list[dict]:
 
 
 def _print_kinematics(mech) -> tuple:
+    import numpy as np
+
     from ..mechanism.workspace import coverage, workspace_map
 
     print(f"design: {mech.name} ({mech.description})")
@@ -138,6 +141,8 @@ def demo(
     design: DesignOption = None,
 ):
     """Run the main job on the default data: ride, sweep, plans and an HTML report."""
+    import numpy as np
+
     from ..control.controller import Controller
     from ..control.servo import compare_feedforward
     from ..motion.cablog import write_log

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 from ..errors import LoadersimError
@@ -36,6 +35,8 @@ def statics(
     json: JsonOption = False,
 ):
     """Map the actuator forces F1, F4 that hold the cab at rest; write a PNG, print the peaks."""
+    import numpy as np
+
     from ..mechanism.statics import statics_map
 
     png_output(output, "the force map")
@@ -85,6 +86,8 @@ def forces(
     The rates are those of the angles of R = Rx(roll) Ry(pitch): omega_x = roll_rate,
     omega_y = pitch_rate cos(roll).
     """
+    import numpy as np
+
     from ..mechanism.differential import accelerations_from_epsilon, joint_jacobian
     from ..mechanism.dynamics import actuator_power, force_split
 

@@ -7,10 +7,8 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
-from ..mechanism.geometry import POINT_NAMES
 from ..output._files import write_atomic
 from ._app import (
     NUMERIC_ARGS,
@@ -44,6 +42,8 @@ def geometry(
     ] = False,
 ):
     """Show the design: joint centres, mass properties and actuator limits."""
+    from ..mechanism.geometry import POINT_NAMES
+
     mech = load_design(design)
     if toml:
         import tomli_w
@@ -86,6 +86,8 @@ def fk(
     json: JsonOption = False,
 ):
     """Direct position problem: actuator lengths S1 S4 [m] -> roll, pitch and joint centres."""
+    from ..mechanism.geometry import POINT_NAMES
+
     mech = load_design(design)
     pose = mech.forward([s1, s4])
     if json:
@@ -121,6 +123,8 @@ def ik(
     json: JsonOption = False,
 ):
     """Inverse position problem: ROLL PITCH -> actuator lengths s1, s4 [m]."""
+    import numpy as np
+
     mech = load_design(design)
     q = np.deg2rad([roll, pitch]) if deg else np.array([roll, pitch])
     s = mech.inverse(q)
@@ -143,6 +147,8 @@ def workspace(
     json: JsonOption = False,
 ):
     """Map the (roll, pitch) workspace within the strokes; write a PNG, print the ranges."""
+    import numpy as np
+
     from ..mechanism.workspace import coverage, workspace_map
 
     png_output(output, "the workspace map")

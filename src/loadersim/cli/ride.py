@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 from ..errors import InputError
@@ -93,6 +92,7 @@ def generate(
     With no option it writes the default scenario "rough site" (the one whose
     statistics are compared with the paper's measurements).
     """
+    import numpy as np
     from tqdm import tqdm
 
     from ..motion.cablog import LogWriter
@@ -162,6 +162,8 @@ def generate(
 
 def lift_off_line(lift_off, samples: int) -> str:
     """One line: the share of ``samples`` with each wheel off the ground."""
+    import numpy as np
+
     fl, fr, rear = 100 * np.asarray(lift_off) / max(samples, 1)
     return (
         f"wheels off the ground: front left {fl:.1f} %, front right {fr:.1f} %, "

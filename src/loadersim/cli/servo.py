@@ -13,7 +13,6 @@ import math
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 from ..errors import InputError
@@ -26,6 +25,8 @@ PLAN_COLUMNS = ("t", "s1", "s4", "sd1", "sd4", "sdd1", "sdd4")
 
 def read_plan_csv(path: Path):
     """A :class:`loadersim.control.controller.Trajectory` from a plan CSV, read by column name."""
+    import numpy as np
+
     from ..control.controller import Trajectory
 
     path = Path(path)
