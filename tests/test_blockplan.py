@@ -20,7 +20,7 @@ import pytest
 from loadersim._core import _scratch
 from loadersim.cli import main
 from loadersim.errors import InputError, LoadersimError, WorkspaceError
-from loadersim.motion import cablog, logstream
+from loadersim.motion import logchecks, logread, logstream
 from loadersim.motion.cablog import CabLog, read_log, write_log
 from loadersim.planning import blockplan
 from loadersim.planning import planner as planning
@@ -273,10 +273,10 @@ def test_streamed_log_equals_read_log(tmp_path, monkeypatch, arrow):
     monkeypatch.setattr(logstream, "CSV_BLOCK_BYTES", 1 << 12)
     monkeypatch.setattr(logstream, "BLOCK_ROWS", 37)
     monkeypatch.setattr(_scratch, "READ_ROWS", 101)
-    monkeypatch.setattr(cablog, "READ_ROWS", 101)
+    monkeypatch.setattr(logchecks, "READ_ROWS", 101)
     if not arrow:
         monkeypatch.setattr(logstream, "have_arrow", lambda: False)
-        monkeypatch.setattr(cablog, "_have_arrow", lambda: False)
+        monkeypatch.setattr(logread, "_have_arrow", lambda: False)
     for path in sorted(tmp_path.iterdir()):
         if path.suffix == ".parquet" and not arrow:
             continue

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from loadersim.errors import InputError, LogError
-from loadersim.motion import cablog
+from loadersim.motion import logread, logs
 from loadersim.motion.cablog import COLUMNS, CabLog, LogWriter, read_log, write_log
 
 FS = 200.0
@@ -59,7 +59,8 @@ def test_round_trip_is_exact(tmp_path, rng, suffix):
 
 
 def test_round_trip_without_pyarrow_is_exact(tmp_path, rng, monkeypatch):
-    monkeypatch.setattr(cablog, "_have_arrow", lambda: False)
+    monkeypatch.setattr(logs, "_have_arrow", lambda: False)  # the writer ...
+    monkeypatch.setattr(logread, "_have_arrow", lambda: False)  # ... and the reader
     log = random_log(rng, n=300)
     back = read_log(write_log(log, tmp_path / "log.csv"))  # numpy %.17g and loadtxt
     assert np.array_equal(back.omega, log.omega) and np.array_equal(back.acc, log.acc)
@@ -109,7 +110,9 @@ def test_units_and_column_mapping(tmp_path):
         omega_unit="deg/s",
         acc_unit="g",
     )
-    assert log.rate == pytest.approx(200.0, rel=1e-12)
+    assert log.fs == pytest.approx(200.0, rel=1e-12)
+    with pytest.warns(DeprecationWarning, match="CabLog.fs"):  # the old name, for now
+        assert log.rate == log.fs
     # Exact conversions: pi/180 rad per degree, 9.80665 m/s^2 per g (ISO 80000-3).
     np.testing.assert_allclose(log.omega[:, 0], 10 * math.pi / 180, rtol=1e-15)
     np.testing.assert_allclose(log.acc[:, 2], 9.80665, rtol=1e-15)

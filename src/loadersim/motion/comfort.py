@@ -237,12 +237,12 @@ class ComfortResult:
 
 
 def comfort(log) -> ComfortResult:
-    """ISO 2631-1 weighted r.m.s. values of a :class:`~loadersim.motion.cablog.CabLog`.
+    """ISO 2631-1 weighted r.m.s. values of a :class:`~loadersim.motion.logs.CabLog`.
 
     The accelerometer reads specific force; the weightings' high pass (0.4 Hz)
     removes gravity's constant part, the tilt part below 0.4 Hz with it.
     """
-    fs = log.rate
+    fs = log.fs
     out = {}
     crest = {}
     for axis, col, name in (("x", 0, "Wd"), ("y", 1, "Wd"), ("z", 2, "Wk")):

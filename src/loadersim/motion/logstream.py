@@ -3,7 +3,7 @@
 :func:`stream_log` reads a CSV log (Arrow's streaming reader ``pyarrow.csv.open_csv``
 when pyarrow is installed, else NumPy on chunks of lines) or a Parquet log
 (``ParquetFile.iter_batches``) a block at a time, checks it by the rules of
-:func:`loadersim.motion.cablog.read_log` (the same code: ``LogChecks`` and
+:func:`loadersim.motion.logread.read_log` (the same code: ``LogChecks`` and
 ``check_record`` there, so a file gives the same message either way), and keeps
 t and omega in scratch files (:class:`loadersim._core._scratch.ScratchColumns`). The
 planner of long logs (:mod:`loadersim.planning.blockplan`) reads them back by rows. Memory
@@ -22,22 +22,24 @@ from .._core._csv import have_arrow
 from .._core._scratch import ScratchColumns
 from ..errors import LogError
 
-# The reading section of cablog: the same checks and messages as read_log.
-from .cablog import (
-    COLUMNS,
+# The reader's pieces: the same checks and messages as read_log.
+from .logchecks import (
     REQUIRED_COLUMNS,
     LogChecks,
     check_file,
     check_record,
+    log_read_options,
+)
+from .logread import (
     csv_columns,
     diagnose_csv,
-    log_read_options,
     open_parquet,
     parquet_columns,
     raise_empty_cell,
     raise_parquet_problem,
     sniff,
 )
+from .logs import COLUMNS
 
 __all__ = ["StreamedLog", "stream_log"]
 
@@ -55,7 +57,7 @@ class StreamedLog:
     n : int
         Number of samples (on the uniform grid, after resampling if any).
     source : str
-        The file's name, as :func:`loadersim.motion.cablog.read_log` gives it.
+        The file's name, as :func:`loadersim.motion.logread.read_log` gives it.
     has_omega_z : bool
     notes : tuple of str
         What was done to the data on reading.
@@ -83,7 +85,7 @@ class StreamedLog:
 def stream_log(path, scratch, *, progress: bool = False, **options) -> StreamedLog:
     """Read and check a cab-motion log block by block into scratch files in ``scratch``.
 
-    The options and the checks are those of :func:`loadersim.motion.cablog.read_log`; the
+    The options and the checks are those of :func:`loadersim.motion.logread.read_log`; the
     accelerations are checked (finite) but not kept.
 
     Parameters
@@ -95,7 +97,7 @@ def stream_log(path, scratch, *, progress: bool = False, **options) -> StreamedL
     progress : bool
         Show a progress bar of the rows read (on a terminal).
     **options
-        The reading options of :func:`loadersim.motion.cablog.read_log`: ``columns``,
+        The reading options of :func:`loadersim.motion.logread.read_log`: ``columns``,
         ``time_unit``, ``omega_unit``, ``acc_unit``, ``resample``, ``check_units``.
 
     Returns
@@ -105,7 +107,7 @@ def stream_log(path, scratch, *, progress: bool = False, **options) -> StreamedL
     Raises
     ------
     LogError, InputError
-        As :func:`loadersim.motion.cablog.read_log`.
+        As :func:`loadersim.motion.logread.read_log`.
     """
     path = Path(path)
     ro = log_read_options(**options)
@@ -210,7 +212,7 @@ def _parquet_blocks(path: Path, names):
 
     The problems of a column (not numbers, missing values) are collected over the whole
     file and raised for the first such column, then a missing required column, as
-    :func:`loadersim.motion.cablog.read_log` does.
+    :func:`loadersim.motion.logread.read_log` does.
     """
     pf, header = open_parquet(path)
     want = [n for n in names if n in header]

@@ -769,7 +769,7 @@ def generate(
     *,
     lift_off: np.ndarray | None = None,
 ) -> CabLog:
-    """Generate a ride and return it as a :class:`~loadersim.motion.cablog.CabLog`.
+    """Generate a ride and return it as a :class:`~loadersim.motion.logs.CabLog`.
 
     Same parameters as :func:`generate_chunks`; the default arguments are the
     default scenario ("rough site").

@@ -102,8 +102,8 @@ def amplitude_spectrum(x, fs: float, *, segment: float = 8.0, names=None, unit="
 
 
 def log_spectra(log, *, segment: float = 8.0) -> tuple[Spectrum, Spectrum]:
-    """Spectra of a :class:`~loadersim.motion.cablog.CabLog`: (omega_x, omega_y), (a_x, a_y)."""
-    fs = log.rate
+    """Spectra of a :class:`~loadersim.motion.logs.CabLog`: (omega_x, omega_y), (a_x, a_y)."""
+    fs = log.fs
     s_w = amplitude_spectrum(
         log.omega[:, :2], fs, segment=segment, names=("omega_x", "omega_y"), unit="rad/s"
     )
@@ -224,8 +224,8 @@ _LABELS = {
 
 
 def cab_stats(log) -> CabStats:
-    """Statistics of a :class:`~loadersim.motion.cablog.CabLog` (see :class:`CabStats`)."""
-    fs = log.rate
+    """Statistics of a :class:`~loadersim.motion.logs.CabLog` (see :class:`CabStats`)."""
+    fs = log.fs
     w, a = log.omega, log.acc
     check_record_length(
         w.shape[0],
