@@ -15,12 +15,13 @@ from loadersim.motion.ride import (
     RideModel,
     RideParameters,
     RideRangeError,
-    _contacts,
-    _matrices,
+    Scenario,
     diagnose,
     generate,
     generate_chunks,
     natural_frequencies,
+    ride_matrices,
+    tyre_contacts,
 )
 from loadersim.motion.spectra import PAPER_STATS
 
@@ -28,7 +29,7 @@ P = RideParameters()
 
 
 def test_model_matrices_are_symmetric_and_definite():
-    M, C, K, *_ = _matrices(P)
+    M, C, K, *_ = ride_matrices(P)
     # Lagrange's equations of a conservative system give symmetric M, K; M > 0.
     np.testing.assert_allclose(M, M.T, atol=1e-9)
     np.testing.assert_allclose(K, K.T, atol=1e-6)
@@ -69,6 +70,52 @@ def test_compiled_loop_equals_plain_state_recursion():
     np.testing.assert_allclose(y, y_ref, rtol=0, atol=1e-10 * np.abs(y_ref).max())
 
 
+#: A short seeded ride on which the wheels leave the ground (class E at 4.2 m/s).
+SHORT = Scenario(duration=3.0, fs=200.0, terrain_class="E", speed=4.2, seed=11)
+
+
+def test_generate_compiled_equals_reference_end_to_end():
+    """Issue 11: generate(method="compiled") against method="reference" on one ride,
+    warm-up included (23 s of road from rest, lift-offs and landings)."""
+    off_c, off_r = np.zeros(3, dtype=np.int64), np.zeros(3, dtype=np.int64)
+    c = generate(SHORT, method="compiled", lift_off=off_c)
+    r = generate(SHORT, method="reference", lift_off=off_r)
+    assert off_c.sum() > 0  # the ride exercises the lift-off branch
+    np.testing.assert_array_equal(off_c, off_r)
+    np.testing.assert_array_equal(c.t, r.t)
+    assert c.source == r.source
+    # The bound of test_compiled_loop_equals_plain_state_recursion: the same discrete
+    # system, its operations in another order, rounding amplified by the airborne
+    # rotations; the kernel test measured 1.4e-12 of the peak, this ride 1.9e-12 (omega)
+    # and 1.8e-12 (acc); bound 1e-10.
+    for a, b in ((c.omega, r.omega), (c.acc, r.acc)):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-10 * np.abs(b).max())
+
+
+def test_method_is_checked():
+    with pytest.raises(InputError, match="method 'fast'"):
+        generate(SHORT, method="fast")
+
+
+def test_scenario_and_its_fields_are_the_same_ride():
+    a = generate(SHORT)
+    b = generate(3.0, 200.0, "E", 4.2, 11)
+    c = generate(duration=3.0, fs=200.0, seed=11)
+    with pytest.warns(DeprecationWarning, match="fs="):  # the old keyword, for now
+        d = generate(3.0, rate=200.0, seed=11)
+    for other in (b, c, d):
+        assert np.array_equal(a.omega, other.omega) and np.array_equal(a.acc, other.acc)
+        assert a.source == other.source
+    with pytest.warns(DeprecationWarning, match="Scenario.fs"):
+        assert SHORT.rate == SHORT.fs
+    with pytest.raises(TypeError, match="both fs and its old name rate"):
+        generate(fs=200.0, rate=200.0)
+    with pytest.raises(TypeError, match="a Scenario or its fields"):
+        generate(SHORT, 200.0)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'sped'"):
+        generate(sped=3.0)
+
+
 def test_simulation_restarts_exactly_from_its_state():
     m = RideModel(P, 200.0)
     u = _lifting_input(1000, 200.0)
@@ -82,8 +129,8 @@ def test_simulation_restarts_exactly_from_its_state():
 
 def _continuous_reference(p, r, rd, t_end):
     """The continuous model with one-sided tyres, integrated by SciPy's DOP853."""
-    M, C, K, Bk, Bc, *_ = _matrices(p)
-    g, k, c, load = _contacts(p)
+    M, C, K, Bk, Bc, *_ = ride_matrices(p)
+    g, k, c, load = tyre_contacts(p)
     Mi = np.linalg.inv(M)
 
     def rhs(t, x):
@@ -186,7 +233,7 @@ def test_static_tilt_reads_gravity_in_the_accelerometer():
     u = np.zeros((6, n))
     u[0] = 0.05  # 5 cm under the front-left tyre
     y, _, _ = m.simulate(u)
-    _, _, K, Bk, *_ = _matrices(P)
+    _, _, K, Bk, *_ = ride_matrices(P)
     q = np.linalg.solve(K, Bk @ np.array([0.05, 0.0, 0.0]))  # statics: K q = Bk r
     phi, theta = q[2] + q[5], q[1] + q[4]
     assert phi > 0 and theta < 0  # left side up (roll +), nose up (pitch -)
@@ -236,7 +283,8 @@ def test_rate_changes_the_grid_not_the_ride():
     ("kwargs", "match"),
     [
         ({"duration": -1.0}, "duration must be > 0"),
-        ({"rate": 10.0}, "rate must be >= 20 Hz"),
+        ({"rate": 10.0}, "rate must be >= 20 Hz"),  # the old name of fs
+        ({"fs": 10.0}, "rate must be >= 20 Hz"),
         ({"speed": 40.0}, "speed must be between"),
         ({"terrain_class": "K"}, "terrain class must be one of"),
         ({"seed": -5}, "seed must be a whole number >= 0"),
@@ -272,7 +320,7 @@ def test_bad_parameters():
 
 def test_default_scenario_is_rough_site():
     d = DEFAULT_SCENARIO
-    assert d.rate >= 200 and 60 <= d.duration <= 600  # "a few minutes at >= 200 Hz"
+    assert d.fs >= 200 and 60 <= d.duration <= 600  # "a few minutes at >= 200 Hz"
 
 
 # ---------------------------------------------------------------------------

@@ -26,9 +26,9 @@ __version__ = "0.1.0.dev0"
 
 #: The module each public name lives in (imported when the name is first used).
 _HOME = {
-    "CabLog": "motion.cablog",
-    "read_log": "motion.cablog",
-    "write_log": "motion.cablog",
+    "CabLog": "motion.logs",
+    "read_log": "motion.logread",
+    "write_log": "motion.logs",
     "ActuatorModel": "control.controller",
     "Controller": "control.controller",
     "SensorModel": "control.controller",
@@ -64,7 +64,7 @@ _HOME = {
     "plan": "planning.planner",
     "JointReactions": "mechanism.reactions",
     "joint_reactions": "mechanism.reactions",
-    "generate": "motion.ride",
+    "generate": "motion.ride_generator",
     "SimulationResult": "control.servo",
     "compare_feedforward": "control.servo",
     "simulate": "control.servo",

@@ -10,6 +10,7 @@ recursion stands beside its plain NumPy reference on the same road.
 
 from __future__ import annotations
 
+import dataclasses
 import tempfile
 import time
 from pathlib import Path
@@ -28,17 +29,14 @@ def run(quick: bool = False) -> list[Measurement]:
     duration = 20.0 if quick else 3600.0
     rate = 1000.0
     d = DEFAULT_SCENARIO
+    s = dataclasses.replace(d, duration=duration, fs=rate)
     n = round(duration * rate)
     label = f"{duration:g} s at {rate:g} Hz ({n} samples)"
     with tempfile.TemporaryDirectory(prefix="loadersim-bench-") as tmp:
         path = Path(tmp) / "ride.csv"
         t0 = time.perf_counter()
-        with LogWriter(
-            path, source=ride_source(duration, rate, d.terrain_class, d.speed, d.seed)
-        ) as w:
-            for t, omega, acc in generate_chunks(
-                duration, rate, d.terrain_class, d.speed, d.seed, d.params
-            ):
+        with LogWriter(path, source=ride_source(s)) as w:
+            for t, omega, acc in generate_chunks(s):
                 w.write(t, omega, acc)
         t_write = time.perf_counter() - t0
         size_mb = path.stat().st_size / 1e6
@@ -54,7 +52,7 @@ def run(quick: bool = False) -> list[Measurement]:
         t_rng = time.perf_counter() - t0
 
         t0 = time.perf_counter()
-        for _ in generate_chunks(duration, rate, d.terrain_class, d.speed, d.seed, d.params):
+        for _ in generate_chunks(s):
             pass
         t_gen = time.perf_counter() - t0
 
@@ -103,7 +101,7 @@ def _recursion(d, rate: float, seconds: float) -> Measurement:
     """The compiled model loop against ``simulate_reference`` on the same road."""
     model = RideModel(d.params, rate)
     n = round(seconds * rate)
-    road = road_chunks(d.params, rate, n, d.terrain_class, d.speed, d.seed, n)
+    road = road_chunks(dataclasses.replace(d, duration=seconds, fs=rate), n)
     u = next(u for u, start in road if start >= 0)  # the record's road
     model.simulate(u[:, :10])  # compile or load the cached kernel
     t_fast = timed(lambda: model.simulate(u), repeat=5)
