@@ -222,3 +222,15 @@ def test_no_such_file(tmp_path):
 def test_cablog_shapes_checked():
     with pytest.raises(InputError, match=r"omega must have shape \(3, 3\)"):
         CabLog(t=[0, 1, 2], omega=np.zeros((3, 2)), acc=np.zeros((3, 3)))
+
+
+def test_cablog_keeps_the_old_names():
+    """Issue 11: motion/cablog.py split into logs, logread and logchecks; the old module
+    still gives every public name it had."""
+    from loadersim.motion import cablog, logchecks
+
+    assert cablog.CabLog is CabLog and cablog.read_log is read_log
+    assert cablog.sniff is logread.sniff and cablog.LogChecks is logchecks.LogChecks
+    assert cablog.OMEGA_SUSPECT == logchecks.OMEGA_SUSPECT
+    with pytest.raises(AttributeError):
+        cablog._have_arrow  # noqa: B018  (private names stay where they live)
