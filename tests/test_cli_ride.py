@@ -74,7 +74,7 @@ def test_generate_options(tmp_path, capsys):
     # Class C at 2 m/s: gentle enough that no wheel leaves the ground.
     assert summary["lift_off_fraction"] == {"front_left": 0.0, "front_right": 0.0, "rear": 0.0}
     log = read_log(p)
-    assert log.rate == pytest.approx(500.0)
+    assert log.fs == pytest.approx(500.0)
     ref = generate(5, 500, "C", 2, 7)
     assert np.array_equal(log.omega, ref.omega)
 

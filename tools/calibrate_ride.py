@@ -48,7 +48,7 @@ def _params(z):
 def deviations(params, seed):
     """log(generator / paper) of the seven figures for the default scenario."""
     d = ride.DEFAULT_SCENARIO
-    s = ride.generate(d.duration, d.rate, d.terrain_class, d.speed, seed, params).stats()
+    s = ride.generate(d.duration, d.fs, d.terrain_class, d.speed, seed, params).stats()
     return np.array([np.log(getattr(s, k) / v) for k, v in PAPER_STATS.items()])
 
 

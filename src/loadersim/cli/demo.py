@@ -162,12 +162,10 @@ def demo(
         mech.to_toml(tmp / "design.toml")
 
         sc = default_scenario()
-        print(
-            f"\n== the default ride: {sc.duration:g} s at {sc.rate:g} Hz, class {sc.terrain_class}"
-        )
+        print(f"\n== the default ride: {sc.duration:g} s at {sc.fs:g} Hz, class {sc.terrain_class}")
         off = np.zeros(3, dtype=np.int64)
         log = generate(
-            sc.duration, sc.rate, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off
+            sc.duration, sc.fs, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off
         )
         write_log(log, tmp / "ride.csv")
         print(format_comparison(compare_with_paper(log.stats())))

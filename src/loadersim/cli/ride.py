@@ -100,7 +100,7 @@ def generate(
 
     d = _default()
     duration = d.duration if duration is None else duration
-    rate = d.rate if rate is None else rate
+    rate = d.fs if rate is None else rate
     terrain_class = d.terrain_class if terrain_class is None else terrain_class
     speed = d.speed if speed is None else speed
     seed = d.seed if seed is None else seed
@@ -220,7 +220,7 @@ def inspect(
         )
         return
     print(
-        f"log: {log}  ({cab.n} samples, {cab.duration:.3f} s at {cab.rate:.6g} Hz"
+        f"log: {log}  ({cab.n} samples, {cab.duration:.3f} s at {cab.fs:.6g} Hz"
         f"{'' if cab.has_omega_z else ', no omega_z'})"
     )
     for note in cab.notes:
