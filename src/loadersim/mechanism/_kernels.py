@@ -21,7 +21,7 @@ import math
 import numba
 import numpy as np
 
-from .dynamics import G_Z
+from .parameters import G_Z
 
 GZ = G_Z  # m/s^2, along z_r (reference-design.md)
 

@@ -28,22 +28,37 @@ Beyond the paper, each off by default (``docs/dynamics.md``):
 In actuator space the equations of motion are M(s) s_ddot + h(s, s_dot) + g(s) +
 F_fric(s_dot) = F, with M symmetric positive definite. The kernels work on
 components (tuples of 1-D arrays) in blocks of samples, one code path for one
-sample and for a million.
+sample and for a million: the chain in :mod:`loadersim.mechanism.chain_blocks`, the
+generalized force and G^T F = Q in :mod:`loadersim.mechanism.generalized_force`; this
+module checks the input and runs them block by block.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from types import SimpleNamespace
 
 import numpy as np
 
 from .._core._blocks import block_slices
 from .._core._checks import check_array, check_mechanism
 from ..errors import InputError, WorkspaceError
+from .chain_blocks import pose_block, rates_block
+from .generalized_force import (  # noqa: F401  (re-exported: their home before the split)
+    DynamicsModel,
+    forces_block,
+    platform_torque,
+    rocker_moment,
+)
 from .geometry import Mechanism
-from .kinematics import check_strokes, forward_block, raise_first, stroke_ok
-from .parameters import ActuatorPartInertia, Friction, LinkInertia, RockerInertia
+from .kinematics import check_strokes, raise_first, stroke_ok
+from .parameters import (  # noqa: F401  (G_Z, GRAVITY re-exported)
+    G_Z,
+    GRAVITY,
+    ActuatorPartInertia,
+    Friction,
+    LinkInertia,
+    RockerInertia,
+)
 
 __all__ = [
     "ActuatorPartInertia",
@@ -59,281 +74,6 @@ __all__ = [
     "inverse_dynamics",
     "mass_matrix",
 ]
-
-#: Gravitational acceleration along z_r [m/s^2] (reference-design.md).
-G_Z = -9.81  # m/s^2, gravity along z_r (reference-design.md); the one value every module uses
-GRAVITY = np.array([0.0, 0.0, G_Z])
-
-
-# ---------------------------------------------------------------------- kernels
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _add(a, b):
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def _scale(c, a):
-    return (c * a[0], c * a[1], c * a[2])
-
-
-def pose_block(k, s1, s4):
-    """Configuration terms of one block of states (1-D arrays), in components.
-
-    Returns a SimpleNamespace with the assembly flag ``ok``, the planar vectors
-    (y, z) of the four-bar, the columns of R, r_b = B1 - O_p, r_k = O_k - O_p, the actuator unit
-    vectors e1, e4, the four-bar ratios k2 = psi2_dot / roll_dot, k3, and G = ds/dq.
-    """
-    cr, sr, cp, sp, c4y, c4z, b2y, b2z, ok = forward_block(k, s1, s4)
-    p = SimpleNamespace(ok=ok, cr=cr, sr=sr, s1=s1, s4=s4)
-    cy = k.b23 * cr
-    cz = k.b23 * sr
-    p.c = (cy, cz)
-    p.r2 = (b2y - k.A2[0], b2z - k.A2[1])
-    p.r3 = (b2y + cy - k.A3[0], b2z + cz - k.A3[1])
-    p.r4 = (c4y - k.A2[0], c4z - k.A2[1])
-    p.den = p.r2[0] * p.r3[1] - p.r2[1] * p.r3[0]
-    p.k2 = (p.r3[0] * cz - p.r3[1] * cy) / p.den
-    p.k3 = (p.r2[0] * cz - p.r2[1] * cy) / p.den
-    # d v / d roll_dot of O_p (x component 0) and of C4: k perp(r), perp(y, z) = (-z, y).
-    p.uOp = (0.0, -0.5 * (p.k2 * p.r2[1] + p.k3 * p.r3[1]), 0.5 * (p.k2 * p.r2[0] + p.k3 * p.r3[0]))
-    p.uC4 = (0.0, -p.k2 * p.r4[1], p.k2 * p.r4[0])
-    # Columns of R = Rx(roll) Ry(pitch) (Eq. 3.1).
-    p.xp = (cp, sr * sp, -cr * sp)
-    p.yp = (0.0, cr, sr)
-    p.zp = (sp, -sr * cp, cr * cp)
-    b, kv = k.b, k.kvec
-    p.rb = tuple(b[0] * p.xp[i] + b[1] * p.yp[i] + b[2] * p.zp[i] for i in range(3))
-    p.rk = tuple(kv[0] * p.xp[i] + kv[1] * p.yp[i] + kv[2] * p.zp[i] for i in range(3))
-    inv1 = 1.0 / s1
-    p.e1 = (
-        (k.x0 + p.rb[0] - k.A1[0]) * inv1,
-        (b2y + 0.5 * cy + p.rb[1] - k.A1[1]) * inv1,
-        (b2z + 0.5 * cz + p.rb[2] - k.A1[2]) * inv1,
-    )
-    p.e4 = (0.0, (c4y - k.A4[0]) / s4, (c4z - k.A4[1]) / s4)
-    # G = ds/dq (rows s1, s4; columns roll, pitch): s_dot = e . v_end.
-    # v_B1 per roll_dot: u_Op + x_r x r_b; per pitch_dot: y_p x r_b.
-    p.yp_x_rb = (cr * p.rb[2] - sr * p.rb[1], sr * p.rb[0], -cr * p.rb[0])
-    p.G00 = p.e1[1] * (p.uOp[1] - p.rb[2]) + p.e1[2] * (p.uOp[2] + p.rb[1])
-    p.G01 = _dot(p.e1, p.yp_x_rb)
-    p.G10 = p.e4[1] * p.uC4[1] + p.e4[2] * p.uC4[2]
-    return p
-
-
-def rates_block(p, sd1, sd4, sdd1, sdd4, legs: bool):
-    """Velocities and accelerations of every body from (s_dot, s_ddot) (Eqs. 3.2-3.5).
-
-    The same closed forms as :func:`loadersim.mechanism.differential.chain_rates`, in components:
-    q_dot = G^-1 s_dot, s_ddot = G q_ddot + c(q, q_dot), q_ddot = G^-1 (s_ddot - c).
-    """
-    r = SimpleNamespace()
-    phd = sd4 / p.G10
-    thd = (sd1 - p.G00 * phd) / p.G01
-    ps2 = p.k2 * phd
-    ps3 = p.k3 * phd
-    cy, cz = p.c
-    omega = (phd, thd * p.cr, thd * p.sr)
-    vOp = (0.0, phd * p.uOp[1], phd * p.uOp[2])
-    vB1 = _add(vOp, _cross(omega, p.rb))
-    vC4 = (0.0, phd * p.uC4[1], phd * p.uC4[2])
-    # Four-bar accelerations at roll_ddot = 0 (the velocity-product part b2, b3).
-    phd2 = phd * phd
-    q2 = ps2 * ps2
-    q3 = ps3 * ps3
-    Wy = -phd2 * cy + q3 * p.r3[0] - q2 * p.r2[0]
-    Wz = -phd2 * cz + q3 * p.r3[1] - q2 * p.r2[1]
-    # psi_ddot = cross2(r, Wp) / den with Wp = (Wz, -Wy).
-    b2 = (-p.r3[0] * Wy - p.r3[1] * Wz) / p.den
-    b3 = (-p.r2[0] * Wy - p.r2[1] * Wz) / p.den
-    aOp0 = (
-        0.0,
-        0.5 * (-b2 * p.r2[1] - q2 * p.r2[0] - b3 * p.r3[1] - q3 * p.r3[0]),
-        0.5 * (b2 * p.r2[0] - q2 * p.r2[1] + b3 * p.r3[0] - q3 * p.r3[1]),
-    )
-    pt = phd * thd
-    eps0 = (0.0, -pt * p.sr, pt * p.cr)
-    w_rb = _cross(omega, p.rb)
-    aB1_0 = _add(_add(aOp0, _cross(eps0, p.rb)), _cross(omega, w_rb))
-    aC4_0 = (0.0, -b2 * p.r4[1] - q2 * p.r4[0], b2 * p.r4[0] - q2 * p.r4[1])
-    c1 = (_dot(vB1, vB1) - sd1 * sd1) / p.s1 + _dot(p.e1, aB1_0)
-    c4 = (vC4[1] ** 2 + vC4[2] ** 2 - sd4 * sd4) / p.s4 + p.e4[1] * aC4_0[1] + p.e4[2] * aC4_0[2]
-    phdd = (sdd4 - c4) / p.G10
-    thdd = (sdd1 - c1 - p.G00 * phdd) / p.G01
-    eps = (phdd, eps0[1] + thdd * p.cr, eps0[2] + thdd * p.sr)
-    aOp = (0.0, aOp0[1] + phdd * p.uOp[1], aOp0[2] + phdd * p.uOp[2])
-    r.omega, r.eps = omega, eps
-    r.a_Ok = _add(_add(aOp, _cross(eps, p.rk)), _cross(omega, _cross(omega, p.rk)))
-    r.qd = (phd, thd)
-    r.qdd = (phdd, thdd)
-    r.psd = (ps2, ps3)
-    r.psdd = (p.k2 * phdd + b2, p.k3 * phdd + b3)
-    if legs:
-        r.vB1, r.vC4 = vB1, vC4
-        r.aB1 = _add(
-            _add(aB1_0, _scale(phdd, p.uOp)), _cross((phdd, thdd * p.cr, thdd * p.sr), p.rb)
-        )
-        r.aC4 = (0.0, aC4_0[1] + phdd * p.uC4[1], aC4_0[2] + phdd * p.uC4[2])
-        r.a_Op, r.v_Op = aOp, vOp
-    return r
-
-
-def _leg_force(e, s, sd, sdd, vP, aP, cyl, pis, grav: bool, inert: bool):
-    """Force f_P that a leg's inertia and weight put on its far joint P, in components.
-
-    For the slender cylinder (centre A + d_c e) and piston (centre P - d_p e), with
-    e_dot = (v_P - s_dot e) / s, e_ddot = (a_P - s_ddot e - 2 s_dot e_dot) / s and
-    the leg's angular velocity e x e_dot, its virtual power is v_P . f_P with
-
-        f_P = m_c d_c / s Pi (a_c - g) + m_p (e e^T + (s - d_p) / s Pi)(a_p - g)
-              + (I_c + I_p) / s Pi e_ddot,        Pi = 1 - e e^T.
-
-    ``grav`` and ``inert`` select the weight and the inertia parts.
-    """
-    zero = (0.0, 0.0, 0.0)
-    g = (0.0, 0.0, G_Z)
-    if inert:
-        ed = _scale(1.0 / s, _add(vP, _scale(-sd, e)))
-        edd = _scale(1.0 / s, _add(_add(aP, _scale(-sdd, e)), _scale(-2.0 * sd, ed)))
-    f = zero
-
-    def proj(v):  # Pi v
-        return _add(v, _scale(-_dot(e, v), e))
-
-    if cyl is not None:
-        acc = _scale(cyl.distance, edd) if inert else zero
-        load = _add(acc if inert else zero, _scale(-1.0, g) if grav else zero)
-        f = _add(f, _scale(cyl.mass * cyl.distance / s, proj(load)))
-    if pis is not None:
-        lever = s - pis.distance
-        if inert:
-            acc = _add(_add(_scale(sdd, e), _scale(2.0 * sd, ed)), _scale(lever, edd))
-        load = _add(acc if inert else zero, _scale(-1.0, g) if grav else zero)
-        axial = _dot(e, load)
-        pl = proj(load)
-        f = _add(f, _scale(pis.mass, _add(_scale(axial, e), _scale(lever / s, pl))))
-    it = (cyl.inertia if cyl is not None else 0.0) + (pis.inertia if pis is not None else 0.0)
-    if inert and it:
-        f = _add(f, _scale(it / s, proj(edd)))
-    return f
-
-
-def _rocker_constants(mech: Mechanism, rk: RockerInertia, pivot: str, tip: str):
-    """(a, b, J_A, m): centre - pivot = a r + b perp(r) in the plane, J_A about x_r."""
-    P = mech.points
-    r0 = np.array([P[tip][1] - P[pivot][1], P[tip][2] - P[pivot][2]])
-    c0 = np.array([rk.centre[1] - P[pivot][1], rk.centre[2] - P[pivot][2]])
-    n2 = float(r0 @ r0)
-    a = float(c0 @ r0) / n2
-    b = float(r0[0] * c0[1] - r0[1] * c0[0]) / n2
-    J = float(rk.inertia[0, 0]) + rk.mass * float(c0 @ c0)
-    return a, b, J, rk.mass
-
-
-def rocker_moment(consts, r, psdd, grav: bool, inert: bool):
-    """x_r moment that a rocker's inertia and weight need: J_A psi_ddot - m (r_c x g)_x."""
-    a, b, J, m = consts
-    out = 0.0
-    if inert:
-        out = J * psdd
-    if grav:
-        rcy = a * r[0] - b * r[1]
-        out = out - m * G_Z * rcy
-    return out
-
-
-class DynamicsModel:
-    """The constants of one (mechanism, links) pair that the force kernel needs."""
-
-    def __init__(self, mech: Mechanism, links: LinkInertia | None):
-        if links is not None and not isinstance(links, LinkInertia):
-            raise InputError(f"links must be a LinkInertia or None, got {type(links).__name__}")
-        self.mech = mech
-        self.k = mech._k
-        self.m = float(mech.mass)
-        Ip = np.asarray(mech.inertia, dtype=float)
-        self.Ip = Ip
-        self.Ip_diag = bool(np.all(Ip == np.diag(np.diag(Ip))))
-        links = links or LinkInertia()
-        self.links = links
-        self.r2 = _rocker_constants(mech, links.rocker2, "A2", "B2") if links.rocker2 else None
-        self.r3 = _rocker_constants(mech, links.rocker3, "A3", "B3") if links.rocker3 else None
-        self.leg1 = links.cylinder1 is not None or links.piston1 is not None
-        self.leg4 = links.cylinder4 is not None or links.piston4 is not None
-
-    @property
-    def legs(self) -> bool:
-        return self.leg1 or self.leg4
-
-
-def platform_torque(mdl: DynamicsModel, p, omega, eps, inert: bool, gyro: bool):
-    """I eps (inert) + omega x I omega (gyro) with I = R I_p R^T, via platform axes."""
-    xp, yp, zp = p.xp, p.yp, p.zp
-
-    def to_p(v):  # R^T v
-        return (_dot(xp, v), yp[1] * v[1] + yp[2] * v[2], _dot(zp, v))
-
-    Ip = mdl.Ip
-
-    def I_mul(v):
-        if mdl.Ip_diag:
-            return (Ip[0, 0] * v[0], Ip[1, 1] * v[1], Ip[2, 2] * v[2])
-        return tuple(Ip[i, 0] * v[0] + Ip[i, 1] * v[1] + Ip[i, 2] * v[2] for i in range(3))
-
-    t = (0.0, 0.0, 0.0)
-    if inert:
-        t = I_mul(to_p(eps))
-    if gyro:
-        wp = to_p(omega)
-        t = _add(t, _cross(wp, I_mul(wp)))
-    return tuple(xp[i] * t[0] + yp[i] * t[1] + zp[i] * t[2] for i in range(3))
-
-
-def forces_block(mdl: DynamicsModel, p, r, sd, sdd, grav=True, inert=True, gyro=True):
-    """Actuator forces (F1, F4) of one block from G^T F = Q (Eqs. 3.6-3.7)."""
-    m = mdl.m
-    a = r.a_Ok
-    if inert and grav:
-        f = (m * a[0], m * a[1], m * (a[2] - G_Z))
-    elif inert:
-        f = _scale(m, a)
-    elif grav:
-        f = (0.0, 0.0, -m * G_Z)
-    else:
-        f = (0.0, 0.0, 0.0)
-    M = _cross(p.rk, f)
-    if inert or gyro:
-        M = _add(M, platform_torque(mdl, p, r.omega, r.eps, inert, gyro))
-    Qroll = 0.0
-    if mdl.leg1 and (grav or inert):
-        lk = mdl.links
-        f1 = _leg_force(
-            p.e1, p.s1, sd[0], sdd[0], r.vB1, r.aB1, lk.cylinder1, lk.piston1, grav, inert
-        )
-        f = _add(f, f1)
-        M = _add(M, _cross(p.rb, f1))
-    if mdl.leg4 and (grav or inert):
-        lk = mdl.links
-        f4 = _leg_force(
-            p.e4, p.s4, sd[1], sdd[1], r.vC4, r.aC4, lk.cylinder4, lk.piston4, grav, inert
-        )
-        Qroll = Qroll + p.k2 * (p.r4[0] * f4[2] - p.r4[1] * f4[1])
-    if mdl.r2 is not None and (grav or inert):
-        Qroll = Qroll + p.k2 * rocker_moment(mdl.r2, p.r2, r.psdd[0], grav, inert)
-    if mdl.r3 is not None and (grav or inert):
-        Qroll = Qroll + p.k3 * rocker_moment(mdl.r3, p.r3, r.psdd[1], grav, inert)
-    Qroll = Qroll + p.uOp[1] * f[1] + p.uOp[2] * f[2] + M[0]
-    Qpitch = p.cr * M[1] + p.sr * M[2]
-    F1 = Qpitch / p.G01
-    F4 = (Qroll - p.G00 * F1) / p.G10
-    return F1, F4
 
 
 # ---------------------------------------------------------------------- drivers
