@@ -20,6 +20,7 @@ import math
 import numpy as np
 from scipy.optimize import root
 
+from ..mechanism._kernels import constants, fk_constants, forward_q
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward, inverse
 from ._common import Measurement, timed
@@ -40,18 +41,12 @@ def sample_lengths(mech: Mechanism, n: int, seed: int = 0) -> np.ndarray:
     return inverse(mech, q)
 
 
-def _intersect(p0y, p0z, r0sq, p1y, p1z, r1sq, sign):
-    dy, dz = p1y - p0y, p1z - p0z
-    L2 = dy * dy + dz * dz
-    L = math.sqrt(L2)
-    a = (r0sq - r1sq + L2) / (2.0 * L)
-    h = sign * math.sqrt(max(r0sq - a * a, 0.0))
-    ey, ez = dy / L, dz / L
-    return p0y + a * ey - h * ez, p0z + a * ez + h * ey
-
-
 def naive_forward(mech: Mechanism, s: np.ndarray) -> np.ndarray:
     """The closed form of :func:`~loadersim.mechanism.kinematics.forward`, one sample at a time.
+
+    A per-sample Python loop over the Python function of the compiled kernel
+    (``_kernels.forward_q.py_func``, the one scalar copy of the formulas; its two
+    circle intersections run compiled): what the vectorisation buys.
 
     Parameters
     ----------
@@ -62,35 +57,10 @@ def naive_forward(mech: Mechanism, s: np.ndarray) -> np.ndarray:
     q : ndarray, shape (n, 2) [rad]
         (roll, pitch).
     """
-    k = mech._k
-    a2y, a2z = float(k.A2[0]), float(k.A2[1])
-    a3y, a3z = float(k.A3[0]), float(k.A3[1])
-    a4y, a4z = float(k.A4[0]), float(k.A4[1])
-    a1x, a1y, a1z = (float(v) for v in k.A1)
-    bx, by, bz = (float(v) for v in k.b)
-    bb = bx * bx + by * by + bz * bz
-    out = []
-    for s1, s4 in s.tolist():
-        c4y, c4z = _intersect(a2y, a2z, k.c2**2, a4y, a4z, s4 * s4, k.sig_c)
-        cy, cz = c4y - a2y, c4z - a2z
-        b2y = a2y + k.alpha * cy - k.beta * cz
-        b2z = a2z + k.alpha * cz + k.beta * cy
-        b3y, b3z = _intersect(b2y, b2z, k.b23**2, a3y, a3z, k.d3**2, k.sig_3)
-        cr, sr = (b3y - b2y) / k.b23, (b3z - b2z) / k.b23
-        vx = a1x - k.x0
-        vy = a1y - 0.5 * (b2y + b3y)
-        vz = a1z - 0.5 * (b2z + b3z)
-        uy = cr * vy + sr * vz
-        uz = cr * vz - sr * vy
-        A = vx * bx + uz * bz
-        B = vx * bz - uz * bx
-        C = 0.5 * (bb + vx * vx + vy * vy + vz * vz - s1 * s1) - uy * by
-        rho2 = A * A + B * B
-        kk = k.sig_1 * math.sqrt(max(rho2 - C * C, 0.0))
-        cp = (A * C - B * kk) / rho2
-        sp = (B * C + A * kk) / rho2
-        out.append((math.atan2(sr, cr), math.atan2(sp, cp)))
-    return np.array(out)
+    c = constants(mech)
+    f = fk_constants(mech)
+    fq = forward_q.py_func
+    return np.array([fq(c, f, s1, s4)[:2] for s1, s4 in s.tolist()])
 
 
 def _rx(t: float) -> np.ndarray:

@@ -30,37 +30,63 @@ jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 _inline = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
 
 
-def constants(mech) -> np.ndarray:
-    """The design's constants packed into one float64 vector for the kernels."""
+#: Layout of the design vector of :func:`constants`, the one place that fixes it: the
+#: packer fills it by these names and every kernel reads it through the indices below.
+DESIGN_LAYOUT = (
+    "x0",  # x of the four-bar's plane [m]
+    "a1x", "a1y", "a1z",  # A1 [m]
+    "a2y", "a2z", "a3y", "a3z", "a4y", "a4z",  # A2, A3, A4 in the plane (y, z) [m]
+    "d2", "d3", "b23",  # rocker and coupler lengths [m] (Eq. 3.2)
+    "alpha_i", "beta_i", "sig_i",  # C4 - A2 = alpha_i r + beta_i perp(r); branch sign
+    "bx", "by", "bz",  # B1 - O_p in platform axes [m]
+    "kx", "ky", "kz",  # O_k - O_p in platform axes [m]
+    "mass",  # m_p [kg]
+    "i00", "i01", "i02", "i10", "i11", "i12", "i20", "i21", "i22",  # I_p [kg m^2]
+    "s1_min", "s1_max", "s4_min", "s4_max",  # strokes [m]
+)  # fmt: skip
+(
+    C_X0,
+    C_A1X, C_A1Y, C_A1Z,
+    C_A2Y, C_A2Z, C_A3Y, C_A3Z, C_A4Y, C_A4Z,
+    C_D2, C_D3, C_B23,
+    C_ALPHA_I, C_BETA_I, C_SIG_I,
+    C_BX, C_BY, C_BZ,
+    C_KX, C_KY, C_KZ,
+    C_MASS,
+    C_I00, C_I01, C_I02, C_I10, C_I11, C_I12, C_I20, C_I21, C_I22,
+    C_S1_MIN, C_S1_MAX, C_S4_MIN, C_S4_MAX,
+) = range(len(DESIGN_LAYOUT))  # fmt: skip
+#: Layout of :func:`fk_constants`, the constants of the forward position problem.
+FK_LAYOUT = ("c2", "sig_c", "alpha", "beta", "d3", "sig_3", "sig_1")
+F_C2, F_SIG_C, F_ALPHA, F_BETA, F_D3, F_SIG_3, F_SIG_1 = range(len(FK_LAYOUT))
+
+
+def _design_values(mech) -> dict[str, float]:
+    """The design's constants by the names of :data:`DESIGN_LAYOUT`."""
     k = mech._k
-    I = mech.inertia  # noqa: E741
-    return np.array(
-        [
-            k.x0,
-            *k.A1,
-            *k.A2,
-            *k.A3,
-            *k.A4,
-            k.d2,
-            k.d3,
-            k.b23,
-            k.alpha_i,
-            k.beta_i,
-            k.sig_i,
-            *k.b,
-            *k.kvec,
-            mech.mass,
-            *I.ravel(),
-            *mech.stroke.ravel(),
-        ],
-        dtype=float,
-    )
+    vals = {"x0": k.x0, "d2": k.d2, "d3": k.d3, "b23": k.b23, "mass": mech.mass}
+    vals.update(alpha_i=k.alpha_i, beta_i=k.beta_i, sig_i=k.sig_i)
+    vals.update(zip(("a1x", "a1y", "a1z"), k.A1, strict=True))
+    for n in ("A2", "A3", "A4"):
+        vals.update(zip((n.lower() + "y", n.lower() + "z"), getattr(k, n), strict=True))
+    vals.update(zip(("bx", "by", "bz"), k.b, strict=True))
+    vals.update(zip(("kx", "ky", "kz"), k.kvec, strict=True))
+    names = [f"i{i}{j}" for i in range(3) for j in range(3)]
+    vals.update(zip(names, np.asarray(mech.inertia).ravel(), strict=True))
+    vals.update(zip(("s1_min", "s1_max", "s4_min", "s4_max"), mech.stroke.ravel(), strict=True))
+    return vals
+
+
+def constants(mech) -> np.ndarray:
+    """The design's constants packed into one float64 vector, in :data:`DESIGN_LAYOUT` order."""
+    vals = _design_values(mech)
+    return np.array([vals[n] for n in DESIGN_LAYOUT], dtype=float)
 
 
 def fk_constants(mech) -> np.ndarray:
-    """Constants of the forward position problem: c2, sig_c, alpha, beta, d3, sig_3, sig_1."""
+    """Constants of the forward position problem, in :data:`FK_LAYOUT` order."""
     k = mech._k
-    return np.array([k.c2, k.sig_c, k.alpha, k.beta, k.d3, k.sig_3, k.sig_1], dtype=float)
+    return np.array([getattr(k, n) for n in FK_LAYOUT], dtype=float)
 
 
 @jit
@@ -97,15 +123,15 @@ def pose_ext(c, phi, th):
     The loop's pose_kernel returns the 25 it needs only: a longer tuple slows the
     inlined stages by about a third.
     """
-    x0 = c[0]
-    a1x, a1y, a1z = c[1], c[2], c[3]
-    a2y, a2z = c[4], c[5]
-    a3y, a3z = c[6], c[7]
-    a4y, a4z = c[8], c[9]
-    d2, d3, b23 = c[10], c[11], c[12]
-    al_i, be_i, sig_i = c[13], c[14], c[15]
-    bx, by, bz = c[16], c[17], c[18]
-    kx, ky, kz = c[19], c[20], c[21]
+    x0 = c[C_X0]
+    a1x, a1y, a1z = c[C_A1X], c[C_A1Y], c[C_A1Z]
+    a2y, a2z = c[C_A2Y], c[C_A2Z]
+    a3y, a3z = c[C_A3Y], c[C_A3Z]
+    a4y, a4z = c[C_A4Y], c[C_A4Z]
+    d2, d3, b23 = c[C_D2], c[C_D3], c[C_B23]
+    al_i, be_i, sig_i = c[C_ALPHA_I], c[C_BETA_I], c[C_SIG_I]
+    bx, by, bz = c[C_BX], c[C_BY], c[C_BZ]
+    kx, ky, kz = c[C_KX], c[C_KY], c[C_KZ]
     cr = math.cos(phi)
     sr = math.sin(phi)
     cp = math.cos(th)
@@ -225,9 +251,9 @@ def _fourbar_acc(P, phd, thd, phdd, thdd):
 @_inline
 def genforces(c, P, phd, thd, phdd, thdd, grav):
     """Generalized forces Q = (Q_roll, Q_pitch) the platform's motion needs (Eqs. 3.6-3.7)."""
-    m = c[22]
+    m = c[C_MASS]
     I00, I01, I02, I10, I11, I12, I20, I21, I22 = (
-        c[23], c[24], c[25], c[26], c[27], c[28], c[29], c[30], c[31],
+        c[C_I00], c[C_I01], c[C_I02], c[C_I10], c[C_I11], c[C_I12], c[C_I20], c[C_I21], c[C_I22],
     )  # fmt: skip
     cr, sr = P[6], P[7]
     rkx, rky, rkz = P[17], P[18], P[19]
@@ -280,8 +306,8 @@ def mass_q(c, P):
     E = (x_r, y_p); with I = R I_p R^T, R^T y_p = e_y and R^T x_r = (cos pitch, 0,
     sin pitch), so E^T I E needs I_p only.
     """
-    m = c[22]
-    I00, I01, I02, I11, I21, I22 = c[23], c[24], c[25], c[27], c[30], c[31]
+    m = c[C_MASS]
+    I00, I01, I02, I11, I21, I22 = c[C_I00], c[C_I01], c[C_I02], c[C_I11], c[C_I21], c[C_I22]
     cr, sr = P[6], P[7]
     rkx, rky, rkz = P[17], P[18], P[19]
     cp, sp = P[20], P[21]
@@ -302,11 +328,19 @@ def forward_q(c, f, s1, s4):
 
     Returns (roll, pitch, ok) with ok = 0.0 where the loops do not close.
     """
-    a1x, a1y, a1z = c[1], c[2], c[3]
-    a2y, a2z, a3y, a3z, a4y, a4z = c[4], c[5], c[6], c[7], c[8], c[9]
-    b23 = c[12]
-    bx, by, bz = c[16], c[17], c[18]
-    c2, sig_c, alpha, beta, d3, sig_3, sig_1 = f[0], f[1], f[2], f[3], f[4], f[5], f[6]
+    a1x, a1y, a1z = c[C_A1X], c[C_A1Y], c[C_A1Z]
+    a2y, a2z, a3y, a3z, a4y, a4z = c[C_A2Y], c[C_A2Z], c[C_A3Y], c[C_A3Z], c[C_A4Y], c[C_A4Z]
+    b23 = c[C_B23]
+    bx, by, bz = c[C_BX], c[C_BY], c[C_BZ]
+    c2, sig_c, alpha, beta, d3, sig_3, sig_1 = (
+        f[F_C2],
+        f[F_SIG_C],
+        f[F_ALPHA],
+        f[F_BETA],
+        f[F_D3],
+        f[F_SIG_3],
+        f[F_SIG_1],
+    )
     c4y, c4z, h2c = _intersect(a2y, a2z, c2 * c2, a4y, a4z, s4 * s4, sig_c)
     cy = c4y - a2y
     cz = c4z - a2z
@@ -315,7 +349,7 @@ def forward_q(c, f, s1, s4):
     b3y, b3z, h23 = _intersect(b2y, b2z, b23 * b23, a3y, a3z, d3 * d3, sig_3)
     cr = (b3y - b2y) / b23
     sr = (b3z - b2z) / b23
-    vx = a1x - c[0]
+    vx = a1x - c[C_X0]
     vy = a1y - 0.5 * (b2y + b3y)
     vz = a1z - 0.5 * (b2z + b3z)
     uy = cr * vy + sr * vz
@@ -364,7 +398,7 @@ def motion_kernel(c, q, qd, qdd, s, sd, sdd, omega, v, a, F, ok):
     Writes into the output arrays; ``ok[i]`` is False where sample i cannot be
     assembled or lies outside the strokes (its other outputs are then undefined).
     """
-    st10, st11, st40, st41 = c[32], c[33], c[34], c[35]
+    st10, st11, st40, st41 = c[C_S1_MIN], c[C_S1_MAX], c[C_S4_MIN], c[C_S4_MAX]
     for i in range(q.shape[0]):
         P = pose_ext(c, q[i, 0], q[i, 1])
         if P[0] == 0.0:

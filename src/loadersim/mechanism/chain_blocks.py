@@ -36,14 +36,16 @@ def scale3(c, a):
     return (c * a[0], c * a[1], c * a[2])
 
 
-def pose_block(k, s1, s4):
+def pose_block(k, s1, s4, planar=None):
     """Configuration terms of one block of states (1-D arrays), in components.
 
     Returns a SimpleNamespace with the assembly flag ``ok``, the planar vectors
     (y, z) of the four-bar, the columns of R, r_b = B1 - O_p, r_k = O_k - O_p, the actuator unit
     vectors e1, e4, the four-bar ratios k2 = psi2_dot / roll_dot, k3, and G = ds/dq.
+    ``planar``, the direct problem's terms of this block (:meth:`.kinematics.Pose.planar_terms`),
+    spares solving it again; default None: solved here (:func:`.kinematics.forward_block`).
     """
-    cr, sr, cp, sp, c4y, c4z, b2y, b2z, ok = forward_block(k, s1, s4)
+    cr, sr, cp, sp, c4y, c4z, b2y, b2z, ok = forward_block(k, s1, s4) if planar is None else planar
     p = SimpleNamespace(ok=ok, cr=cr, sr=sr, s1=s1, s4=s4)
     cy = k.b23 * cr
     cz = k.b23 * sr

@@ -50,7 +50,7 @@ from .generalized_force import (  # noqa: F401  (re-exported: their home before 
     rocker_moment,
 )
 from .geometry import Mechanism
-from .kinematics import check_strokes, raise_first, stroke_ok
+from .kinematics import Pose, check_strokes, raise_first, stroke_ok
 from .parameters import (  # noqa: F401  (G_Z, GRAVITY re-exported)
     G_Z,
     GRAVITY,
@@ -87,6 +87,27 @@ MAX_RATE = 1e100
 _UNITS = {"s": "m", "sd": "m/s", "sdd": "m/s^2", "F": "N"}
 
 
+def split_pose(mech, s):
+    """``(s, None)`` for actuator lengths, ``(pose.s, pose.planar_terms())`` for a Pose.
+
+    A :class:`~loadersim.mechanism.kinematics.Pose` (from :func:`.kinematics.forward` or
+    :func:`.kinematics.pose_from_angles`) carries the solved position problem; the
+    dynamics use its terms instead of solving it again.
+    """
+    if not isinstance(s, Pose):
+        return s, None
+    if s.mech is not mech:
+        raise InputError("the Pose was solved for another design than mech: pass that design")
+    return s.s, s.planar_terms()
+
+
+def flat_planar(planar, shape):
+    """The Pose's terms broadcast to the states' shape[:-1] and flattened, or None."""
+    if planar is None:
+        return None
+    return tuple(np.ascontiguousarray(np.broadcast_to(t, shape[:-1])).reshape(-1) for t in planar)
+
+
 def check_states(*arrays_names):
     # The lengths take any magnitude: _run checks them against the strokes first.
     arrays = [
@@ -111,8 +132,11 @@ def check_workspace(mech, s, ok_all, shape):
         raise_first(mech, s.reshape(shape), ok_all.reshape(lead), within.reshape(lead))
 
 
-def _run(mech, links, s, sd, sdd, outputs, shape, nout=1):
-    """Loop over blocks: ``outputs(mdl, p, r, sd, sdd) -> nout (F1, F4) pairs``."""
+def _run(mech, links, s, sd, sdd, outputs, shape, nout=1, planar=None):
+    """Loop over blocks: ``outputs(mdl, p, r, sd, sdd) -> nout (F1, F4) pairs``.
+
+    ``planar``: a Pose's terms (:func:`split_pose`), flattened, or None to solve here.
+    """
     check_mechanism(mech)
     check_strokes(mech, s)  # before computing: lengths far outside would overflow
     mdl = DynamicsModel(mech, links)
@@ -122,7 +146,8 @@ def _run(mech, links, s, sd, sdd, outputs, shape, nout=1):
     with np.errstate(invalid="ignore", divide="ignore"):
         for sl in block_slices(n):
             sb, sdb, sddb = s[sl], sd[sl], sdd[sl]
-            p = pose_block(mdl.k, sb[:, 0], sb[:, 1])
+            pl = None if planar is None else tuple(t[sl] for t in planar)
+            p = pose_block(mdl.k, sb[:, 0], sb[:, 1], pl)
             ok[sl] = p.ok
             r = rates_block(p, sdb[:, 0], sdb[:, 1], sddb[:, 0], sddb[:, 1], mdl.legs)
             res = outputs(mdl, p, r, (sdb[:, 0], sdb[:, 1]), (sddb[:, 0], sddb[:, 1]))
@@ -165,8 +190,11 @@ def inverse_dynamics(
     Parameters
     ----------
     mech : Mechanism
-    s : array-like, shape (..., 2) [m]
-        Actuator lengths (s1, s4), inside the workspace.
+    s : array-like, shape (..., 2) [m], or Pose
+        Actuator lengths (s1, s4), inside the workspace; or the
+        :class:`~loadersim.mechanism.kinematics.Pose` of ``mech`` that
+        :func:`~loadersim.mechanism.kinematics.forward` or ``pose_from_angles``
+        returned, whose solved position problem is then used, not solved again.
     sd : array-like, shape (..., 2) [m/s]
         Actuator rates.
     sdd : array-like, shape (..., 2) [m/s^2]
@@ -190,9 +218,17 @@ def inverse_dynamics(
     WorkspaceError
         Where s cannot be assembled or lies outside the strokes.
     """
+    s, planar = split_pose(mech, s)
     (s, sd, sdd), shape = check_states((s, "s"), (sd, "sd"), (sdd, "sdd"))
     (F,) = _run(
-        mech, links, s, sd, sdd, lambda mdl, p, r, v, a: (forces_block(mdl, p, r, v, a),), shape
+        mech,
+        links,
+        s,
+        sd,
+        sdd,
+        lambda mdl, p, r, v, a: (forces_block(mdl, p, r, v, a),),
+        shape,
+        planar=flat_planar(planar, shape),
     )
     F = F.reshape(*shape[:-1], 2)
     fr = design_friction(mech, friction)
@@ -240,8 +276,9 @@ def force_split(
     """Inverse dynamics with the force split into gravity, inertia, gyroscopic and friction parts.
 
     Each part is computed on its own (not as a difference), from the same
-    kinematics. Parameters are those of :func:`inverse_dynamics`.
+    kinematics. Parameters are those of :func:`inverse_dynamics` (``s`` may be a Pose).
     """
+    s, planar = split_pose(mech, s)
     (s, sd, sdd), shape = check_states((s, "s"), (sd, "sd"), (sdd, "sdd"))
 
     def parts(mdl, p, r, v, a):
@@ -251,7 +288,10 @@ def force_split(
             forces_block(mdl, p, r, v, a, grav=False, inert=False, gyro=True),
         )
 
-    Fg, Fi, Fw = (x.reshape(*shape[:-1], 2) for x in _run(mech, links, s, sd, sdd, parts, shape, 3))
+    Fg, Fi, Fw = (
+        x.reshape(*shape[:-1], 2)
+        for x in _run(mech, links, s, sd, sdd, parts, shape, 3, flat_planar(planar, shape))
+    )
     fr = design_friction(mech, friction)
     Ff = np.zeros_like(Fg) if fr is None else fr.force(sd.reshape(shape))
     return ForceSplit(total=Fg + Fi + Fw + Ff, gravity=Fg, inertia=Fi, gyroscopic=Fw, friction=Ff)
@@ -325,12 +365,14 @@ def actuator_space_dynamics(
     ----------
     mech : Mechanism
     s, sd : array-like, shape (..., 2)
-        Actuator lengths [m] and rates [m/s].
+        Actuator lengths [m] (or a Pose, as in :func:`inverse_dynamics`) and rates [m/s].
     links : LinkInertia, optional
         As in :func:`inverse_dynamics`.
     """
+    s, planar = split_pose(mech, s)
     (s, sd), shape = check_states((s, "s"), (sd, "sd"))
-    h, g, m0, m1 = _run(mech, links, s, sd, np.zeros_like(s), _space_blocks, shape, 4)
+    planar = flat_planar(planar, shape)
+    h, g, m0, m1 = _run(mech, links, s, sd, np.zeros_like(s), _space_blocks, shape, 4, planar)
     M = np.stack([m0, m1], axis=-1)  # M[:, i, j] = F_i of s_ddot = e_j
     # Symmetric in exact arithmetic (G^-T (V^T m V + E^T I E) G^-1); the columns differ
     # from symmetry by rounding only (tested), which this removes.
@@ -347,11 +389,12 @@ def mass_matrix(mech: Mechanism, s, *, links: LinkInertia | None = None) -> np.n
     Parameters
     ----------
     mech : Mechanism
-    s : array-like, shape (..., 2) [m]
+    s : array-like, shape (..., 2) [m], or Pose (as in :func:`inverse_dynamics`)
     links : LinkInertia, optional
     """
-    s = check_array(s, "s", 2, max_abs=np.inf)  # the strokes are checked before computing
-    return actuator_space_dynamics(mech, s, np.zeros_like(s), links=links).M
+    lengths, _ = split_pose(mech, s)
+    lengths = check_array(lengths, "s", 2, max_abs=np.inf)  # strokes checked before computing
+    return actuator_space_dynamics(mech, s, np.zeros_like(lengths), links=links).M
 
 
 def forward_dynamics(
@@ -369,7 +412,7 @@ def forward_dynamics(
     ----------
     mech : Mechanism
     s, sd : array-like, shape (..., 2)
-        Actuator lengths [m] and rates [m/s].
+        Actuator lengths [m] (or a Pose, as in :func:`inverse_dynamics`) and rates [m/s].
     F : array-like, shape (..., 2) [N]
         Actuator forces, positive when pushing.
     links, friction : optional
@@ -380,13 +423,15 @@ def forward_dynamics(
     -------
     sdd : ndarray, shape (..., 2) [m/s^2]
     """
-    (s, sd, F), shape = check_states((s, "s"), (sd, "sd"), (F, "F"))
-    d = actuator_space_dynamics(mech, s, sd, links=links)
-    rhs = F - d.h - d.g
+    lengths, _ = split_pose(mech, s)
+    (lengths, sd, F), shape = check_states((lengths, "s"), (sd, "sd"), (F, "F"))
+    # s as given (a Pose's terms are broadcast there), sd in the states' shape.
+    d = actuator_space_dynamics(mech, s, sd.reshape(shape), links=links)
+    rhs = F - d.h.reshape(-1, 2) - d.g.reshape(-1, 2)
     fr = design_friction(mech, friction)
     if fr is not None:
         rhs = rhs - fr.force(sd)
-    M = d.M
+    M = d.M.reshape(-1, 2, 2)
     # 2x2 solve in closed form (Cramer): M is SPD, det > 0.
     det = M[:, 0, 0] * M[:, 1, 1] - M[:, 0, 1] * M[:, 1, 0]
     out = np.stack(

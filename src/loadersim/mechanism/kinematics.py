@@ -71,6 +71,18 @@ class Pose:
     def shape(self) -> tuple[int, ...]:
         return self.roll.shape
 
+    def planar_terms(self) -> tuple[np.ndarray, ...]:
+        """The direct problem's intermediates, as :func:`forward_block` returns them.
+
+        Returns
+        -------
+        tuple of ndarray, each shape (...)
+            ``(cos roll, sin roll, cos pitch, sin pitch, C4_y, C4_z, B2_y, B2_z,
+            assembled)``, C4 and B2 in the plane x = x0 [m]: the dynamics take them
+            from a Pose instead of solving the position problem again.
+        """
+        return (self._cr, self._sr, self._cp, self._sp, *self._C4, *self._B2, self.assembled)
+
     @cached_property
     def q(self) -> np.ndarray:
         """(roll, pitch), shape (..., 2) [rad]."""
