@@ -65,16 +65,16 @@ def _child(kind: str, seconds: float, n_cut: int, fast: bool, queue) -> None:
 
     mech = Mechanism.reference()
     log = generate(duration=seconds, rate=1000.0)
-    if not fast:
-        planning._FAST = False
+    method = "compiled" if fast else "reference"
     # Warm the compiled kernel (a cached load, or the first compile) off the clock.
-    planning.plan(mech, log.__class__(t=log.t[:2000], omega=log.omega[:2000], acc=log.acc[:2000]))
+    warm = log.__class__(t=log.t[:2000], omega=log.omega[:2000], acc=log.acc[:2000])
+    planning.plan(mech, warm, method=method)
     f = np.round(np.arange(0.5, 20.0 + 1e-9, 0.5), 12)[:n_cut]
     t0 = time.perf_counter()
     if kind == "sweep":
-        sweep(mech, log, f, workers=None if fast else 1)
+        sweep(mech, log, f, workers=None if fast else 1, method=method)
     else:
-        planning.plan(mech, log, f_gr=7.0).metrics()
+        planning.plan(mech, log, f_gr=7.0, method=method).metrics()
     dt = time.perf_counter() - t0
     queue.put((dt, _peak_mb()))
 

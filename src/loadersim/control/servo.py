@@ -12,7 +12,8 @@
   fixed steps per control period (T / substeps, 0.25 ms by default);
 * the sensors add seeded noise and quantize (:class:`~loadersim.control.controller.SensorModel`).
 
-Two implementations of the same loop: ``method="fast"`` (default), one compiled
+Two implementations of the same loop: ``method="compiled"`` (default; ``"fast"`` is
+its former name and still accepted), one compiled
 Numba loop in the coordinates q = (roll, pitch) (:mod:`loadersim.control._fast_servo`),
 and ``method="reference"``, a plain Python loop in actuator space that calls
 :meth:`Controller.step` and :func:`loadersim.mechanism.dynamics.forward_dynamics` at every
@@ -34,11 +35,13 @@ from ..mechanism.differential import joint_jacobian, platform_motion
 from ..mechanism.dynamics import G_Z, design_friction, forward_dynamics, inverse_dynamics
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward, pose_from_angles
+from ..planning.method import check_method
 from .controller import ActuatorModel, Controller, SensorModel, check_plan, check_stability
 
 __all__ = ["SimulationResult", "compare_feedforward", "energy", "simulate"]
 
-METHODS = ("fast", "reference")
+#: Former names of the methods, still accepted.
+METHOD_ALIASES = {"fast": "compiled"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -417,7 +420,7 @@ def simulate(
     duration_s: float | None = None,
     s_initial=None,
     sd_initial=None,
-    method: str = "fast",
+    method: str = "compiled",
 ) -> SimulationResult:
     """Simulate the platform under closed-loop control following ``plan``.
 
@@ -446,7 +449,9 @@ def simulate(
         Default: the plan's length.
     s_initial, sd_initial : array-like, shape (2,), optional [m, m/s]
         Initial plant state; default the plan's first sample.
-    method : {"fast", "reference"}
+    method : {"compiled", "reference"}, default "compiled"
+        The compiled Numba loop or the plain Python reference loop
+        (:mod:`loadersim.planning.method`); "fast" is the former name of "compiled".
 
     Returns
     -------
@@ -460,8 +465,7 @@ def simulate(
         A plan or an initial state outside the strokes, or a plant that leaves the
         region where the mechanism can be assembled.
     """
-    if method not in METHODS:
-        raise InputError(f"method {method!r}: choose one of {', '.join(METHODS)}")
+    compiled = check_method(METHOD_ALIASES.get(method, method))
     if not isinstance(controller, Controller):
         raise InputError(f"controller must be a Controller, got {type(controller).__name__}")
     act = ActuatorModel() if actuator is None else actuator
@@ -503,11 +507,12 @@ def simulate(
     y0 = np.array([*s0, *sd0, *fa0])
     noise = sen.noise(n_ctrl + 1)
     res = sen.resolution
-    loop = fast_loop if method == "fast" else _reference_loop
+    loop = fast_loop if compiled else _reference_loop
     rec = loop(mech, ctl, act, noise, res, n_ctrl, substeps, continuous, y0)
     t = float(traj.t[0]) + np.arange(n_ctrl + 1) * ctl.period
     settings = {
-        "method": method,
+        # summary.json keeps its v1 spelling of the compiled loop, "fast".
+        "method": "fast" if compiled else "reference",
         "control_rate_hz": ctl.rate_hz,
         "control_period_s": ctl.period,
         "substeps": int(substeps),

@@ -63,6 +63,7 @@ from .._core._scratch import ScratchColumns, medians
 from ..errors import InputError, WorkspaceError
 from ..mechanism.kinematics import pose_from_angles
 from ..output.plotting import decimation_step
+from .method import check_method
 from .metrics import correlation, fidelity_summary, metrics_summary, peak_lag, power_summary
 
 # The whole-log planner's per-block mathematics, shared (see loadersim.planning.planner).
@@ -110,6 +111,7 @@ def plan_to_directory(
     plots: bool = True,
     progress: bool = False,
     read_options: dict | None = None,
+    method: str = "compiled",
     **options,
 ) -> dict:
     """Plan a log block by block and write ``plan.csv``, ``summary.json`` and the figures.
@@ -138,6 +140,10 @@ def plan_to_directory(
         Draw the four figures.
     progress : bool
         Show progress bars (on a terminal).
+    read_options : dict, optional
+        Keywords of :func:`loadersim.motion.cablog.read_log` for a log file.
+    method : {"compiled", "reference"}, default "compiled"
+        The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
     **options
         The other fields of :class:`loadersim.planning.planner.PlanOptions`.
 
@@ -153,6 +159,7 @@ def plan_to_directory(
         nothing is left in ``directory`` then.
     """
     opts = plan_options(f_gr, **options)
+    check_method(method)
     block = DEFAULT_BLOCK if block is None else block
     if not (isinstance(block, int | np.integer) and block >= MIN_BLOCK):
         raise InputError(f"block {block!r}: give a whole number of samples >= {MIN_BLOCK}")
@@ -160,7 +167,7 @@ def plan_to_directory(
     with tempfile.TemporaryDirectory(prefix=".loadersim-scratch-", dir=d) as scratch:
         src = _open_log(log, scratch, read_options or {}, progress)
         try:
-            job = _Job(mech, src, int(block), scratch, progress)
+            job = _Job(mech, src, int(block), scratch, progress, method)
             out = _Output(d, job, opts, plots)
             try:
                 _plan(job, opts, out)
@@ -225,9 +232,9 @@ def _check_steps(src, rows: int = 1 << 18) -> None:
 class _Job:
     """What every pass shares: the design, the log, the block size, the scratch space."""
 
-    def __init__(self, mech, src, block: int, scratch, progress: bool) -> None:
+    def __init__(self, mech, src, block: int, scratch, progress: bool, method: str) -> None:
         self.mech, self.src, self.block, self.scratch = mech, src, block, scratch
-        self.progress = progress
+        self.progress, self.method = progress, method
         self.n = src.n
         self.t_first = float(src.read(0, 1)[0][0])
         self.t_last = float(src.read(self.n - 1, self.n)[0][0])
@@ -364,7 +371,7 @@ def _plans(job: _Job, demand: _Demand, k: float, desc: str | None = None):
     """(start, block Plan) of the plan at scale k, or (start, None) at a block that
     leaves the workspace."""
     for g in _angle_blocks(job, demand, k, desc):
-        s, sd, sdd, omega, v, acc, F, inside = motion_forces(job.mech, g.q, g.qd, g.qdd)
+        s, sd, sdd, omega, v, acc, F, inside = motion_forces(job.mech, g.q, g.qd, g.qdd, job.method)
         if not inside.all():
             yield g.start, None
             continue
@@ -384,7 +391,7 @@ def _fits(job: _Job, demand: _Demand, k: float) -> bool:
 def _needs_limiter(job: _Job, demand: _Demand) -> bool:
     """on_limit "clip": whether any sample leaves the workspace or is too fast."""
     for g in _angle_blocks(job, demand, 1.0, "clip check"):
-        motion = motion_forces(job.mech, g.q, g.qd, g.qdd)
+        motion = motion_forces(job.mech, g.q, g.qd, g.qdd, job.method)
         if too_fast(job.mech, motion[1], motion[-1]):  # s_dot, inside
             return True
     return False
@@ -417,7 +424,7 @@ def _clipped_plans(job: _Job, demand: _Demand):
     try:
         held, last, smooth = None, None, np.ones(2, dtype=bool)
         for g in _angle_blocks(job, demand, 1.0, "limiter"):
-            motion = motion_forces(mech, g.q, g.qd, g.qdd)
+            motion = motion_forces(mech, g.q, g.qd, g.qdd, job.method)
             x = limiter_input(mech, g.q, motion[0], motion[-1])  # s, inside
             x, held = limiter_target(mech, x, held)
             ext = x if last is None else np.concatenate([last[None], x])

@@ -37,6 +37,7 @@ from ..mechanism.differential import chain_geometry, chain_rates, platform_motio
 from ..mechanism.dynamics import inverse_dynamics
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward, pose_from_angles
+from .method import check_method
 
 __all__ = [
     "ON_LIMIT",
@@ -565,23 +566,16 @@ def out_message(mech, t_k, q_k, s_k, spans: int, count: int, n: int, duration) -
 OUT_HINT = "; plan with on_limit 'scale' or 'clip', or a stronger washout"
 
 
-#: Use the compiled kernel when Numba is there (the benchmarks switch it off to time the
-#: NumPy reference).
-_FAST = True
-
-
-def motion_forces(mech, q, qd, qdd, fast: bool | None = None):
+def motion_forces(mech, q, qd, qdd, method: str = "compiled"):
     """(s, sd, sdd, omega, v_Ok, a_Ok, F, inside) of (q, q_dot, q_ddot).
 
-    The compiled kernel (:mod:`loadersim.mechanism._fast`) when Numba is there and ``fast``
-    (default :data:`_FAST`); else the NumPy reference (:func:`_motion` and
-    :func:`inverse_dynamics`).
+    ``method`` "compiled": the compiled kernel (:mod:`loadersim.mechanism._fast`) when
+    Numba is there; "reference" (or no Numba): the NumPy reference (:func:`_motion` and
+    :func:`inverse_dynamics`). See :mod:`loadersim.planning.method`.
     """
     from ..mechanism import _fast
 
-    if fast is None:
-        fast = _FAST
-    if fast and _fast.AVAILABLE:
+    if check_method(method) and _fast.AVAILABLE:
         s, sd, sdd, omega, v, a, F, inside = _fast.motion_forces_q(mech, q, qd, qdd)
         if mech.friction is not None:  # the kernel has the paper's frictionless model
             F = F + mech.friction.force(sd)
@@ -593,9 +587,9 @@ def motion_forces(mech, q, qd, qdd, fast: bool | None = None):
     return s, sd, sdd, omega, v, a, F, inside
 
 
-def _assemble(mech, t, w_raw, w_dem, q, qd, qdd, opts, scale, clip_action, fast=None):
+def _assemble(mech, t, w_raw, w_dem, q, qd, qdd, opts, scale, clip_action, method="compiled"):
     fs = (t.size - 1) / (t[-1] - t[0])
-    s, sd, sdd, omega, v, a, F, inside = motion_forces(mech, q, qd, qdd, fast)
+    s, sd, sdd, omega, v, a, F, inside = motion_forces(mech, q, qd, qdd, method)
     clipped = None
     if clip_action:
         clipped = np.zeros(s.shape, dtype=bool)
@@ -725,7 +719,13 @@ def check_log_length(log) -> None:
 
 
 def plan_from_rates(
-    mech: Mechanism, t, omega_xy, options: PlanOptions | None = None, *, source: str = ""
+    mech: Mechanism,
+    t,
+    omega_xy,
+    options: PlanOptions | None = None,
+    *,
+    source: str = "",
+    method: str = "compiled",
 ) -> Plan:
     """Plan the platform's motion from a demanded angular velocity (see :func:`plan`).
 
@@ -737,6 +737,10 @@ def plan_from_rates(
     omega_xy : array-like, shape (n, 2) [rad/s]
         Demanded (omega_x, omega_y) of the platform, base axes.
     options : PlanOptions, optional
+    source : str
+        Where the rates come from (written into the summary).
+    method : {"compiled", "reference"}, default "compiled"
+        The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
 
     Returns
     -------
@@ -744,6 +748,7 @@ def plan_from_rates(
     """
     opts = options or PlanOptions()
     check_on_limit(opts)
+    check_method(method)
     t, w_raw = checked_rates(t, omega_xy)
     fs = (t.size - 1) / (t[-1] - t[0])
     w_f = lowpass(w_raw, fs, opts.f_gr, order=opts.order, zero_phase=opts.zero_phase)
@@ -751,7 +756,7 @@ def plan_from_rates(
     def attempt(k: float, clip: bool = False):
         w = k * w_f
         q, qd, qdd = _angles(t, w, fs, opts)
-        return _assemble(mech, t, w_raw, w, q, qd, qdd, opts, k, clip)
+        return _assemble(mech, t, w_raw, w, q, qd, qdd, opts, k, clip, method)
 
     if opts.on_limit == "report":
         p = attempt(1.0)
@@ -846,7 +851,9 @@ def largest_scale(fits, iterations: int = 16) -> float:
     return best
 
 
-def plan(mech: Mechanism, log, f_gr: float | None = 7.0, **options) -> Plan:
+def plan(
+    mech: Mechanism, log, f_gr: float | None = 7.0, *, method: str = "compiled", **options
+) -> Plan:
     """Plan the platform's motion for a cab-motion log (the paper's section 5).
 
     Parameters
@@ -857,6 +864,8 @@ def plan(mech: Mechanism, log, f_gr: float | None = 7.0, **options) -> Plan:
         two columns of ``omega`` are the demand (omega_x, omega_y).
     f_gr : float or None, default 7.0 [Hz]
         Cut-off of the low-pass filter; None: no filter.
+    method : {"compiled", "reference"}, default "compiled"
+        The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
     **options
         The other fields of :class:`PlanOptions`: ``order``, ``zero_phase``,
         ``washout``, ``washout_hz``, ``washout_damping``, ``on_limit``.
@@ -868,13 +877,13 @@ def plan(mech: Mechanism, log, f_gr: float | None = 7.0, **options) -> Plan:
     Raises
     ------
     InputError
-        On a bad option (f_gr not in (0, Nyquist), unknown on_limit, ...).
+        On a bad option (f_gr not in (0, Nyquist), unknown on_limit or method, ...).
     WorkspaceError
         With ``on_limit="report"``, where the demand leaves the strokes.
     """
     opts = plan_options(f_gr, **options)
+    check_method(method)
     check_log_length(log)
     omega = np.asarray(log.omega, dtype=float)
-    return plan_from_rates(
-        mech, log.t, omega[:, :2], opts, source=str(getattr(log, "source", "") or "")
-    )
+    source = str(getattr(log, "source", "") or "")
+    return plan_from_rates(mech, log.t, omega[:, :2], opts, source=source, method=method)

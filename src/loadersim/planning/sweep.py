@@ -27,6 +27,7 @@ import numpy as np
 from .._core._checks import check_cutoff
 from ..errors import InputError, LoadersimError, WorkspaceError
 from ..mechanism.geometry import Mechanism
+from .method import check_method
 from .planner import PlanOptions, check_log_length, plan_from_rates
 
 __all__ = ["SweepResult", "parse_cutoffs", "sweep"]
@@ -240,9 +241,10 @@ def _one(fg: float):
     """Plan and metrics of one cut-off: ("", metrics) or (why it failed, None)."""
     from .metrics import plan_metrics
 
-    mech, t, w, options, source, baseline_power = _STATE
+    mech, t, w, options, source, baseline_power, method = _STATE
+    opts = PlanOptions(f_gr=fg, **options)
     try:
-        p = plan_from_rates(mech, t, w, PlanOptions(f_gr=fg, **options), source=source)
+        p = plan_from_rates(mech, t, w, opts, source=source, method=method)
     except WorkspaceError as exc:
         return str(exc), None
     return "", plan_metrics(p, baseline_power=baseline_power)
@@ -368,6 +370,7 @@ def sweep(
     *,
     progress: bool = False,
     workers: int | None = None,
+    method: str = "compiled",
     **options,
 ) -> SweepResult:
     """Plan a log at each cut-off and collect the metrics (the paper's Figs. 6-7).
@@ -384,6 +387,8 @@ def sweep(
     workers : int, optional
         Processes planning cut-offs in parallel (default: one per available core, up
         to 8); the result does not depend on it.
+    method : {"compiled", "reference"}, default "compiled"
+        The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
     **options
         The other fields of :class:`~loadersim.planning.planner.PlanOptions` (not f_gr).
 
@@ -395,6 +400,7 @@ def sweep(
 
     if "f_gr" in options:
         raise InputError("give the cut-offs as f_grs, not f_gr")
+    check_method(method)
     f = np.asarray(list(f_grs), dtype=float)
     if f.ndim != 1 or f.size == 0:
         raise InputError("f_grs must be a non-empty sequence of cut-offs [Hz]")
@@ -409,7 +415,7 @@ def sweep(
     for fg in (f.min(), f.max()):  # before any planning: within (0, Nyquist), realisable
         check_cutoff(float(fg), fs, base_opts.order)
     source = str(getattr(log, "source", "") or "")
-    baseline = plan_from_rates(mech, t, w, base_opts, source=source)
+    baseline = plan_from_rates(mech, t, w, base_opts, source=source, method=method)
     k = f.size
     pear = np.full((k, 2, 2), np.nan)
     eta, eta_mean, eta_rms, ps, pf, pp, rms = (np.full((k, 2), np.nan) for _ in range(7))
@@ -417,7 +423,7 @@ def sweep(
     global _STATE
     from .metrics import power_stats
 
-    _STATE = (mech, t, w, options, source, power_stats(baseline.N))
+    _STATE = (mech, t, w, options, source, power_stats(baseline.N), method)
     n_workers = _workers(workers, k)
 
     def bar(it):
