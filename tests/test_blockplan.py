@@ -22,7 +22,7 @@ from loadersim.cli import main
 from loadersim.errors import InputError, LoadersimError, WorkspaceError
 from loadersim.motion import cablog, logstream
 from loadersim.motion.cablog import CabLog, read_log, write_log
-from loadersim.planning import blockplan
+from loadersim.planning import blockplan, blockstats
 from loadersim.planning import planner as planning
 from loadersim.planning.blockplan import plan_to_directory
 
@@ -342,10 +342,10 @@ def test_one_pass_moments_match_two_pass_numpy():
     blocks of 997: the one-pass forms are the numerically careful ones."""
     rng = np.random.default_rng(7)
     x = 1e3 + rng.standard_normal((20000, 3)) @ np.array([[1, 0.5, 0], [0, 1, 0.3], [0, 0, 1]])
-    mom, tot = blockplan._Moments(3), blockplan._Sum(3)
+    mom, tot = blockstats.Moments(3), blockstats.Sum(3)
     for a in range(0, x.shape[0], 997):
         mom.add(x[a : a + 997])
-        tot.add(blockplan._row_sums(x[a : a + 997]))
+        tot.add(blockstats.row_sums(x[a : a + 997]))
     d = x - x.mean(axis=0)
     np.testing.assert_allclose(mom.mean, x.mean(axis=0), rtol=1e-13)
     np.testing.assert_allclose(mom.C, d.T @ d, rtol=1e-12, atol=1e-12 * np.abs(d.T @ d).max())

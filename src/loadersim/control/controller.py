@@ -17,23 +17,23 @@ with M = M(s_reference) the actuator-space mass matrix at the reference pose and
 w_i = 2 pi f_i an optional integral corner. :func:`check_stability` rejects gains
 whose sampled (zero-order hold) loop is unstable.
 
-:class:`ActuatorModel` and :class:`SensorModel` hold the settings of the plant side
-of :func:`loadersim.control.servo.simulate`: saturation, force lag, end stops, friction,
-sensor noise and quantization.
+:class:`ActuatorModel` and :class:`SensorModel` (:mod:`.models`; re-exported here, as
+are :class:`Trajectory` and :func:`check_plan` of :mod:`.trajectory`) hold the settings
+of the plant side of :func:`loadersim.control.servo.simulate`: saturation, force lag,
+end stops, friction, sensor noise and quantization.
 """
 
 from __future__ import annotations
 
 import copy
-import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from .._core._checks import check_array, check_seed
-from ..errors import InputError, WorkspaceError
+from ..errors import InputError
 from ..mechanism.dynamics import Friction, inverse_dynamics, mass_matrix
 from ..mechanism.geometry import Mechanism
+from .models import ActuatorModel, SensorModel, pair, positive
+from .trajectory import UNIFORM_RTOL, Trajectory, check_plan  # noqa: F401 (re-exported)
 
 __all__ = [
     "ActuatorModel",
@@ -45,139 +45,8 @@ __all__ = [
     "gains_from_bandwidth",
 ]
 
-#: Relative tolerance of a uniform time base: |dt_k - dt| <= this * dt.
-UNIFORM_RTOL = 1e-6
-
-
-def _pair(v, what: str, *, positive: bool = False) -> np.ndarray:
-    try:
-        a = np.broadcast_to(np.asarray(v, dtype=float), (2,)).copy()
-    except (TypeError, ValueError):
-        raise InputError(
-            f"{what} must be a number or two numbers (actuators 1, 4), got {v!r}"
-        ) from None
-    if not np.all(np.isfinite(a)) or np.any(a < 0) or (positive and np.any(a == 0)):
-        bound = "positive" if positive else "non-negative"
-        raise InputError(f"{what} must be finite and {bound}, got {a}")
-    return a
-
-
-def _positive(v, what: str, *, allow_none: bool = False) -> float | None:
-    if v is None and allow_none:
-        return None
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be a number, got {v!r}") from None
-    if not math.isfinite(x) or x <= 0:
-        raise InputError(f"{what} must be a finite positive number, got {v!r}")
-    return x
-
 
 # ---------------------------------------------------------------------- trajectories
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """A desired actuator motion on a uniform time base (what a planner's Plan holds).
-
-    Attributes
-    ----------
-    t : ndarray, shape (n,) [s]
-        Uniform, increasing.
-    s, sd, sdd : ndarray, shape (n, 2) [m, m/s, m/s^2]
-        Desired lengths, rates and accelerations of actuators (1, 4).
-    """
-
-    t: np.ndarray
-    s: np.ndarray
-    sd: np.ndarray
-    sdd: np.ndarray
-
-    @classmethod
-    def from_angles(cls, mech: Mechanism, t, q, qd, qdd) -> Trajectory:
-        """The actuator motion of a (roll, pitch) motion: s = s(q), s_dot, s_ddot.
-
-        Through the closed-form inverse problem, s_dot = G q_dot
-        (:func:`~loadersim.mechanism.differential.rates_from_omega` with omega_x = roll_dot,
-        omega_y = pitch_dot cos(roll)) and
-        :func:`~loadersim.mechanism.differential.accelerations_from_epsilon` (Eq. 3.2).
-
-        Parameters
-        ----------
-        mech : Mechanism
-        t : array-like, shape (n,) [s]
-        q, qd, qdd : array-like, shape (n, 2) [rad, rad/s, rad/s^2]
-        """
-        from ..mechanism.differential import accelerations_from_epsilon, rates_from_omega
-        from ..mechanism.kinematics import inverse
-
-        q = check_array(q, "q", 2)
-        qd = check_array(qd, "qd", 2)
-        qdd = check_array(qdd, "qdd", 2)
-        cr, sr = np.cos(q[..., 0]), np.sin(q[..., 0])
-        s = inverse(mech, q)
-        sd = rates_from_omega(mech, s, np.stack([qd[..., 0], qd[..., 1] * cr], -1))
-        eps = np.stack([qdd[..., 0], qdd[..., 1] * cr - qd[..., 0] * qd[..., 1] * sr], -1)
-        sdd = accelerations_from_epsilon(mech, s, sd, eps)
-        return cls(check_array(t, "t"), s, sd, sdd)
-
-    @classmethod
-    def hold(cls, s, duration_s: float, rate_hz: float = 1000.0) -> Trajectory:
-        """A fixed set-point s, shape (2,) [m], held for ``duration_s`` [s]."""
-        s = check_array(s, "s", 2).reshape(2)
-        n = round(_positive(duration_s, "duration_s") * _positive(rate_hz, "rate_hz")) + 1
-        t = np.arange(n) / rate_hz
-        z = np.zeros((n, 2))
-        return cls(t, np.tile(s, (n, 1)), z, z.copy())
-
-
-def check_plan(mech: Mechanism, plan) -> Trajectory:
-    """Check a plan (any object with ``t, s, sd, sdd``) and return it as a Trajectory.
-
-    Raises
-    ------
-    InputError
-        Missing attributes, wrong shapes, non-finite values, fewer than 2 samples, or
-        a time base that is not uniform and increasing (to ``UNIFORM_RTOL``).
-    WorkspaceError
-        Where the desired lengths leave the strokes.
-    """
-    for name in ("t", "s", "sd", "sdd"):
-        if not hasattr(plan, name):
-            raise InputError(
-                f"the plan has no attribute {name!r}: give an object with t, s, sd, sdd "
-                "(a loadersim Plan or a loadersim.control.controller.Trajectory)"
-            )
-    t = check_array(plan.t, "plan.t")
-    if t.ndim != 1 or t.size < 2:
-        raise InputError(f"plan.t must have shape (n,) with n >= 2, got {t.shape}")
-    arrs = {}
-    for name in ("s", "sd", "sdd"):
-        a = check_array(getattr(plan, name), f"plan.{name}", 2)
-        if a.shape != (t.size, 2):
-            raise InputError(
-                f"plan.{name} must have shape ({t.size}, 2) like plan.t, got {a.shape}"
-            )
-        arrs[name] = a
-    dt = np.diff(t)
-    step = (t[-1] - t[0]) / (t.size - 1)
-    if not step > 0 or np.max(np.abs(dt - step)) > UNIFORM_RTOL * step:
-        k = int(np.argmax(np.abs(dt - step)))
-        raise InputError(
-            f"the plan's time base is not uniform: step {dt[k]:.9g} s at sample {k} against "
-            f"the mean {step:.9g} s; resample the plan onto a uniform, increasing time base"
-        )
-    st = mech.stroke
-    s = arrs["s"]
-    out = (s < st[:, 0]) | (s > st[:, 1])
-    if np.any(out):
-        i, j = (int(x) for x in np.argwhere(out)[0])
-        raise WorkspaceError(
-            f"the plan leaves the stroke of actuator {(1, 4)[j]}: s{(1, 4)[j]} = {s[i, j]:.6g} m "
-            f"at t = {t[i]:.6g} s, outside [{st[j, 0]:g}, {st[j, 1]:g}] m; plan within the strokes"
-        )
-    return Trajectory(t, s, arrs["sd"], arrs["sdd"])
 
 
 # ---------------------------------------------------------------------- gains
@@ -211,9 +80,9 @@ def gains_from_bandwidth(
     kd : ndarray, shape (2,) [N s/m]
     ki : ndarray, shape (2,) [N/(m s)]
     """
-    f = _pair(bandwidth_hz, "bandwidth_hz", positive=True)
-    zeta = _pair(damping, "damping")
-    fi = _pair(integral_hz, "integral_hz")
+    f = pair(bandwidth_hz, "bandwidth_hz", positive=True)
+    zeta = pair(damping, "damping")
+    fi = pair(integral_hz, "integral_hz")
     m = np.diag(mass_matrix(mech, mech.s_reference))
     w = 2 * np.pi * f
     kp = m * w**2
@@ -303,9 +172,9 @@ def check_stability(
     InputError
         Negative gains, a zero Kp, or an unstable loop (naming the actuator).
     """
-    kp = _pair(kp, "kp [N/m]", positive=True)
-    kd = _pair(kd, "kd [N s/m]")
-    ki = _pair(ki, "ki [N/(m s)]")
+    kp = pair(kp, "kp [N/m]", positive=True)
+    kd = pair(kd, "kd [N s/m]")
+    ki = pair(ki, "ki [N/(m s)]")
     m = np.diag(mass_matrix(mech, mech.s_reference))
     period = None if rate_hz is None else 1.0 / rate_hz
     lag_w = None if lag_hz is None else 2 * np.pi * lag_hz
@@ -338,97 +207,6 @@ def check_stability(
 
 
 # ---------------------------------------------------------------------- plant settings
-
-
-@dataclass(frozen=True)
-class ActuatorModel:
-    """Settings of the actuators in :func:`loadersim.control.servo.simulate`.
-
-    Parameters
-    ----------
-    saturate : bool, default True
-        Clip the commanded force to +-``force_max``.
-    force_max : array-like, shape (2,) [N], optional
-        Default: the design's force limits (``mech.force_max``).
-    lag_hz : float, optional [Hz]
-        Bandwidth f_a of a first-order force lag F' = 2 pi f_a (F_cmd - F); None
-        (default): the force follows the command at once.
-    end_stop_stiffness : float [N/m], default 1e8
-    end_stop_damping : float [N s/m], default 2e5
-        Beyond its stroke an actuator meets a one-sided spring-damper,
-        F_stop = -k p - c p_dot for penetration p > 0 (limited to push the actuator
-        back, never to pull); 1e8 N/m and 2e5 N s/m damp a ~1000 kg actuator mass
-        with zeta ~ 0.3 at ~50 Hz, which 4 RK4 sub-steps of 1 ms resolve.
-    friction : Friction, optional
-        Actuator friction in the plant (see :class:`loadersim.mechanism.dynamics.Friction`);
-        None: the plant design's (``mech.friction``, often None: frictionless).
-    """
-
-    saturate: bool = True
-    force_max: np.ndarray | None = None
-    lag_hz: float | None = None
-    end_stop_stiffness: float = 1e8
-    end_stop_damping: float = 2e5
-    friction: Friction | None = None
-
-    def __post_init__(self):
-        if self.force_max is not None:
-            object.__setattr__(
-                self, "force_max", _pair(self.force_max, "force_max [N]", positive=True)
-            )
-        object.__setattr__(self, "lag_hz", _positive(self.lag_hz, "lag_hz [Hz]", allow_none=True))
-        for name in ("end_stop_stiffness", "end_stop_damping"):
-            v = float(_pair(getattr(self, name), name)[0])
-            object.__setattr__(self, name, v)
-        if self.friction is not None and not isinstance(self.friction, Friction):
-            raise InputError(
-                f"friction must be a Friction or None, got {type(self.friction).__name__}"
-            )
-
-    def limits(self, mech: Mechanism) -> np.ndarray:
-        """The force limits used, shape (2,) [N]."""
-        return mech.force_max.copy() if self.force_max is None else self.force_max.copy()
-
-
-@dataclass(frozen=True)
-class SensorModel:
-    """Settings of the length and rate sensors (seeded, reproducible).
-
-    Measured = quantize(true + noise): noise ~ N(0, sigma) drawn at each control
-    instant from ``numpy.random.default_rng(seed)``, then rounded to the
-    resolution (0: no quantization).
-
-    Parameters
-    ----------
-    noise_s : float or array-like, shape (2,) [m]
-    noise_sd : float or array-like, shape (2,) [m/s]
-    resolution_s : float or array-like, shape (2,) [m]
-    resolution_sd : float or array-like, shape (2,) [m/s]
-    seed : int, default 0
-    """
-
-    noise_s: np.ndarray = 0.0
-    noise_sd: np.ndarray = 0.0
-    resolution_s: np.ndarray = 0.0
-    resolution_sd: np.ndarray = 0.0
-    seed: int = 0
-
-    def __post_init__(self):
-        for name in ("noise_s", "noise_sd", "resolution_s", "resolution_sd"):
-            object.__setattr__(self, name, _pair(getattr(self, name), name))
-        check_seed(self.seed)
-
-    def noise(self, n: int) -> np.ndarray:
-        """The noise of n control instants, shape (n, 4): (s1, s4, sd1, sd4) [m, m/s]."""
-        sigma = np.concatenate([self.noise_s, self.noise_sd])
-        if not np.any(sigma):
-            return np.zeros((n, 4))
-        return np.random.default_rng(self.seed).normal(size=(n, 4)) * sigma
-
-    @property
-    def resolution(self) -> np.ndarray:
-        """(s1, s4, sd1, sd4) resolutions, shape (4,)."""
-        return np.concatenate([self.resolution_s, self.resolution_sd])
 
 
 # ---------------------------------------------------------------------- controller
@@ -480,10 +258,10 @@ class Controller:
         friction: Friction | None = None,
     ):
         self.mech = mech
-        self.kp = _pair(kp, "kp [N/m]", positive=True)
-        self.kd = _pair(kd, "kd [N s/m]")
-        self.ki = _pair(ki, "ki [N/(m s)]")
-        self.rate_hz = _positive(rate_hz, "rate_hz [Hz]")
+        self.kp = pair(kp, "kp [N/m]", positive=True)
+        self.kd = pair(kd, "kd [N s/m]")
+        self.ki = pair(ki, "ki [N/(m s)]")
+        self.rate_hz = positive(rate_hz, "rate_hz [Hz]")
         self.feedforward = bool(feedforward)
         if friction is not None and not isinstance(friction, Friction):
             raise InputError(f"friction must be a Friction or None, got {type(friction).__name__}")

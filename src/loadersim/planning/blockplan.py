@@ -54,42 +54,35 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from scipy import fft, signal
 
-from .._core._checks import check_cutoff, check_record_length
+from .._core._checks import check_record_length
 from .._core._csv import RowWriter
 from .._core._json import dumps
-from .._core._scratch import ScratchColumns, medians
+from .._core._scratch import ScratchColumns
 from ..errors import InputError, WorkspaceError
 from ..mechanism.kinematics import pose_from_angles
-from ..output.plotting import decimation_step
-from .method import check_method
-from .metrics import correlation, fidelity_summary, metrics_summary, peak_lag, power_summary
 
 # The whole-log planner's per-block mathematics, shared (see loadersim.planning.planner).
+from .blockdemand import Demand
+from .blockstats import MAX_LAG_S, Decimated, PlanStats, PowerStats  # noqa: F401 (MAX_LAG_S)
+from .filters import angle_rates
+from .limiter import limiter_input, limiter_target, slew_limit, too_fast
+from .method import check_method
+from .metrics import metrics_summary
+from .options import plan_options, true_spans
 from .planner import (
     MIN_PLAN_SAMPLES,
     OUT_HINT,
-    PLAN_FIGURES,
-    Plan,
-    Violation,
-    angle_rates,
     check_time_base,
     checked_rates,
     clipped_motion,
     largest_scale,
-    limiter_input,
-    limiter_target,
     motion_forces,
     out_message,
     outside_strokes,
-    plan_options,
     plan_rows,
-    slew_limit,
-    too_fast,
-    true_spans,
-    violation_order,
 )
+from .result import PLAN_FIGURES, Plan
 
 __all__ = ["DEFAULT_BLOCK", "plan_to_directory"]
 
@@ -97,8 +90,6 @@ __all__ = ["DEFAULT_BLOCK", "plan_to_directory"]
 DEFAULT_BLOCK = 1 << 15
 #: Fewest samples per block.
 MIN_BLOCK = 16
-#: Lags of the fidelity's delay: +-0.5 s (as :func:`loadersim.planning.metrics.delay`).
-MAX_LAG_S = 0.5
 
 
 def plan_to_directory(
@@ -173,7 +164,7 @@ def plan_to_directory(
                 _plan(job, opts, out)
                 base = None
                 if opts.f_gr is not None:
-                    base = _PowerStats(job, "baseline")
+                    base = PowerStats(job, "baseline")
                     _plan(job, replace(opts, f_gr=None), base, what="baseline")
                 summary = out.finish(base.summary() if base is not None else None)
             except BaseException:
@@ -258,86 +249,6 @@ class _Job:
         return ScratchColumns(self.scratch, name, width)
 
 
-# ---------------------------------------------------------------------- the demand
-
-
-class _Demand:
-    """The low-passed demand (omega_x, omega_y) [rad/s], read back by rows.
-
-    As :func:`loadersim.planning.planner.lowpass`: zero-phase (``sosfiltfilt``'s odd padding,
-    forward then backward pass) or causal (``sosfilt`` from the steady state of the
-    first sample); without a cut-off, the log's own rates.
-    """
-
-    def __init__(self, job: _Job, opts) -> None:
-        self.job, self._store, self._edge = job, None, 0
-        if opts.f_gr is None:
-            return
-        check_cutoff(opts.f_gr, job.fs, opts.order)
-        sos = signal.butter(int(opts.order), opts.f_gr, btype="low", fs=job.fs, output="sos")
-        self._store = job.columns(2, "demand")
-        if opts.zero_phase:
-            self._edge = _pad_length(sos)
-            if job.n <= self._edge:
-                raise InputError(
-                    f"{job.src.source or 'the log'}: {job.n} samples are too few for the "
-                    f"zero-phase filter of order {opts.order} (it pads {self._edge} samples "
-                    "at each end); give a longer log, a lower order or causal filtering"
-                )
-            _forward_backward(job, sos, self._edge, self._store)
-        else:
-            _causal(job, sos, self._store)
-
-    def read(self, start: int, stop: int) -> np.ndarray:
-        if self._store is None:
-            return self.job.src.read(start, stop)[1][:, :2]
-        return self._store.read(start + self._edge, stop + self._edge)
-
-    def close(self) -> None:
-        if self._store is not None:
-            self._store.close()
-
-
-def _pad_length(sos) -> int:
-    """scipy.signal.sosfiltfilt's default pad length for ``sos``."""
-    ntaps = 2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum()))
-    return 3 * ntaps
-
-
-def _causal(job: _Job, sos, store) -> None:
-    """sosfilt from sosfilt_zi times the first sample, block by block into ``store``."""
-    z = None
-    for a, b in job.ranges("filter"):
-        x = job.src.read(a, b)[1][:, :2]
-        if z is None:
-            z = signal.sosfilt_zi(sos)[:, :, None] * x[0]
-        y, z = signal.sosfilt(sos, x, axis=0, zi=z)
-        store.append(y)
-
-
-def _forward_backward(job: _Job, sos, edge: int, store) -> None:
-    """sosfiltfilt of the demand, in blocks: odd extension by ``edge`` samples at both
-    ends, forward pass into ``store``, backward pass in place, each carrying zi."""
-    zi = signal.sosfilt_zi(sos)[:, :, None]
-
-    def extended():  # scipy.signal's odd_ext, piece by piece
-        head = job.src.read(0, edge + 1)[1][:, :2]
-        yield 2 * head[:1] - head[edge:0:-1]
-        for a, b in job.ranges("filter (forward)"):
-            yield job.src.read(a, b)[1][:, :2]
-        tail = job.src.read(job.n - edge - 1, job.n)[1][:, :2]
-        yield 2 * tail[-1:] - tail[-2::-1]
-
-    z = None
-    for x in extended():
-        y, z = signal.sosfilt(sos, x, axis=0, zi=zi * x[:1] if z is None else z)
-        store.append(y)
-    z = zi * store.read(store.n - 1, store.n)
-    for a, b in job.ranges("filter (backward)", total=store.n, backward=True):
-        y, z = signal.sosfilt(sos, store.read(a, b)[::-1], axis=0, zi=z)
-        store.write_at(a, y[::-1])
-
-
 # ---------------------------------------------------------------------- the passes
 
 
@@ -346,7 +257,7 @@ def _forward_backward(job: _Job, sos, edge: int, store) -> None:
 _Angles = namedtuple("_Angles", "start t w_raw w q qd qdd")
 
 
-def _angle_blocks(job: _Job, demand: _Demand, k: float, desc: str | None = None):
+def _angle_blocks(job: _Job, demand: Demand, k: float, desc: str | None = None):
     """The :data:`_Angles` of each block, the washout's state carried.
 
     The washout runs one sample beyond the block (not kept in its state) and the
@@ -367,7 +278,7 @@ def _angle_blocks(job: _Job, demand: _Demand, k: float, desc: str | None = None)
         yield _Angles(a, t, w_raw[:, :2], w[:m], q[:m], qd[:m], qdd)
 
 
-def _plans(job: _Job, demand: _Demand, k: float, desc: str | None = None):
+def _plans(job: _Job, demand: Demand, k: float, desc: str | None = None):
     """(start, block Plan) of the plan at scale k, or (start, None) at a block that
     leaves the workspace."""
     for g in _angle_blocks(job, demand, k, desc):
@@ -379,7 +290,7 @@ def _plans(job: _Job, demand: _Demand, k: float, desc: str | None = None):
         yield g.start, plan_rows(job.mech, g.t, g.w_raw, g.w, motion, job.opts, k)
 
 
-def _fits(job: _Job, demand: _Demand, k: float) -> bool:
+def _fits(job: _Job, demand: Demand, k: float) -> bool:
     """Whether the plan at scale k stays in the workspace without a violation (stops at
     the first block that does not)."""
     for _, p in _plans(job, demand, k, f"scale {k:.6g}"):
@@ -388,7 +299,7 @@ def _fits(job: _Job, demand: _Demand, k: float) -> bool:
     return True
 
 
-def _needs_limiter(job: _Job, demand: _Demand) -> bool:
+def _needs_limiter(job: _Job, demand: Demand) -> bool:
     """on_limit "clip": whether any sample leaves the workspace or is too fast."""
     for g in _angle_blocks(job, demand, 1.0, "clip check"):
         motion = motion_forces(job.mech, g.q, g.qd, g.qdd, job.method)
@@ -397,7 +308,7 @@ def _needs_limiter(job: _Job, demand: _Demand) -> bool:
     return False
 
 
-def _workspace_error(job: _Job, demand: _Demand, k: float) -> WorkspaceError:
+def _workspace_error(job: _Job, demand: Demand, k: float) -> WorkspaceError:
     """The whole-log planner's error for a demand leaving the workspace: where it
     first does, in how many spans and for how long (a pass of its own)."""
     first, count, spans, prev_bad = None, 0, 0, False
@@ -416,7 +327,7 @@ def _workspace_error(job: _Job, demand: _Demand, k: float) -> WorkspaceError:
     return WorkspaceError(msg + OUT_HINT)
 
 
-def _clipped_plans(job: _Job, demand: _Demand):
+def _clipped_plans(job: _Job, demand: Demand):
     """(start, block Plan) of on_limit "clip" when the limiter has work (three passes:
     the targets, the limiter in place, the rates and the rest)."""
     mech, step = job.mech, job.mech.speed_max * job.h
@@ -455,7 +366,7 @@ def _clipped_plans(job: _Job, demand: _Demand):
 def _plan(job: _Job, opts, sink, what: str = "plan") -> None:
     """Plan the log with ``opts`` and hand each block's Plan to ``sink.add``."""
     job.opts = opts
-    demand = _Demand(job, opts)
+    demand = Demand(job, opts)
     try:
         k = 1.0
         if opts.on_limit == "scale":
@@ -474,231 +385,6 @@ def _plan(job: _Job, opts, sink, what: str = "plan") -> None:
         demand.close()
 
 
-# ---------------------------------------------------------------------- one-pass statistics
-
-
-def _row_sums(x: np.ndarray) -> np.ndarray:
-    """Column sums of x (m, k), pairwise over contiguous rows (as the whole-log metrics)."""
-    return np.ascontiguousarray(x.T).sum(axis=1)
-
-
-class _Sum:
-    """A sum of per-block sums (k,), compensated (Neumaier) across the blocks."""
-
-    def __init__(self, k: int) -> None:
-        self.s, self.c = np.zeros(k), np.zeros(k)
-
-    def add(self, x) -> None:
-        t = self.s + x
-        big = np.abs(self.s) >= np.abs(x)
-        self.c += np.where(big, (self.s - t) + x, (x - t) + self.s)
-        self.s = t
-
-    @property
-    def value(self) -> np.ndarray:
-        return self.s + self.c
-
-
-class _Moments:
-    """Count, means and centred co-moments of k signals, merged block by block (Chan,
-    Golub and LeVeque): the co-moments of the whole record without a second pass."""
-
-    def __init__(self, k: int) -> None:
-        self.n, self.mean, self.C = 0, np.zeros(k), np.zeros((k, k))
-
-    def add(self, x: np.ndarray) -> None:
-        rows = np.ascontiguousarray(x.T)
-        m = rows.shape[1]
-        mu = rows.mean(axis=1)
-        d = rows - mu[:, None]
-        c = d @ d.T
-        if self.n == 0:
-            self.n, self.mean, self.C = m, mu, c
-            return
-        n = self.n + m
-        delta = mu - self.mean
-        self.mean = self.mean + delta * (m / n)
-        self.C = self.C + c + np.outer(delta, delta) * (self.n * m / n)
-        self.n = n
-
-
-class _PowerStats:
-    """Median, mean and RMS of |N_i| in one pass (the median exactly, from a scratch
-    copy of |N|): :func:`loadersim.planning.metrics.power_stats` of the whole record."""
-
-    def __init__(self, job: _Job, name: str) -> None:
-        self.job = job
-        self.n = 0
-        self.sums = {key: _Sum(2) for key in ("abs", "signed", "square")}
-        self.peak = np.zeros(2)
-        self.abs_power = job.columns(2, f"{name}-power")
-        self.scale = 1.0
-
-    def add(self, start: int, p: Plan) -> None:
-        a = np.abs(p.N)
-        self.abs_power.append(a)
-        self.sums["abs"].add(_row_sums(a))
-        self.sums["signed"].add(_row_sums(p.N))
-        self.sums["square"].add(_row_sums(p.N * p.N))
-        self.peak = np.maximum(self.peak, a.max(axis=0))
-        self.n += a.shape[0]
-
-    def summary(self) -> dict:
-        """The dict of :func:`loadersim.planning.metrics.power_stats`."""
-        try:
-            med = medians(self.abs_power.blocks, self.n, [0, 1])
-        finally:
-            self.abs_power.close()
-        s = self.sums
-        return power_summary(
-            med,
-            s["abs"].value / self.n,
-            s["signed"].value / self.n,
-            s["square"].value / self.n,
-            self.peak,
-        )
-
-
-class _Violations:
-    """The violations of a plan made block by block: a span that reaches the end of a
-    block and one that starts the next, of the same kind, actuator and limit, are one."""
-
-    def __init__(self) -> None:
-        self.closed: list[Violation] = []
-        self.open: dict[tuple, Violation] = {}
-
-    def add(self, found, t_first: float, t_last: float) -> None:
-        still = {}
-        for v in found:
-            key = (v.kind, v.actuator, v.limit)
-            if v.t_start == t_first and key in self.open:
-                v = _joined(self.open.pop(key), v)
-            if v.t_end == t_last:
-                still[key] = v
-            else:
-                self.closed.append(v)
-        self.closed.extend(self.open.values())
-        self.open = still
-
-    def result(self) -> list[Violation]:
-        return sorted(self.closed + list(self.open.values()), key=violation_order)
-
-
-def _joined(a: Violation, b: Violation) -> Violation:
-    """One violation of the spans a and b that follow each other."""
-    low = a.peak < a.limit  # below a stroke's lower end: the peak is the smallest length
-    peak = min(a.peak, b.peak) if low else max(a.peak, b.peak)
-    return Violation(a.kind, a.actuator, a.t_start, b.t_end, peak, a.limit)
-
-
-class _Decimated:
-    """Every k-th sample of a plan (k = :func:`loadersim.output.plotting.decimation_step` of n,
-    counted from the first), as the figures of the whole-log plan use them."""
-
-    FIELDS = (
-        "t",
-        "omega_raw",
-        "omega_demand",
-        "omega",
-        "q",
-        "qd",
-        "qdd",
-        "s",
-        "sd",
-        "sdd",
-        "v_Ok",
-        "a_Ok",
-        "F",
-        "N",
-    )
-
-    def __init__(self, n: int) -> None:
-        self.k = decimation_step(n)
-        self.parts: dict[str, list] = {f: [] for f in self.FIELDS}
-
-    def add(self, start: int, p: Plan) -> None:
-        sl = slice((-start) % self.k, None, self.k)
-        for f in self.FIELDS:
-            self.parts[f].append(getattr(p, f)[sl].copy())  # a view would keep the block
-
-    def plan(self, mech, opts, scale, violations, source) -> Plan:
-        cols = {f: np.concatenate(v) for f, v in self.parts.items()}
-        return Plan(
-            mech=mech, options=opts, scale=scale, violations=violations, source=source, **cols
-        )
-
-
-class _PlanStats(_PowerStats):
-    """Everything :func:`.metrics.plan_metrics` reports, gathered block by block."""
-
-    def __init__(self, job: _Job) -> None:
-        super().__init__(job, "plan")
-        # omega_x, omega_y of the platform, sd1, sd4, omega_x, omega_y of the log
-        self.moments = _Moments(6)
-        self.err2, self.raw2 = _Sum(2), _Sum(2)
-        self.ext = {
-            "speed": np.zeros(2),
-            "force": np.zeros(2),
-            "q_min": np.full(2, np.inf),
-            "q_max": np.full(2, -np.inf),
-            "s_min": np.full(2, np.inf),
-            "s_max": np.full(2, -np.inf),
-        }
-        self.violations = _Violations()
-        self.actual = job.columns(2, "platform-rates")
-
-    def add(self, start: int, p: Plan) -> None:
-        super().add(start, p)
-        act = p.omega[:, :2]
-        self.moments.add(np.concatenate([act, p.sd, p.omega_raw], axis=1))
-        self.err2.add(_row_sums((act - p.omega_raw) ** 2))
-        self.raw2.add(_row_sums(p.omega_raw**2))
-        e = self.ext
-        e["speed"] = np.maximum(e["speed"], np.abs(p.sd).max(axis=0))
-        e["force"] = np.maximum(e["force"], np.abs(p.F).max(axis=0))
-        for name, x in (("q", p.q), ("s", p.s)):
-            e[f"{name}_min"] = np.minimum(e[f"{name}_min"], x.min(axis=0))
-            e[f"{name}_max"] = np.maximum(e[f"{name}_max"], x.max(axis=0))
-        self.violations.add(p.violations, float(p.t[0]), float(p.t[-1]))
-        self.actual.append(act)
-
-    def pearson(self) -> np.ndarray:
-        C = self.moments.C
-        d = np.diag(C)
-        return correlation(C[:2, 2:4], d[:2], d[2:4])
-
-    def fidelity(self) -> dict:
-        C, n = self.moments.C, self.n
-        corr = [
-            float(correlation(C[4 + i, i], C[4 + i, 4 + i : 5 + i], C[i, i : i + 1])[0, 0])
-            for i in range(2)
-        ]
-        try:
-            delays = _delays(self.job, self.actual, self.moments.mean)
-        finally:
-            self.actual.close()
-        return fidelity_summary(self.err2.value / n, self.raw2.value / n, corr, delays)
-
-
-def _delays(job: _Job, actual, means) -> list[float]:
-    """The delay [s] of the platform's (omega_x, omega_y) behind the log's: the peak of
-    their cross-correlation within +-MAX_LAG_S, summed block by block (FFT of each block
-    of the log against the platform's rates over the block and m samples each side)."""
-    n = job.n
-    m = min(int(MAX_LAG_S * job.fs), n - 1)
-    r = np.zeros((2 * m + 1, 2))
-    for a, b in job.ranges():
-        x = job.src.read(a, b)[1][:, :2] - means[4:6]
-        lo, hi = max(0, a - m), min(n, b + m)
-        y = actual.read(lo, hi) - means[:2]
-        y = np.pad(y, ((lo - (a - m), (b + m) - hi), (0, 0)))
-        size = fft.next_fast_len(y.shape[0], real=True)
-        c = fft.irfft(fft.rfft(y, size, axis=0) * np.conj(fft.rfft(x, size, axis=0)), size, axis=0)
-        r += c[: 2 * m + 1]
-    lags = np.concatenate([np.arange(0, m + 1), np.arange(-m, 0)])
-    return [peak_lag(lags, np.concatenate([r[m:, i], r[:m, i]]), job.fs) for i in range(2)]
-
-
 # ---------------------------------------------------------------------- the output
 
 
@@ -708,8 +394,8 @@ class _Output:
 
     def __init__(self, directory: Path, job: _Job, opts, plots: bool) -> None:
         self.d, self.job, self.opts, self.plots = directory, job, opts, plots
-        self.stats = _PlanStats(job)
-        self.sample = _Decimated(job.n)
+        self.stats = PlanStats(job)
+        self.sample = Decimated(job.n)
         self.scale = 1.0
         self._written = ["plan.csv"]
         self._f = open(directory / "plan.csv", "wb")  # closed in finish() or abort()

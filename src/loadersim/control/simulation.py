@@ -1,0 +1,187 @@
+"""What a closed-loop run did: :class:`SimulationResult`, its metrics and its files."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ..mechanism.geometry import Mechanism
+from ..mechanism.kinematics import forward
+
+__all__ = ["SimulationResult"]
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """What a closed-loop run did, sampled at the control instants t_k (n = steps + 1).
+
+    Attributes
+    ----------
+    t : (n,) [s]
+    s, sd : (n, 2) [m, m/s]
+        True actuator lengths and rates.
+    s_des, sd_des : (n, 2) [m, m/s]
+        The plan at t_k (interpolated).
+    q : (n, 2) [rad]
+        Actual (roll, pitch); ``q_des`` (computed on first use) the desired.
+    qd : (n, 2) [rad/s]
+    F_cmd : (n, 2) [N]
+        Controller output before saturation.
+    F : (n, 2) [N]
+        Force the actuators apply at t_k (after saturation and lag).
+    F_stop : (n, 2) [N]
+        End-stop force at t_k.
+    saturated : (n, 2) bool
+        The command exceeded the force limit.
+    mech : Mechanism
+        The plant.
+    settings : dict
+        Controller, actuator, sensor and integrator settings, as used.
+    """
+
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    s_des: np.ndarray
+    sd_des: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    F_cmd: np.ndarray
+    F: np.ndarray
+    F_stop: np.ndarray
+    saturated: np.ndarray
+    mech: Mechanism
+    settings: dict = field(default_factory=dict)
+
+    @cached_property
+    def q_des(self) -> np.ndarray:
+        """Desired (roll, pitch) at t_k: the forward problem of s_des, shape (n, 2) [rad]."""
+        return forward(self.mech, self.s_des).q
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error s_des - s, shape (n, 2) [m]."""
+        return self.s_des - self.s
+
+    @property
+    def q_error(self) -> np.ndarray:
+        """Orientation error q_des - q (roll, pitch), shape (n, 2) [rad]."""
+        return self.q_des - self.q
+
+    @property
+    def power(self) -> np.ndarray:
+        """Power the actuators deliver, N_i = F_i s_dot_i, shape (n, 2) [W]."""
+        return self.F * self.sd
+
+    def metrics(self) -> dict:
+        """Tracking errors, forces, powers and time at the limits (SI; angles also in deg)."""
+        T = self.settings.get("control_period_s", float(np.diff(self.t[:2])[0]))
+        e = self.error
+        eq = self.q_error
+        p = self.power
+        at_stop = self.F_stop != 0.0
+        speed = np.abs(self.sd) > self.mech.speed_max
+        return {
+            "duration_s": float(self.t[-1] - self.t[0]),
+            "steps": int(self.t.size - 1),
+            "rms_error_m": _rms(e).tolist(),
+            "max_error_m": np.max(np.abs(e), axis=0).tolist(),
+            "rms_error_q_rad": _rms(eq).tolist(),
+            "max_error_q_rad": np.max(np.abs(eq), axis=0).tolist(),
+            "rms_error_q_deg": np.rad2deg(_rms(eq)).tolist(),
+            "max_error_q_deg": np.rad2deg(np.max(np.abs(eq), axis=0)).tolist(),
+            "peak_force_N": np.max(np.abs(self.F), axis=0).tolist(),
+            "rms_force_N": _rms(self.F).tolist(),
+            "peak_power_W": np.max(np.abs(p), axis=0).tolist(),
+            "mean_power_W": np.mean(p, axis=0).tolist(),
+            "rms_power_W": _rms(p).tolist(),
+            "median_abs_power_W": np.median(np.abs(p), axis=0).tolist(),
+            "saturation_time_s": (np.sum(self.saturated, axis=0) * T).tolist(),
+            "end_stop_time_s": (np.sum(at_stop, axis=0) * T).tolist(),
+            "over_speed_time_s": (np.sum(speed, axis=0) * T).tolist(),
+        }
+
+    def summary(
+        self, compare: SimulationResult | None = None, title: str = "", source: str = ""
+    ) -> dict:
+        """The summary.json content: settings, metrics and the comparison run's metrics."""
+        m = self.metrics()
+        out = {
+            "kind": "simulation",
+            "title": title or "Closed-loop simulation of the platform following the plan",
+            "settings": self.settings,
+            "metrics": m,
+        }
+        if source:
+            out["source"] = source
+        if compare is not None:
+            mc = compare.metrics()
+            key = "without_feedforward" if self.settings["feedforward"] else "with_feedforward"
+            out[key] = {"settings": compare.settings, "metrics": mc}
+            pd, ff = (mc, m) if self.settings["feedforward"] else (m, mc)
+            out["feedforward_rms_error_ratio"] = [
+                a / b if b > 0 else float("inf")
+                for a, b in zip(pd["rms_error_m"], ff["rms_error_m"], strict=True)
+            ]
+        return out
+
+    def to_csv(self, path) -> None:
+        """Write the run as CSV (SI units, full precision, one header row)."""
+        cols = {
+            "t": self.t,
+            "s_des1": self.s_des[:, 0], "s_des4": self.s_des[:, 1],
+            "s1": self.s[:, 0], "s4": self.s[:, 1],
+            "error1": self.error[:, 0], "error4": self.error[:, 1],
+            "sd_des1": self.sd_des[:, 0], "sd_des4": self.sd_des[:, 1],
+            "sd1": self.sd[:, 0], "sd4": self.sd[:, 1],
+            "roll_des": self.q_des[:, 0], "pitch_des": self.q_des[:, 1],
+            "roll": self.q[:, 0], "pitch": self.q[:, 1],
+            "F_cmd1": self.F_cmd[:, 0], "F_cmd4": self.F_cmd[:, 1],
+            "F1": self.F[:, 0], "F4": self.F[:, 1],
+            "F_stop1": self.F_stop[:, 0], "F_stop4": self.F_stop[:, 1],
+            "saturated1": self.saturated[:, 0].astype(float),
+            "saturated4": self.saturated[:, 1].astype(float),
+            "N1": self.power[:, 0], "N4": self.power[:, 1],
+        }  # fmt: skip
+        data = np.column_stack(list(cols.values()))
+        np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
+
+    def save(
+        self,
+        directory,
+        compare: SimulationResult | None = None,
+        title: str = "",
+        source: str = "",
+    ) -> dict:
+        """Write ``simulation.csv``, ``summary.json`` and the PNG figures into a directory."""
+        from pathlib import Path
+
+        from .._core._json import dumps
+
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        self.to_csv(d / "simulation.csv")
+        figs = self.plot(d, compare=compare)
+        summary = self.summary(compare, title, source)
+        captions = {
+            "tracking": "Desired and actual actuator lengths and (roll, pitch)",
+            "error": "Tracking error s_des - s" + (" beside the comparison run" if compare else ""),
+            "forces": "Commanded and applied actuator forces, with the force limit",
+            "power": "Actuator power N = F s_dot",
+        }
+        # [file, caption] pairs, as the HTML report (loadersim report) reads them.
+        summary["figures"] = [[p.name, captions[k]] for k, p in figs.items()]
+        (d / "summary.json").write_text(dumps(summary, indent=2) + "\n")
+        return summary
+
+    def plot(self, path=None, *, compare: SimulationResult | None = None):
+        """Figures of the run (see :func:`loadersim.output.servo_plots.plot_simulation`)."""
+        from ..output.servo_plots import plot_simulation
+
+        return plot_simulation(self, path, compare=compare)
+
+
+def _rms(x) -> np.ndarray:
+    return np.sqrt(np.mean(np.square(x), axis=0))

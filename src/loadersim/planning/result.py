@@ -1,0 +1,199 @@
+"""The planned motion: :class:`Plan`, its columns, metrics, figures and files."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mechanism.geometry import Mechanism
+from .options import PlanOptions
+
+__all__ = ["PLAN_FIGURES", "Plan"]
+
+
+#: The figures of a plan (``Plan.save``): file name and caption.
+PLAN_FIGURES = (
+    ("inputs.png", "Demanded angular velocity: log, filtered demand, platform"),
+    ("angles.png", "Platform roll and pitch"),
+    ("actuators.png", "Actuator lengths, rates, forces and powers, with the limits"),
+    ("path.png", "The plan's path through the workspace map"),
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """The planned motion of the platform and what it costs, on the log's time base.
+
+    Arrays have n rows (samples); pairs are (actuator 1, actuator 4) or (x, y).
+
+    Attributes
+    ----------
+    t : (n,) [s]
+    omega_raw : (n, 2) [rad/s]
+        (omega_x, omega_y) of the log, unfiltered.
+    omega_demand : (n, 2) [rad/s]
+        The demand after the low-pass filter (and the scale factor).
+    omega : (n, 3) [rad/s]
+        The platform's angular velocity in base axes, omega_z included (Eq. 3.2).
+    q : (n, 2) [rad]
+        (roll, pitch); ``qd``, ``qdd`` their rates and accelerations.
+    s, sd, sdd : (n, 2) [m, m/s, m/s^2]
+    v_Ok, a_Ok : (n, 3) [m/s, m/s^2]
+        Velocity and acceleration of the cab's mass centre (Eq. 3.4).
+    F : (n, 2) [N]
+        Actuator forces (Eq. 3.7), positive when pushing.
+    N : (n, 2) [W]
+        Actuator powers F_i s_dot_i.
+    options : PlanOptions
+    scale : float
+        Factor applied to the demand (1 unless ``on_limit="scale"``).
+    violations : list of Violation
+        What still exceeds the design's limits.
+    clipped : (n, 2) bool or None
+        With ``on_limit="clip"``, where each actuator's motion was limited.
+    """
+
+    mech: Mechanism
+    t: np.ndarray
+    omega_raw: np.ndarray
+    omega_demand: np.ndarray
+    omega: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    v_Ok: np.ndarray
+    a_Ok: np.ndarray
+    F: np.ndarray
+    N: np.ndarray
+    options: PlanOptions
+    scale: float = 1.0
+    violations: list = field(default_factory=list)
+    clipped: np.ndarray | None = None
+    source: str = ""
+
+    @property
+    def fs(self) -> float:
+        """Sampling rate [Hz]."""
+        return (self.t.size - 1) / (self.t[-1] - self.t[0])
+
+    @property
+    def roll(self) -> np.ndarray:
+        return self.q[:, 0]
+
+    @property
+    def pitch(self) -> np.ndarray:
+        return self.q[:, 1]
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The columns of ``plan.csv``, SI units, in order."""
+        c = {
+            "t": self.t,
+            "omega_x_raw": self.omega_raw[:, 0],
+            "omega_y_raw": self.omega_raw[:, 1],
+            "omega_x_demand": self.omega_demand[:, 0],
+            "omega_y_demand": self.omega_demand[:, 1],
+            "omega_x": self.omega[:, 0],
+            "omega_y": self.omega[:, 1],
+            "omega_z": self.omega[:, 2],
+            "roll": self.q[:, 0],
+            "pitch": self.q[:, 1],
+        }
+        for i, a in enumerate(("1", "4")):
+            c[f"s{a}"] = self.s[:, i]
+        for i, a in enumerate(("1", "4")):
+            c[f"sd{a}"] = self.sd[:, i]
+        for i, a in enumerate(("1", "4")):
+            c[f"sdd{a}"] = self.sdd[:, i]
+        for i, a in enumerate(("1", "4")):
+            c[f"F{a}"] = self.F[:, i]
+        for i, a in enumerate(("1", "4")):
+            c[f"N{a}"] = self.N[:, i]
+        for j, x in enumerate("xyz"):
+            c[f"v_Ok_{x}"] = self.v_Ok[:, j]
+        for j, x in enumerate("xyz"):
+            c[f"a_Ok_{x}"] = self.a_Ok[:, j]
+        return c
+
+    def metrics(self, baseline: Plan | None = None, *, baseline_power: dict | None = None) -> dict:
+        """Pearson coefficients, power, peaks, fidelity: :func:`.metrics.plan_metrics`."""
+        from .metrics import plan_metrics
+
+        return plan_metrics(self, baseline, baseline_power=baseline_power)
+
+    def plot(self, kind: str = "actuators"):
+        """One figure of the plan: "inputs", "angles", "actuators" or "path". Returns the Figure."""
+        from ..output.plotting import plot_plan
+
+        if kind != "path":
+            return plot_plan(self, kind)
+        from ..mechanism.workspace import coverage, workspace_map
+
+        wm = workspace_map(self.mech, n=121)
+        return plot_plan(self, kind, workspace=wm, coverage=coverage(self.mech))
+
+    def to_csv(self, path) -> None:
+        """Write :meth:`columns` to ``path`` as CSV, every number at full precision."""
+        from .._core._csv import write_columns
+
+        with open(path, "wb") as f:
+            write_columns(f, self.columns(), comment=f"loadersim plan v1; source: {self.source}")
+
+    def save(
+        self,
+        directory,
+        baseline: Plan | None = None,
+        *,
+        baseline_power: dict | None = None,
+        plots: bool = True,
+    ) -> dict:
+        """Write ``plan.csv``, ``summary.json`` and the figures into ``directory``.
+
+        Returns the summary; ``baseline`` (the plan without the filter), or its
+        ``baseline_power`` (:func:`loadersim.planning.metrics.power_stats`, e.g. a sweep's
+        ``baseline["power_W"]``), gives the power coefficients.
+        """
+        from pathlib import Path
+
+        from .._core._json import dumps
+
+        d = Path(directory)
+        self.to_csv(d / "plan.csv")
+        if plots:
+            self.save_figures(d)
+        summary = self.summary(self.metrics(baseline, baseline_power=baseline_power), plots)
+        (d / "summary.json").write_text(dumps(summary, indent=2))
+        return summary
+
+    def save_figures(self, directory) -> None:
+        """Draw the figures of :data:`PLAN_FIGURES` into ``directory`` (PNG, 100 dpi)."""
+        from pathlib import Path
+
+        from ..output.plotting import close
+
+        for name, _ in PLAN_FIGURES:
+            fig = self.plot(name.removesuffix(".png"))
+            fig.savefig(Path(directory) / name, dpi=100)
+            close(fig)
+
+    def summary(self, metrics: dict, plots: bool = True) -> dict:
+        """The content of ``summary.json`` with the plan's ``metrics``."""
+        title = (
+            f"Plan at f_gr = {self.options.f_gr:g} Hz"
+            if self.options.f_gr is not None
+            else "Plan without the low-pass filter"
+        )
+        return {
+            "kind": "plan",
+            "title": f"loadersim: {title}",
+            "source": self.source,
+            "design": self.mech.name,
+            # The design's actuator friction, included in the forces and powers.
+            "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),
+            "metrics": metrics,
+            "figures": [list(f) for f in PLAN_FIGURES] if plots else [],
+            "files": {"plan.csv": list(self.columns())},
+        }
