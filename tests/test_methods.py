@@ -14,6 +14,8 @@ their references here. Link masses are only in
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import numpy as np
 import pytest
 
@@ -23,23 +25,11 @@ from loadersim.control.servo import simulate
 from loadersim.errors import InputError
 from loadersim.motion.cablog import CabLog
 from loadersim.planning.blockplan import plan_to_directory
-from loadersim.planning.planner import plan, plan_from_rates
+from loadersim.planning.planner import Plan, plan, plan_from_rates
 from loadersim.planning.sweep import sweep
 
-PLAN_ARRAYS = (
-    "omega_demand",
-    "omega",
-    "q",
-    "qd",
-    "qdd",
-    "s",
-    "sd",
-    "sdd",
-    "v_Ok",
-    "a_Ok",
-    "F",
-    "N",
-)
+#: Every array field of a Plan (t, the raw and filtered demand, the motion, forces, powers).
+PLAN_ARRAYS = tuple(f.name for f in fields(Plan) if f.type == "np.ndarray")
 SIM_ARRAYS = ("t", "s", "sd", "s_des", "sd_des", "q", "qd", "F_cmd", "F", "F_stop")
 #: Plan arrays: the kernels and NumPy evaluate the same formulas in another order, so they
 #: differ by rounding (measured <= 6e-15 of each array's peak without the limiter, 4e-13
@@ -97,6 +87,7 @@ def test_plan_compiled_equals_reference(design, ride, on_limit, zero_phase):
     if on_limit != "report":
         assert a.scale < 1.0 if on_limit == "scale" else a.clipped.any()
     np.testing.assert_array_equal(a.t, b.t)
+    assert len(PLAN_ARRAYS) == 14  # the fields above: none missed
     for name in PLAN_ARRAYS:
         _close(getattr(a, name), getattr(b, name), PLAN_RTOL_OF_PEAK, name)
     if on_limit == "clip":

@@ -236,6 +236,91 @@ def fast_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous, y0):
     }  # fmt: skip
 
 
+def _plant_models(mech: Mechanism, actuator, sensor, substeps) -> tuple:
+    """(ActuatorModel, SensorModel) of :func:`simulate`, checked, with ``substeps``; the
+    actuators get the design's friction unless their model has its own."""
+    act = ActuatorModel() if actuator is None else actuator
+    if act.friction is None and mech.friction is not None:
+        # The plant's actuators have the design's friction unless told otherwise.
+        act = replace(act, friction=mech.friction)
+    sen = SensorModel() if sensor is None else sensor
+    if not isinstance(act, ActuatorModel) or not isinstance(sen, SensorModel):
+        raise InputError("actuator must be an ActuatorModel and sensor a SensorModel")
+    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) or substeps < 1:
+        raise InputError(f"substeps must be a positive integer, got {substeps!r}")
+    return act, sen
+
+
+def _initial_state(mech: Mechanism, traj, act, s_initial, sd_initial) -> np.ndarray:
+    """The plant's initial state (s, s_dot, F_act), shape (6,) [m, m/s, N], checked
+    against the strokes."""
+    s0 = traj.s[0] if s_initial is None else check_array(s_initial, "s_initial", 2).reshape(2)
+    sd0 = traj.sd[0] if sd_initial is None else check_array(sd_initial, "sd_initial", 2).reshape(2)
+    st = mech.stroke
+    if np.any((s0 < st[:, 0]) | (s0 > st[:, 1])):
+        raise WorkspaceError(
+            f"the initial lengths s = ({s0[0]:.6g}, {s0[1]:.6g}) m are outside the strokes "
+            f"[{st[0, 0]:g}, {st[0, 1]:g}] and [{st[1, 0]:g}, {st[1, 1]:g}] m"
+        )
+    # The actuators start out delivering what the plan's first sample needs.
+    fa0 = _feedforward(mech, s0, sd0, traj.sdd[0], act.friction)[0]
+    y0 = np.array([*s0, *sd0, *fa0])
+    return y0
+
+
+def _controller_for(controller: Controller, traj, continuous: bool, act) -> Controller:
+    """A copy of ``controller`` set to follow ``traj``, its loop checked for stability."""
+    ctl = controller.copy()
+    ctl.set_plan(traj)
+    if continuous and np.any(ctl.ki):
+        raise InputError("continuous control has no integral: set ki = 0 or use sampled control")
+    check_stability(
+        ctl.mech, ctl.kp, ctl.kd, ctl.ki, None if continuous else ctl.rate_hz, act.lag_hz
+    )
+    return ctl
+
+
+def _control_steps(traj, ctl: Controller, duration_s) -> int:
+    """Control periods in ``duration_s`` (default: the plan's length), at least one."""
+    span = float(traj.t[-1] - traj.t[0])
+    dur = span if duration_s is None else float(duration_s)
+    if not (math.isfinite(dur) and 0 < dur):
+        raise InputError(f"duration_s must be positive, got {duration_s!r}")
+    n_ctrl = math.floor(dur * ctl.rate_hz + 1e-9)
+    if n_ctrl < 1:
+        raise InputError(
+            f"the run of {dur:g} s is shorter than one control period ({ctl.period:g} s)"
+        )
+    return n_ctrl
+
+
+def _settings(compiled: bool, ctl, act, sen, mech, substeps, continuous) -> dict:
+    """The settings of a run as used (``SimulationResult.settings``, summary.json)."""
+    return {
+        # summary.json keeps its v1 spelling of the compiled loop, "fast".
+        "method": "fast" if compiled else "reference",
+        "control_rate_hz": ctl.rate_hz,
+        "control_period_s": ctl.period,
+        "substeps": int(substeps),
+        "integrator": "classical RK4",
+        "step_s": ctl.period / substeps,
+        "continuous": bool(continuous),
+        "feedforward": ctl.feedforward,
+        "kp_N_m": ctl.kp.tolist(),
+        "kd_N_s_m": ctl.kd.tolist(),
+        "ki_N_m_s": ctl.ki.tolist(),
+        "saturate": act.saturate,
+        "force_max_N": act.limits(mech).tolist(),
+        "lag_hz": act.lag_hz,
+        "end_stop_stiffness_N_m": act.end_stop_stiffness,
+        "end_stop_damping_N_s_m": act.end_stop_damping,
+        "friction": act.friction is not None,
+        "sensor_noise": [*sen.noise_s.tolist(), *sen.noise_sd.tolist()],
+        "sensor_resolution": sen.resolution.tolist(),
+        "sensor_seed": sen.seed,
+    }
+
+
 def simulate(
     mech: Mechanism,
     plan,
@@ -296,71 +381,17 @@ def simulate(
     compiled = check_method(METHOD_ALIASES.get(method, method))
     if not isinstance(controller, Controller):
         raise InputError(f"controller must be a Controller, got {type(controller).__name__}")
-    act = ActuatorModel() if actuator is None else actuator
-    if act.friction is None and mech.friction is not None:
-        # The plant's actuators have the design's friction unless told otherwise.
-        act = replace(act, friction=mech.friction)
-    sen = SensorModel() if sensor is None else sensor
-    if not isinstance(act, ActuatorModel) or not isinstance(sen, SensorModel):
-        raise InputError("actuator must be an ActuatorModel and sensor a SensorModel")
-    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) or substeps < 1:
-        raise InputError(f"substeps must be a positive integer, got {substeps!r}")
+    act, sen = _plant_models(mech, actuator, sensor, substeps)
     traj = check_plan(mech, plan)
-    ctl = controller.copy()
-    ctl.set_plan(traj)
-    if continuous and np.any(ctl.ki):
-        raise InputError("continuous control has no integral: set ki = 0 or use sampled control")
-    check_stability(
-        ctl.mech, ctl.kp, ctl.kd, ctl.ki, None if continuous else ctl.rate_hz, act.lag_hz
-    )
-    span = float(traj.t[-1] - traj.t[0])
-    dur = span if duration_s is None else float(duration_s)
-    if not (math.isfinite(dur) and 0 < dur):
-        raise InputError(f"duration_s must be positive, got {duration_s!r}")
-    n_ctrl = math.floor(dur * ctl.rate_hz + 1e-9)
-    if n_ctrl < 1:
-        raise InputError(
-            f"the run of {dur:g} s is shorter than one control period ({ctl.period:g} s)"
-        )
-    s0 = traj.s[0] if s_initial is None else check_array(s_initial, "s_initial", 2).reshape(2)
-    sd0 = traj.sd[0] if sd_initial is None else check_array(sd_initial, "sd_initial", 2).reshape(2)
-    st = mech.stroke
-    if np.any((s0 < st[:, 0]) | (s0 > st[:, 1])):
-        raise WorkspaceError(
-            f"the initial lengths s = ({s0[0]:.6g}, {s0[1]:.6g}) m are outside the strokes "
-            f"[{st[0, 0]:g}, {st[0, 1]:g}] and [{st[1, 0]:g}, {st[1, 1]:g}] m"
-        )
-    # The actuators start out delivering what the plan's first sample needs.
-    fa0 = _feedforward(mech, s0, sd0, traj.sdd[0], act.friction)[0]
-    y0 = np.array([*s0, *sd0, *fa0])
+    ctl = _controller_for(controller, traj, continuous, act)
+    n_ctrl = _control_steps(traj, ctl, duration_s)
+    y0 = _initial_state(mech, traj, act, s_initial, sd_initial)
     noise = sen.noise(n_ctrl + 1)
     res = sen.resolution
     loop = fast_loop if compiled else _reference_loop
     rec = loop(mech, ctl, act, noise, res, n_ctrl, substeps, continuous, y0)
     t = float(traj.t[0]) + np.arange(n_ctrl + 1) * ctl.period
-    settings = {
-        # summary.json keeps its v1 spelling of the compiled loop, "fast".
-        "method": "fast" if compiled else "reference",
-        "control_rate_hz": ctl.rate_hz,
-        "control_period_s": ctl.period,
-        "substeps": int(substeps),
-        "integrator": "classical RK4",
-        "step_s": ctl.period / substeps,
-        "continuous": bool(continuous),
-        "feedforward": ctl.feedforward,
-        "kp_N_m": ctl.kp.tolist(),
-        "kd_N_s_m": ctl.kd.tolist(),
-        "ki_N_m_s": ctl.ki.tolist(),
-        "saturate": act.saturate,
-        "force_max_N": act.limits(mech).tolist(),
-        "lag_hz": act.lag_hz,
-        "end_stop_stiffness_N_m": act.end_stop_stiffness,
-        "end_stop_damping_N_s_m": act.end_stop_damping,
-        "friction": act.friction is not None,
-        "sensor_noise": [*sen.noise_s.tolist(), *sen.noise_sd.tolist()],
-        "sensor_resolution": sen.resolution.tolist(),
-        "sensor_seed": sen.seed,
-    }
+    settings = _settings(compiled, ctl, act, sen, mech, substeps, continuous)
     return SimulationResult(
         t=t, s=rec["s"], sd=rec["sd"], s_des=rec["s_des"], sd_des=rec["sd_des"], q=rec["q"],
         qd=rec["qd"], F_cmd=rec["F_cmd"], F=rec["F"], F_stop=rec["F_stop"],

@@ -151,9 +151,7 @@ def plan_to_directory(
     """
     opts = plan_options(f_gr, **options)
     check_method(method)
-    block = DEFAULT_BLOCK if block is None else block
-    if not (isinstance(block, int | np.integer) and block >= MIN_BLOCK):
-        raise InputError(f"block {block!r}: give a whole number of samples >= {MIN_BLOCK}")
+    block = _checked_block(block)
     d = Path(directory)
     with tempfile.TemporaryDirectory(prefix=".loadersim-scratch-", dir=d) as scratch:
         src = _open_log(log, scratch, read_options or {}, progress)
@@ -173,6 +171,14 @@ def plan_to_directory(
         finally:
             src.close()
     return summary
+
+
+def _checked_block(block) -> int:
+    """Samples per block: ``block``, or :data:`DEFAULT_BLOCK` for None, at least MIN_BLOCK."""
+    block = DEFAULT_BLOCK if block is None else block
+    if not (isinstance(block, int | np.integer) and block >= MIN_BLOCK):
+        raise InputError(f"block {block!r}: give a whole number of samples >= {MIN_BLOCK}")
+    return int(block)
 
 
 # ---------------------------------------------------------------------- the log

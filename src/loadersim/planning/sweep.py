@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -295,19 +296,14 @@ def sweep(
     source = str(getattr(log, "source", "") or "")
     baseline = plan_from_rates(mech, t, w, base_opts, source=source, method=method)
     k = f.size
-    pear = np.full((k, 2, 2), np.nan)
-    eta, eta_mean, eta_rms, ps, pf, pp, rms = (np.full((k, 2), np.nan) for _ in range(7))
-    within = np.zeros(k, dtype=bool)
     global _STATE
     from .metrics import power_stats
 
     _STATE = (mech, t, w, options, source, power_stats(baseline.N), method)
     n_workers = worker_count(workers, k)
 
-    def bar(it):
-        return tqdm(
-            it, total=k, desc="sweep f_gr", unit="cut-off", disable=None if progress else True
-        )
+    disable = None if progress else True
+    bar = partial(tqdm, total=k, desc="sweep f_gr", unit="cut-off", disable=disable)
 
     try:
         if n_workers > 1:
@@ -316,8 +312,24 @@ def sweep(
             results = [_one(float(fg)) for fg in bar(f)]
     finally:
         _STATE = None
-    errors = [e for e, _ in results]
-    metrics = [m for _, m in results]
+    errors, metrics = (list(column) for column in zip(*results, strict=True))
+    return SweepResult(
+        mech=mech,
+        f_gr=f,
+        **_curves(metrics),
+        errors=errors,
+        baseline=baseline.metrics(),
+        metrics=metrics,
+        options=base_opts,
+    )
+
+
+def _curves(metrics: list) -> dict:
+    """The SweepResult arrays of the cut-offs' ``metrics`` (NaN, False where one failed)."""
+    k = len(metrics)
+    pear = np.full((k, 2, 2), np.nan)
+    eta, eta_mean, eta_rms, ps, pf, pp, rms = (np.full((k, 2), np.nan) for _ in range(7))
+    within = np.zeros(k, dtype=bool)
     for i, m in enumerate(metrics):
         if m is None:
             continue
@@ -329,20 +341,14 @@ def sweep(
         pp[i] = m["peaks"]["power_W"]
         rms[i] = m["fidelity"]["rms_error"]
         within[i] = m["within_limits"]
-    return SweepResult(
-        mech=mech,
-        f_gr=f,
-        pearson=pear,
-        eta=eta,
-        eta_mean=eta_mean,
-        eta_rms=eta_rms,
-        peak_speed=ps,
-        peak_force=pf,
-        peak_power=pp,
-        within_limits=within,
-        rms_error=rms,
-        errors=errors,
-        baseline=baseline.metrics(),
-        metrics=metrics,
-        options=base_opts,
-    )
+    return {
+        "pearson": pear,
+        "eta": eta,
+        "eta_mean": eta_mean,
+        "eta_rms": eta_rms,
+        "peak_speed": ps,
+        "peak_force": pf,
+        "peak_power": pp,
+        "within_limits": within,
+        "rms_error": rms,
+    }
