@@ -131,8 +131,6 @@ def plan_to_directory(
         Draw the four figures.
     progress : bool
         Show progress bars (on a terminal).
-    read_options : dict, optional
-        Keywords of :func:`loadersim.motion.cablog.read_log` for a log file.
     method : {"compiled", "reference"}, default "compiled"
         The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
     **options
@@ -151,7 +149,9 @@ def plan_to_directory(
     """
     opts = plan_options(f_gr, **options)
     check_method(method)
-    block = _checked_block(block)
+    block = DEFAULT_BLOCK if block is None else block
+    if not (isinstance(block, int | np.integer) and block >= MIN_BLOCK):
+        raise InputError(f"block {block!r}: give a whole number of samples >= {MIN_BLOCK}")
     d = Path(directory)
     with tempfile.TemporaryDirectory(prefix=".loadersim-scratch-", dir=d) as scratch:
         src = _open_log(log, scratch, read_options or {}, progress)
@@ -171,14 +171,6 @@ def plan_to_directory(
         finally:
             src.close()
     return summary
-
-
-def _checked_block(block) -> int:
-    """Samples per block: ``block``, or :data:`DEFAULT_BLOCK` for None, at least MIN_BLOCK."""
-    block = DEFAULT_BLOCK if block is None else block
-    if not (isinstance(block, int | np.integer) and block >= MIN_BLOCK):
-        raise InputError(f"block {block!r}: give a whole number of samples >= {MIN_BLOCK}")
-    return int(block)
 
 
 # ---------------------------------------------------------------------- the log
