@@ -108,7 +108,7 @@ def _wait(condition, timeout: float, what: str):
 
 
 def _expected_workers(k: int) -> int:
-    """The sweep's default worker count for ``k`` cut-offs (sweep._workers)."""
+    """The sweep's default worker count for ``k`` cut-offs (planning.pool.worker_count)."""
     return max(1, min(len(os.sched_getaffinity(0)), 8, k // 2))
 
 

@@ -12,19 +12,21 @@
   fixed steps per control period (T / substeps, 0.25 ms by default);
 * the sensors add seeded noise and quantize (:class:`~loadersim.control.controller.SensorModel`).
 
-Two implementations of the same loop: ``method="fast"`` (default), one compiled
+Two implementations of the same loop: ``method="compiled"`` (default; ``"fast"`` is
+its former name and still accepted), one compiled
 Numba loop in the coordinates q = (roll, pitch) (:mod:`loadersim.control._fast_servo`),
 and ``method="reference"``, a plain Python loop in actuator space that calls
 :meth:`Controller.step` and :func:`loadersim.mechanism.dynamics.forward_dynamics` at every
 Runge-Kutta stage (clear, about 10^4 times slower). The two agree to the
 integrator's error (tested).
+
+:class:`SimulationResult` and its writers live in :mod:`.simulation` (re-exported here).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
-from functools import cached_property
+from dataclasses import replace
 
 import numpy as np
 
@@ -34,185 +36,14 @@ from ..mechanism.differential import joint_jacobian, platform_motion
 from ..mechanism.dynamics import G_Z, design_friction, forward_dynamics, inverse_dynamics
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward, pose_from_angles
+from ..planning.method import check_method
 from .controller import ActuatorModel, Controller, SensorModel, check_plan, check_stability
+from .simulation import SimulationResult
 
 __all__ = ["SimulationResult", "compare_feedforward", "energy", "simulate"]
 
-METHODS = ("fast", "reference")
-
-
-@dataclass(frozen=True, eq=False)
-class SimulationResult:
-    """What a closed-loop run did, sampled at the control instants t_k (n = steps + 1).
-
-    Attributes
-    ----------
-    t : (n,) [s]
-    s, sd : (n, 2) [m, m/s]
-        True actuator lengths and rates.
-    s_des, sd_des : (n, 2) [m, m/s]
-        The plan at t_k (interpolated).
-    q : (n, 2) [rad]
-        Actual (roll, pitch); ``q_des`` (computed on first use) the desired.
-    qd : (n, 2) [rad/s]
-    F_cmd : (n, 2) [N]
-        Controller output before saturation.
-    F : (n, 2) [N]
-        Force the actuators apply at t_k (after saturation and lag).
-    F_stop : (n, 2) [N]
-        End-stop force at t_k.
-    saturated : (n, 2) bool
-        The command exceeded the force limit.
-    mech : Mechanism
-        The plant.
-    settings : dict
-        Controller, actuator, sensor and integrator settings, as used.
-    """
-
-    t: np.ndarray
-    s: np.ndarray
-    sd: np.ndarray
-    s_des: np.ndarray
-    sd_des: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    F_cmd: np.ndarray
-    F: np.ndarray
-    F_stop: np.ndarray
-    saturated: np.ndarray
-    mech: Mechanism
-    settings: dict = field(default_factory=dict)
-
-    @cached_property
-    def q_des(self) -> np.ndarray:
-        """Desired (roll, pitch) at t_k: the forward problem of s_des, shape (n, 2) [rad]."""
-        return forward(self.mech, self.s_des).q
-
-    @property
-    def error(self) -> np.ndarray:
-        """Tracking error s_des - s, shape (n, 2) [m]."""
-        return self.s_des - self.s
-
-    @property
-    def q_error(self) -> np.ndarray:
-        """Orientation error q_des - q (roll, pitch), shape (n, 2) [rad]."""
-        return self.q_des - self.q
-
-    @property
-    def power(self) -> np.ndarray:
-        """Power the actuators deliver, N_i = F_i s_dot_i, shape (n, 2) [W]."""
-        return self.F * self.sd
-
-    def metrics(self) -> dict:
-        """Tracking errors, forces, powers and time at the limits (SI; angles also in deg)."""
-        T = self.settings.get("control_period_s", float(np.diff(self.t[:2])[0]))
-        e = self.error
-        eq = self.q_error
-        p = self.power
-        at_stop = self.F_stop != 0.0
-        speed = np.abs(self.sd) > self.mech.speed_max
-        return {
-            "duration_s": float(self.t[-1] - self.t[0]),
-            "steps": int(self.t.size - 1),
-            "rms_error_m": _rms(e).tolist(),
-            "max_error_m": np.max(np.abs(e), axis=0).tolist(),
-            "rms_error_q_rad": _rms(eq).tolist(),
-            "max_error_q_rad": np.max(np.abs(eq), axis=0).tolist(),
-            "rms_error_q_deg": np.rad2deg(_rms(eq)).tolist(),
-            "max_error_q_deg": np.rad2deg(np.max(np.abs(eq), axis=0)).tolist(),
-            "peak_force_N": np.max(np.abs(self.F), axis=0).tolist(),
-            "rms_force_N": _rms(self.F).tolist(),
-            "peak_power_W": np.max(np.abs(p), axis=0).tolist(),
-            "mean_power_W": np.mean(p, axis=0).tolist(),
-            "rms_power_W": _rms(p).tolist(),
-            "median_abs_power_W": np.median(np.abs(p), axis=0).tolist(),
-            "saturation_time_s": (np.sum(self.saturated, axis=0) * T).tolist(),
-            "end_stop_time_s": (np.sum(at_stop, axis=0) * T).tolist(),
-            "over_speed_time_s": (np.sum(speed, axis=0) * T).tolist(),
-        }
-
-    def summary(
-        self, compare: SimulationResult | None = None, title: str = "", source: str = ""
-    ) -> dict:
-        """The summary.json content: settings, metrics and the comparison run's metrics."""
-        m = self.metrics()
-        out = {
-            "kind": "simulation",
-            "title": title or "Closed-loop simulation of the platform following the plan",
-            "settings": self.settings,
-            "metrics": m,
-        }
-        if source:
-            out["source"] = source
-        if compare is not None:
-            mc = compare.metrics()
-            key = "without_feedforward" if self.settings["feedforward"] else "with_feedforward"
-            out[key] = {"settings": compare.settings, "metrics": mc}
-            pd, ff = (mc, m) if self.settings["feedforward"] else (m, mc)
-            out["feedforward_rms_error_ratio"] = [
-                a / b if b > 0 else float("inf")
-                for a, b in zip(pd["rms_error_m"], ff["rms_error_m"], strict=True)
-            ]
-        return out
-
-    def to_csv(self, path) -> None:
-        """Write the run as CSV (SI units, full precision, one header row)."""
-        cols = {
-            "t": self.t,
-            "s_des1": self.s_des[:, 0], "s_des4": self.s_des[:, 1],
-            "s1": self.s[:, 0], "s4": self.s[:, 1],
-            "error1": self.error[:, 0], "error4": self.error[:, 1],
-            "sd_des1": self.sd_des[:, 0], "sd_des4": self.sd_des[:, 1],
-            "sd1": self.sd[:, 0], "sd4": self.sd[:, 1],
-            "roll_des": self.q_des[:, 0], "pitch_des": self.q_des[:, 1],
-            "roll": self.q[:, 0], "pitch": self.q[:, 1],
-            "F_cmd1": self.F_cmd[:, 0], "F_cmd4": self.F_cmd[:, 1],
-            "F1": self.F[:, 0], "F4": self.F[:, 1],
-            "F_stop1": self.F_stop[:, 0], "F_stop4": self.F_stop[:, 1],
-            "saturated1": self.saturated[:, 0].astype(float),
-            "saturated4": self.saturated[:, 1].astype(float),
-            "N1": self.power[:, 0], "N4": self.power[:, 1],
-        }  # fmt: skip
-        data = np.column_stack(list(cols.values()))
-        np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
-
-    def save(
-        self,
-        directory,
-        compare: SimulationResult | None = None,
-        title: str = "",
-        source: str = "",
-    ) -> dict:
-        """Write ``simulation.csv``, ``summary.json`` and the PNG figures into a directory."""
-        from pathlib import Path
-
-        from .._core._json import dumps
-
-        d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
-        self.to_csv(d / "simulation.csv")
-        figs = self.plot(d, compare=compare)
-        summary = self.summary(compare, title, source)
-        captions = {
-            "tracking": "Desired and actual actuator lengths and (roll, pitch)",
-            "error": "Tracking error s_des - s" + (" beside the comparison run" if compare else ""),
-            "forces": "Commanded and applied actuator forces, with the force limit",
-            "power": "Actuator power N = F s_dot",
-        }
-        # [file, caption] pairs, as the HTML report (loadersim report) reads them.
-        summary["figures"] = [[p.name, captions[k]] for k, p in figs.items()]
-        (d / "summary.json").write_text(dumps(summary, indent=2) + "\n")
-        return summary
-
-    def plot(self, path=None, *, compare: SimulationResult | None = None):
-        """Figures of the run (see :func:`loadersim.output.servo_plots.plot_simulation`)."""
-        from ..output.servo_plots import plot_simulation
-
-        return plot_simulation(self, path, compare=compare)
-
-
-def _rms(x) -> np.ndarray:
-    return np.sqrt(np.mean(np.square(x), axis=0))
+#: Former names of the methods, still accepted.
+METHOD_ALIASES = {"fast": "compiled"}
 
 
 def energy(mech: Mechanism, q, qd, kp=0.0, s_set=None) -> np.ndarray:
@@ -405,6 +236,91 @@ def fast_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous, y0):
     }  # fmt: skip
 
 
+def _plant_models(mech: Mechanism, actuator, sensor, substeps) -> tuple:
+    """(ActuatorModel, SensorModel) of :func:`simulate`, checked, with ``substeps``; the
+    actuators get the design's friction unless their model has its own."""
+    act = ActuatorModel() if actuator is None else actuator
+    if act.friction is None and mech.friction is not None:
+        # The plant's actuators have the design's friction unless told otherwise.
+        act = replace(act, friction=mech.friction)
+    sen = SensorModel() if sensor is None else sensor
+    if not isinstance(act, ActuatorModel) or not isinstance(sen, SensorModel):
+        raise InputError("actuator must be an ActuatorModel and sensor a SensorModel")
+    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) or substeps < 1:
+        raise InputError(f"substeps must be a positive integer, got {substeps!r}")
+    return act, sen
+
+
+def _initial_state(mech: Mechanism, traj, act, s_initial, sd_initial) -> np.ndarray:
+    """The plant's initial state (s, s_dot, F_act), shape (6,) [m, m/s, N], checked
+    against the strokes."""
+    s0 = traj.s[0] if s_initial is None else check_array(s_initial, "s_initial", 2).reshape(2)
+    sd0 = traj.sd[0] if sd_initial is None else check_array(sd_initial, "sd_initial", 2).reshape(2)
+    st = mech.stroke
+    if np.any((s0 < st[:, 0]) | (s0 > st[:, 1])):
+        raise WorkspaceError(
+            f"the initial lengths s = ({s0[0]:.6g}, {s0[1]:.6g}) m are outside the strokes "
+            f"[{st[0, 0]:g}, {st[0, 1]:g}] and [{st[1, 0]:g}, {st[1, 1]:g}] m"
+        )
+    # The actuators start out delivering what the plan's first sample needs.
+    fa0 = _feedforward(mech, s0, sd0, traj.sdd[0], act.friction)[0]
+    y0 = np.array([*s0, *sd0, *fa0])
+    return y0
+
+
+def _controller_for(controller: Controller, traj, continuous: bool, act) -> Controller:
+    """A copy of ``controller`` set to follow ``traj``, its loop checked for stability."""
+    ctl = controller.copy()
+    ctl.set_plan(traj)
+    if continuous and np.any(ctl.ki):
+        raise InputError("continuous control has no integral: set ki = 0 or use sampled control")
+    check_stability(
+        ctl.mech, ctl.kp, ctl.kd, ctl.ki, None if continuous else ctl.rate_hz, act.lag_hz
+    )
+    return ctl
+
+
+def _control_steps(traj, ctl: Controller, duration_s) -> int:
+    """Control periods in ``duration_s`` (default: the plan's length), at least one."""
+    span = float(traj.t[-1] - traj.t[0])
+    dur = span if duration_s is None else float(duration_s)
+    if not (math.isfinite(dur) and 0 < dur):
+        raise InputError(f"duration_s must be positive, got {duration_s!r}")
+    n_ctrl = math.floor(dur * ctl.rate_hz + 1e-9)
+    if n_ctrl < 1:
+        raise InputError(
+            f"the run of {dur:g} s is shorter than one control period ({ctl.period:g} s)"
+        )
+    return n_ctrl
+
+
+def _settings(compiled: bool, ctl, act, sen, mech, substeps, continuous) -> dict:
+    """The settings of a run as used (``SimulationResult.settings``, summary.json)."""
+    return {
+        # summary.json keeps its v1 spelling of the compiled loop, "fast".
+        "method": "fast" if compiled else "reference",
+        "control_rate_hz": ctl.rate_hz,
+        "control_period_s": ctl.period,
+        "substeps": int(substeps),
+        "integrator": "classical RK4",
+        "step_s": ctl.period / substeps,
+        "continuous": bool(continuous),
+        "feedforward": ctl.feedforward,
+        "kp_N_m": ctl.kp.tolist(),
+        "kd_N_s_m": ctl.kd.tolist(),
+        "ki_N_m_s": ctl.ki.tolist(),
+        "saturate": act.saturate,
+        "force_max_N": act.limits(mech).tolist(),
+        "lag_hz": act.lag_hz,
+        "end_stop_stiffness_N_m": act.end_stop_stiffness,
+        "end_stop_damping_N_s_m": act.end_stop_damping,
+        "friction": act.friction is not None,
+        "sensor_noise": [*sen.noise_s.tolist(), *sen.noise_sd.tolist()],
+        "sensor_resolution": sen.resolution.tolist(),
+        "sensor_seed": sen.seed,
+    }
+
+
 def simulate(
     mech: Mechanism,
     plan,
@@ -417,7 +333,7 @@ def simulate(
     duration_s: float | None = None,
     s_initial=None,
     sd_initial=None,
-    method: str = "fast",
+    method: str = "compiled",
 ) -> SimulationResult:
     """Simulate the platform under closed-loop control following ``plan``.
 
@@ -446,7 +362,9 @@ def simulate(
         Default: the plan's length.
     s_initial, sd_initial : array-like, shape (2,), optional [m, m/s]
         Initial plant state; default the plan's first sample.
-    method : {"fast", "reference"}
+    method : {"compiled", "reference"}, default "compiled"
+        The compiled Numba loop or the plain Python reference loop
+        (:mod:`loadersim.planning.method`); "fast" is the former name of "compiled".
 
     Returns
     -------
@@ -460,74 +378,20 @@ def simulate(
         A plan or an initial state outside the strokes, or a plant that leaves the
         region where the mechanism can be assembled.
     """
-    if method not in METHODS:
-        raise InputError(f"method {method!r}: choose one of {', '.join(METHODS)}")
+    compiled = check_method(METHOD_ALIASES.get(method, method))
     if not isinstance(controller, Controller):
         raise InputError(f"controller must be a Controller, got {type(controller).__name__}")
-    act = ActuatorModel() if actuator is None else actuator
-    if act.friction is None and mech.friction is not None:
-        # The plant's actuators have the design's friction unless told otherwise.
-        act = replace(act, friction=mech.friction)
-    sen = SensorModel() if sensor is None else sensor
-    if not isinstance(act, ActuatorModel) or not isinstance(sen, SensorModel):
-        raise InputError("actuator must be an ActuatorModel and sensor a SensorModel")
-    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) or substeps < 1:
-        raise InputError(f"substeps must be a positive integer, got {substeps!r}")
+    act, sen = _plant_models(mech, actuator, sensor, substeps)
     traj = check_plan(mech, plan)
-    ctl = controller.copy()
-    ctl.set_plan(traj)
-    if continuous and np.any(ctl.ki):
-        raise InputError("continuous control has no integral: set ki = 0 or use sampled control")
-    check_stability(
-        ctl.mech, ctl.kp, ctl.kd, ctl.ki, None if continuous else ctl.rate_hz, act.lag_hz
-    )
-    span = float(traj.t[-1] - traj.t[0])
-    dur = span if duration_s is None else float(duration_s)
-    if not (math.isfinite(dur) and 0 < dur):
-        raise InputError(f"duration_s must be positive, got {duration_s!r}")
-    n_ctrl = math.floor(dur * ctl.rate_hz + 1e-9)
-    if n_ctrl < 1:
-        raise InputError(
-            f"the run of {dur:g} s is shorter than one control period ({ctl.period:g} s)"
-        )
-    s0 = traj.s[0] if s_initial is None else check_array(s_initial, "s_initial", 2).reshape(2)
-    sd0 = traj.sd[0] if sd_initial is None else check_array(sd_initial, "sd_initial", 2).reshape(2)
-    st = mech.stroke
-    if np.any((s0 < st[:, 0]) | (s0 > st[:, 1])):
-        raise WorkspaceError(
-            f"the initial lengths s = ({s0[0]:.6g}, {s0[1]:.6g}) m are outside the strokes "
-            f"[{st[0, 0]:g}, {st[0, 1]:g}] and [{st[1, 0]:g}, {st[1, 1]:g}] m"
-        )
-    # The actuators start out delivering what the plan's first sample needs.
-    fa0 = _feedforward(mech, s0, sd0, traj.sdd[0], act.friction)[0]
-    y0 = np.array([*s0, *sd0, *fa0])
+    ctl = _controller_for(controller, traj, continuous, act)
+    n_ctrl = _control_steps(traj, ctl, duration_s)
+    y0 = _initial_state(mech, traj, act, s_initial, sd_initial)
     noise = sen.noise(n_ctrl + 1)
     res = sen.resolution
-    loop = fast_loop if method == "fast" else _reference_loop
+    loop = fast_loop if compiled else _reference_loop
     rec = loop(mech, ctl, act, noise, res, n_ctrl, substeps, continuous, y0)
     t = float(traj.t[0]) + np.arange(n_ctrl + 1) * ctl.period
-    settings = {
-        "method": method,
-        "control_rate_hz": ctl.rate_hz,
-        "control_period_s": ctl.period,
-        "substeps": int(substeps),
-        "integrator": "classical RK4",
-        "step_s": ctl.period / substeps,
-        "continuous": bool(continuous),
-        "feedforward": ctl.feedforward,
-        "kp_N_m": ctl.kp.tolist(),
-        "kd_N_s_m": ctl.kd.tolist(),
-        "ki_N_m_s": ctl.ki.tolist(),
-        "saturate": act.saturate,
-        "force_max_N": act.limits(mech).tolist(),
-        "lag_hz": act.lag_hz,
-        "end_stop_stiffness_N_m": act.end_stop_stiffness,
-        "end_stop_damping_N_s_m": act.end_stop_damping,
-        "friction": act.friction is not None,
-        "sensor_noise": [*sen.noise_s.tolist(), *sen.noise_sd.tolist()],
-        "sensor_resolution": sen.resolution.tolist(),
-        "sensor_seed": sen.seed,
-    }
+    settings = _settings(compiled, ctl, act, sen, mech, substeps, continuous)
     return SimulationResult(
         t=t, s=rec["s"], sd=rec["sd"], s_des=rec["s_des"], sd_des=rec["sd_des"], q=rec["q"],
         qd=rec["qd"], F_cmd=rec["F_cmd"], F=rec["F"], F_stop=rec["F_stop"],
