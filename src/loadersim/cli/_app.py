@@ -38,6 +38,7 @@ GridOption = Annotated[int, typer.Option("--n", min=11, max=2001, help="Grid poi
 ExtentOption = Annotated[
     float, typer.Option("--extent-deg", min=1.0, max=89.0, help="Grid half-width [deg].")
 ]
+ReplacePngOption = Annotated[bool, typer.Option("--force", help="Replace the PNG if it exists.")]
 
 
 def png_output(path: Path, what: str) -> Path:
@@ -47,6 +48,22 @@ def png_output(path: Path, what: str) -> Path:
     if path.suffix.lower() != ".png":
         raise LoadersimError(f"--output {path}: {what} is written as PNG; give a .png name")
     return path
+
+
+def png_target(path: Path, what: str, *, force: bool, inputs=()) -> Path:
+    """The file to write a PNG of ``what`` to: ``path`` checked by :func:`png_output` and
+    by :func:`~loadersim.cli._output.output_file` (free to write, not one of ``inputs``)."""
+    from ._output import output_file
+
+    png_output(path, what)
+    return output_file(path, force=force, inputs=inputs)
+
+
+def write_png(target: Path, figure, dpi: int) -> None:
+    """Save the matplotlib ``figure`` as PNG at ``dpi`` to ``target``, atomically."""
+    from ..output._files import write_atomic
+
+    write_atomic(target, lambda p: figure.savefig(p, dpi=dpi, format="png"))
 
 
 def load_design(path: Path | None) -> Mechanism:

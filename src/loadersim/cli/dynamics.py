@@ -8,19 +8,19 @@ from typing import Annotated
 import typer
 
 from ..errors import LoadersimError
-from ..output._files import write_atomic
 from ._app import (
     NUMERIC_ARGS,
     DesignOption,
     ExtentOption,
     GridOption,
     JsonOption,
+    ReplacePngOption,
     app,
     echo_json,
     load_design,
-    png_output,
+    png_target,
+    write_png,
 )
-from ._output import output_file
 
 
 @app.command()
@@ -31,7 +31,7 @@ def statics(
     n: GridOption = 121,
     extent_deg: ExtentOption = 25.0,
     design: DesignOption = None,
-    force: Annotated[bool, typer.Option("--force", help="Replace the PNG if it exists.")] = False,
+    force: ReplacePngOption = False,
     json: JsonOption = False,
 ):
     """Map the actuator forces F1, F4 that hold the cab at rest; write a PNG, print the peaks."""
@@ -39,13 +39,12 @@ def statics(
 
     from ..mechanism.statics import statics_map
 
-    png_output(output, "the force map")
-    target = output_file(output, force=force, inputs=[design])
+    target = png_target(output, "the force map", force=force, inputs=[design])
     mech = load_design(design)
     half = np.deg2rad(extent_deg)
     sm = statics_map(mech, roll_max=half, pitch_max=half, n=n)
     axes = sm.plot()
-    write_atomic(target, lambda p: axes[0].figure.savefig(p, dpi=110, format="png"))
+    write_png(target, axes[0].figure, dpi=110)
     summ = sm.summary()
     if json:
         echo_json({**summ, "png": str(output)})

@@ -9,19 +9,19 @@ from typing import Annotated
 
 import typer
 
-from ..output._files import write_atomic
 from ._app import (
     NUMERIC_ARGS,
     DesignOption,
     ExtentOption,
     GridOption,
     JsonOption,
+    ReplacePngOption,
     app,
     echo_json,
     load_design,
-    png_output,
+    png_target,
+    write_png,
 )
-from ._output import output_file
 
 
 def _design_dict(mech) -> dict:
@@ -143,7 +143,7 @@ def workspace(
     n: GridOption = 201,
     extent_deg: ExtentOption = 25.0,
     design: DesignOption = None,
-    force: Annotated[bool, typer.Option("--force", help="Replace the PNG if it exists.")] = False,
+    force: ReplacePngOption = False,
     json: JsonOption = False,
 ):
     """Map the (roll, pitch) workspace within the strokes; write a PNG, print the ranges."""
@@ -151,13 +151,12 @@ def workspace(
 
     from ..mechanism.workspace import coverage, workspace_map
 
-    png_output(output, "the workspace map")
-    target = output_file(output, force=force, inputs=[design])
+    target = png_target(output, "the workspace map", force=force, inputs=[design])
     mech = load_design(design)
     wm = workspace_map(mech, roll_max=np.deg2rad(extent_deg), pitch_max=np.deg2rad(extent_deg), n=n)
     cov = coverage(mech)
     ax = wm.plot(coverage=cov)
-    write_atomic(target, lambda p: ax.figure.savefig(p, dpi=120, format="png"))
+    write_png(target, ax.figure, dpi=120)
     summ = wm.summary()
     if json:
         echo_json({**summ, "measured_box_margin": cov.margin, "png": str(output)})

@@ -216,6 +216,12 @@ def omega_and_v(g, G):
     return np.stack(cols_w, axis=-1), np.stack(cols_v, axis=-1)
 
 
+def _jacobians(mech: Mechanism, s) -> tuple[np.ndarray, np.ndarray]:
+    """(J_omega, J_v) of Eqs. 3.2 and 3.5 at lengths ``s``, each shape (..., 3, 2)."""
+    g = chain_geometry(_pose(mech, s))
+    return omega_and_v(g, G_matrix(g))
+
+
 def jacobian_omega(mech: Mechanism, s) -> np.ndarray:
     """J_omega of Eq. 3.2: omega_p = J_omega @ s_dot, shape (..., 3, 2) [rad/m].
 
@@ -225,8 +231,7 @@ def jacobian_omega(mech: Mechanism, s) -> np.ndarray:
     s : array-like, shape (..., 2) [m], or a Pose
         Actuator lengths (s1, s4).
     """
-    g = chain_geometry(_pose(mech, s))
-    return omega_and_v(g, G_matrix(g))[0]
+    return _jacobians(mech, s)[0]
 
 
 def jacobian_v(mech: Mechanism, s) -> np.ndarray:
@@ -236,10 +241,9 @@ def jacobian_v(mech: Mechanism, s) -> np.ndarray:
     ----------
     mech : Mechanism
     s : array-like, shape (..., 2) [m], or a Pose
-        Actuator lengths (s1, s4).
+        Actuator lengths (s1, s4), as for :func:`jacobian_omega`.
     """
-    g = chain_geometry(_pose(mech, s))
-    return omega_and_v(g, G_matrix(g))[1]
+    return _jacobians(mech, s)[1]
 
 
 def rates_from_omega(mech: Mechanism, s, omega_xy) -> np.ndarray:

@@ -399,7 +399,7 @@ def inverse(mech: Mechanism, q, *, strict: bool = True) -> np.ndarray:
     ----------
     mech : Mechanism
     q : array-like, shape (..., 2) [rad]
-        (roll, pitch), R = Rx(roll) @ Ry(pitch).
+        (roll, pitch), as for :func:`pose_from_angles`.
     strict : bool, default True
         Raise :class:`WorkspaceError` where the pose cannot be assembled or needs
         lengths outside the strokes; with ``strict=False`` return NaN lengths
