@@ -29,12 +29,13 @@ the standard's tables print.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.signal import bilinear_zpk, zpk2sos
 
 from .._core._checks import check_array
+from .._core._records import AsDictMixin
 from ..errors import InputError
 
 __all__ = [
@@ -204,7 +205,7 @@ def weighted_rms(x, fs: float, name: str, *, derivative: bool = False) -> np.nda
 
 
 @dataclass(frozen=True)
-class ComfortResult:
+class ComfortResult(AsDictMixin):
     """ISO 2631-1 weighted r.m.s. values of a cab-motion record.
 
     Attributes
@@ -231,9 +232,6 @@ class ComfortResult:
     a_wrz: float
     a_v: float
     crest: dict
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 def comfort(log) -> ComfortResult:

@@ -13,12 +13,13 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.signal import butter, sosfiltfilt, welch
 
 from .._core._checks import check_array, check_record_length
+from .._core._records import AsDictMixin
 from ..errors import InputError
 
 __all__ = [
@@ -162,7 +163,7 @@ def content_frequency(x, fs: float, fraction: float = CONTENT_FRACTION) -> float
 
 
 @dataclass(frozen=True)
-class CabStats:
+class CabStats(AsDictMixin):
     """The paper's figures (section 4), computed from a log (SI, angles in degrees).
 
     Attributes
@@ -194,9 +195,6 @@ class CabStats:
     rms_a_y: float
     duration: float
     rate: float
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 #: The paper's measured figures (Knapczyk & Tora 2014, section 4; YTO ZL50D-11,
