@@ -53,6 +53,21 @@ def run(quick: bool = False) -> list[Measurement]:
     n = 20_000 if quick else 1_000_000
     n_mj = 200 if quick else 2_000
     s, sd, sdd = sample_states(mech, n)
+    rows = _our_rows(mech, s, sd, sdd, quick)
+    try:
+        import mujoco  # noqa: F401  (optional, test-only dependency)
+
+        from ..testing.crosscheck import MujocoPlatform  # noqa: F401
+    except ImportError:
+        rows.append(_skipped("MuJoCo mj_inverse alone", "mujoco is not installed"))
+        rows.append(_skipped("MuJoCo per-state pipeline", "mujoco is not installed"))
+        return rows
+    return rows + _mujoco_rows(mech, (s, sd, sdd), n_mj, quick, ours=rows[0].value)
+
+
+def _our_rows(mech: Mechanism, s, sd, sdd, quick: bool) -> list[Measurement]:
+    """Rates [states/s] of :func:`inverse_dynamics` on the states (each (n, 2)), with links too."""
+    n = len(s)
     t_ours = timed(lambda: inverse_dynamics(mech, s, sd, sdd), repeat=2 if quick else 3)
     ours = n / t_ours
     rows = [
@@ -85,14 +100,19 @@ def run(quick: bool = False) -> list[Measurement]:
             note="the cost of LinkInertia (rockers, cylinders, pistons)",
         )
     )
-    try:
-        import mujoco  # optional, test-only dependency
+    return rows
 
-        from ..testing.crosscheck import MujocoPlatform
-    except ImportError:
-        rows.append(_skipped("MuJoCo mj_inverse alone", "mujoco is not installed"))
-        rows.append(_skipped("MuJoCo per-state pipeline", "mujoco is not installed"))
-        return rows
+
+def _mujoco_rows(mech: Mechanism, states, n_mj: int, quick: bool, ours: float):
+    """MuJoCo's per-state costs on the first ``n_mj`` of ``states`` (s, sd, sdd; (n, 2) each).
+
+    ``ours`` is the rate [states/s] of :func:`inverse_dynamics` they are compared with.
+    """
+    import mujoco
+
+    from ..testing.crosscheck import MujocoPlatform
+
+    s, sd, sdd = states
     platform = MujocoPlatform(mech)
     m, d = platform.model, platform.data
     platform.set_state(s[0], sd[0], sdd[0])
@@ -113,7 +133,7 @@ def run(quick: bool = False) -> list[Measurement]:
     abs_err = float(np.abs(F - F_mj).max())
     big = np.abs(F_mj) > 1.0
     rel_err = float(np.max(np.abs(F - F_mj)[big] / np.abs(F_mj)[big]))
-    rows += [
+    return [
         Measurement(
             "inverse dynamics vs MuJoCo mj_inverse alone",
             ours,
@@ -141,4 +161,3 @@ def run(quick: bool = False) -> list[Measurement]:
             ),
         ),
     ]
-    return rows

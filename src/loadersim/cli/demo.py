@@ -141,18 +141,7 @@ def demo(
     design: DesignOption = None,
 ):
     """Run the main job on the default data: ride, sweep, plans and an HTML report."""
-    import numpy as np
-
-    from ..control.controller import Controller
-    from ..control.servo import compare_feedforward
-    from ..motion.cablog import write_log
-    from ..motion.ride import default_scenario, generate
-    from ..motion.spectra import compare_with_paper, format_comparison
     from ..output.report import write_report
-    from ..planning.sweep import sweep
-    from .planning import print_plan, print_sweep
-    from .ride import lift_off_line
-    from .servo import print_simulation as _print_simulation
 
     mech = load_design(design)
     with output_dir(out, "demo", option="--out", inputs=[design]) as tmp:
@@ -160,47 +149,10 @@ def demo(
         fig = wm.plot(coverage=cov).figure
         fig.savefig(tmp / "workspace.png", dpi=110)
         mech.to_toml(tmp / "design.toml")
-
-        sc = default_scenario()
-        print(f"\n== the default ride: {sc.duration:g} s at {sc.fs:g} Hz, class {sc.terrain_class}")
-        off = np.zeros(3, dtype=np.int64)
-        log = generate(
-            sc.duration, sc.fs, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off
-        )
-        write_log(log, tmp / "ride.csv")
-        print(format_comparison(compare_with_paper(log.stats())))
-        print(
-            lift_off_line(off, log.n)
-            + " (docs/cab-motion.md: why the peak rates stay below the paper's)"
-        )
-
-        print("\n== cut-off sweep, f_gr = 0.5 ... 20 Hz (Figs. 6 and 7)")
-        f_list = np.round(np.arange(0.5, 20.0 + 1e-9, 0.5), 12).tolist()
-        sw = sweep(mech, log, f_list, progress=True)
-        print_sweep(sw)
-
-        plans = {}
-        cutoffs = [PAPER_F_GR]
-        if sw.recommended_f_gr is not None and sw.recommended_f_gr != PAPER_F_GR:
-            cutoffs.append(sw.recommended_f_gr)
-        from ..planning.planner import plan
-
-        # The sweep planned the same log without the filter: its power figures give eta.
-        p7 = None
-        for fg in cutoffs:
-            name = f"plan-{fg:g}hz"
-            print(f"\n== plan at f_gr = {fg:g} Hz -> {name}/")
-            d = tmp / name
-            d.mkdir()
-            p = plan(mech, log, f_gr=fg)
-            plans[fg] = p.save(d, baseline_power=sw.baseline["power_W"])
-            p7 = p if fg == PAPER_F_GR else p7
-            print_plan(plans[fg])
-        print("\n== servo simulation of the 7 Hz plan -> simulation/")
-        ctl = Controller.from_bandwidth(mech, 5.0, 1.0, rate_hz=1000.0)
-        with_ff, without_ff = compare_feedforward(mech, p7, ctl)
-        sim = with_ff.save(tmp / "simulation", without_ff, title="Servo simulation of plan-7hz")
-        _print_simulation(sim)
+        log = _write_ride(tmp)
+        sw = _run_sweep(mech, log)
+        plans, cutoffs, p7 = _write_plans(mech, log, sw, tmp)
+        _write_simulation(mech, p7, tmp)
         (tmp / "sweep").mkdir()
         comparison = comparison_rows(sw, plans[PAPER_F_GR])
         sw.save(tmp / "sweep", comparison=comparison)
@@ -217,3 +169,78 @@ def demo(
         + ", ".join(f"plan-{fg:g}hz/" for fg in cutoffs)
         + ", simulation/, workspace.png, design.toml"
     )
+
+
+def _write_ride(tmp: Path):
+    """Generate the default ride, write it as ``tmp/ride.csv``, print its comparison."""
+    import numpy as np
+
+    from ..motion.cablog import write_log
+    from ..motion.ride import default_scenario, generate
+    from ..motion.spectra import compare_with_paper, format_comparison
+    from .ride import lift_off_line
+
+    sc = default_scenario()
+    print(f"\n== the default ride: {sc.duration:g} s at {sc.fs:g} Hz, class {sc.terrain_class}")
+    off = np.zeros(3, dtype=np.int64)
+    log = generate(sc.duration, sc.fs, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off)
+    write_log(log, tmp / "ride.csv")
+    print(format_comparison(compare_with_paper(log.stats())))
+    print(
+        lift_off_line(off, log.n)
+        + " (docs/cab-motion.md: why the peak rates stay below the paper's)"
+    )
+    return log
+
+
+def _run_sweep(mech, log):
+    """The cut-off sweep f_gr = 0.5 ... 20 Hz (Figs. 6 and 7) of ``log``, printed."""
+    import numpy as np
+
+    from ..planning.sweep import sweep
+    from .planning import print_sweep
+
+    print("\n== cut-off sweep, f_gr = 0.5 ... 20 Hz (Figs. 6 and 7)")
+    f_list = np.round(np.arange(0.5, 20.0 + 1e-9, 0.5), 12).tolist()
+    sw = sweep(mech, log, f_list, progress=True)
+    print_sweep(sw)
+    return sw
+
+
+def _write_plans(mech, log, sw, tmp: Path):
+    """Plans at 7 Hz and at the sweep's recommended cut-off, each in ``tmp/plan-<f>hz``.
+
+    Returns (saved plans by cut-off [Hz], the cut-offs, the 7 Hz Plan).
+    """
+    from ..planning.planner import plan
+    from .planning import print_plan
+
+    plans = {}
+    cutoffs = [PAPER_F_GR]
+    if sw.recommended_f_gr is not None and sw.recommended_f_gr != PAPER_F_GR:
+        cutoffs.append(sw.recommended_f_gr)
+    # The sweep planned the same log without the filter: its power figures give eta.
+    p7 = None
+    for fg in cutoffs:
+        name = f"plan-{fg:g}hz"
+        print(f"\n== plan at f_gr = {fg:g} Hz -> {name}/")
+        d = tmp / name
+        d.mkdir()
+        p = plan(mech, log, f_gr=fg)
+        plans[fg] = p.save(d, baseline_power=sw.baseline["power_W"])
+        p7 = p if fg == PAPER_F_GR else p7
+        print_plan(plans[fg])
+    return plans, cutoffs, p7
+
+
+def _write_simulation(mech, p7, tmp: Path) -> None:
+    """Servo simulation of the 7 Hz plan ``p7`` with and without feed-forward -> tmp/simulation."""
+    from ..control.controller import Controller
+    from ..control.servo import compare_feedforward
+    from .servo import print_simulation
+
+    print("\n== servo simulation of the 7 Hz plan -> simulation/")
+    ctl = Controller.from_bandwidth(mech, 5.0, 1.0, rate_hz=1000.0)
+    with_ff, without_ff = compare_feedforward(mech, p7, ctl)
+    sim = with_ff.save(tmp / "simulation", without_ff, title="Servo simulation of plan-7hz")
+    print_simulation(sim)

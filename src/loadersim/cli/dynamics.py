@@ -88,27 +88,51 @@ def forces(
     """
     import numpy as np
 
-    from ..mechanism.differential import accelerations_from_epsilon, joint_jacobian
-    from ..mechanism.dynamics import actuator_power, force_split
-
     mech = load_design(design)
     x = np.array([roll, pitch, roll_rate, pitch_rate, roll_acc, pitch_acc], dtype=float)
     if deg:
         x = np.deg2rad(x)
+    _check_state(x, [roll, pitch, roll_rate, pitch_rate, roll_acc, pitch_acc], deg)
+    result = _state_forces(mech, x)
+    if json:
+        echo_json(result)
+        return
+    _print_forces(mech, result)
+
+
+def _check_state(x, given, deg: bool) -> None:
+    """Refuse a state ``x`` (shape (6,), rad, rad/s, rad/s^2) outside the sane bounds.
+
+    ``given`` holds the six numbers as typed (for the message); ``deg`` says whether
+    they were in degrees.
+    """
+    import numpy as np
+
     # Far beyond any cab's motion (the paper's logs reach 4.5 rad/s), and the forces
     # of any plausible design stay finite within them: rad, rad/s, rad/s^2.
     bound = np.array([1e3, 1e3, 1e3, 1e3, 1e6, 1e6])
     if not np.all(np.abs(x) <= bound):
         names = ("ROLL", "PITCH", "--roll-rate", "--pitch-rate", "--roll-acc", "--pitch-acc")
         i = int(np.argmin(np.abs(x) <= bound))
-        given = [roll, pitch, roll_rate, pitch_rate, roll_acc, pitch_acc][i]
         unit = ("rad", "rad/s", "rad/s^2")[i // 2]
         lim = (
             f"{np.rad2deg(bound[i]):.4g} {unit.replace('rad', 'deg')}"
             if deg
             else f"{bound[i]:g} {unit}"
         )
-        raise LoadersimError(f"{names[i]} = {given:g}: give a finite number within +-{lim}")
+        raise LoadersimError(f"{names[i]} = {given[i]:g}: give a finite number within +-{lim}")
+
+
+def _state_forces(mech, x) -> dict:
+    """Joint motion, force split (Eq. 3.7) and power for the state ``x`` (shape (6,)).
+
+    ``x`` is roll, pitch [rad], their rates [rad/s] and accelerations [rad/s^2].
+    """
+    import numpy as np
+
+    from ..mechanism.differential import accelerations_from_epsilon, joint_jacobian
+    from ..mechanism.dynamics import actuator_power, force_split
+
     q, qd, qdd = x[0:2], x[2:4], x[4:6]
     s = mech.inverse(q)
     sd = joint_jacobian(mech, s) @ qd
@@ -117,7 +141,7 @@ def forces(
     sdd = accelerations_from_epsilon(mech, s, sd, eps_xy)
     split = force_split(mech, s, sd, sdd)
     N = actuator_power(split.total, sd)
-    result = {
+    return {
         "roll": q[0],
         "pitch": q[1],
         "roll_rate": qd[0],
@@ -136,21 +160,27 @@ def forces(
         "within_force_limits": bool(np.all(np.abs(split.total) <= mech.force_max)),
         "within_speed_limits": bool(np.all(np.abs(sd) <= mech.speed_max)),
     }
-    if json:
-        echo_json(result)
-        return
-    print(f"state: roll {np.rad2deg(q[0]):+.3f} deg, pitch {np.rad2deg(q[1]):+.3f} deg")
+
+
+def _print_forces(mech, result: dict) -> None:
+    """Print the table of ``forces`` for one state's ``result`` (from ``_state_forces``)."""
+    import numpy as np
+
+    print(
+        f"state: roll {np.rad2deg(result['roll']):+.3f} deg, "
+        f"pitch {np.rad2deg(result['pitch']):+.3f} deg"
+    )
     print(f"{'':22s} {'actuator 1':>12s} {'actuator 4':>12s}")
     rows = (
-        ("length [m]", s, "{:12.6f}"),
-        ("rate [m/s]", sd, "{:+12.6f}"),
-        ("acceleration [m/s^2]", sdd, "{:+12.5f}"),
-        ("force [N]", split.total, "{:+12.2f}"),
-        ("  gravity [N]", split.gravity, "{:+12.2f}"),
-        ("  inertia [N]", split.inertia, "{:+12.2f}"),
-        ("  gyroscopic [N]", split.gyroscopic, "{:+12.2f}"),
-        *((("  friction [N]", split.friction, "{:+12.2f}"),) if mech.friction else ()),
-        ("power [W]", N, "{:+12.2f}"),
+        ("length [m]", result["s"], "{:12.6f}"),
+        ("rate [m/s]", result["sd"], "{:+12.6f}"),
+        ("acceleration [m/s^2]", result["sdd"], "{:+12.5f}"),
+        ("force [N]", result["F"], "{:+12.2f}"),
+        ("  gravity [N]", result["F_gravity"], "{:+12.2f}"),
+        ("  inertia [N]", result["F_inertia"], "{:+12.2f}"),
+        ("  gyroscopic [N]", result["F_gyroscopic"], "{:+12.2f}"),
+        *((("  friction [N]", result["F_friction"], "{:+12.2f}"),) if mech.friction else ()),
+        ("power [W]", result["power"], "{:+12.2f}"),
     )
     for label, v, fmt in rows:
         print(f"{label:22s} {fmt.format(v[0])} {fmt.format(v[1])}")

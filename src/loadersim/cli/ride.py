@@ -92,18 +92,45 @@ def generate(
     With no option it writes the default scenario "rough site" (the one whose
     statistics are compared with the paper's measurements).
     """
-    import numpy as np
-    from tqdm import tqdm
-
-    from ..motion.cablog import LogWriter
-    from ..motion.ride import generate_chunks, ride_source
-
     d = _default()
     duration = d.duration if duration is None else duration
     rate = d.fs if rate is None else rate
     terrain_class = d.terrain_class if terrain_class is None else terrain_class
     speed = d.speed if speed is None else speed
     seed = d.seed if seed is None else seed
+    n_total = _check_ride(duration, rate)
+    target = output_file(output, force=force)  # a place that cannot be written: first
+    check_room(output, n_total)
+    ride = (duration, rate, terrain_class, speed, seed)
+    source, rows, lift_off = _stream_ride(target, ride, d.params, n_total, force)
+    summary = {
+        "output": str(output),
+        "samples": rows,
+        "duration_s": duration,
+        "rate_hz": rate,
+        "terrain_class": terrain_class.upper(),
+        "speed_m_s": speed,
+        "seed": seed,
+        # Share of the samples with each contact off the ground (front left, front
+        # right, rear axle): the wheels of a loader on rough ground do leave it.
+        "lift_off_fraction": dict(
+            zip(
+                ("front_left", "front_right", "rear"),
+                (lift_off / max(rows, 1)).tolist(),
+                strict=True,
+            )
+        ),
+    }
+    if json:
+        echo_json(summary)
+        return
+    print(f"wrote {rows} samples ({duration:g} s at {rate:g} Hz) to {output}")
+    print(f"source: {source}")
+    print(lift_off_line(lift_off, rows))
+
+
+def _check_ride(duration: float, rate: float) -> int:
+    """Refuse a bad ``duration`` [s] or ``rate`` [Hz]; return the number of samples."""
     if not (math.isfinite(duration) and duration > 0):
         raise InputError(f"--duration must be > 0 s, got {duration:g}")
     if not rate <= MAX_RATE_HZ:  # NaN too; the lower bound is the ride model's
@@ -111,14 +138,24 @@ def generate(
             f"--rate {rate:g} Hz: give a finite rate of at most {MAX_RATE_HZ:g} Hz (the "
             "model's modes lie below 12 Hz; above it the rear-axle delay line outgrows memory)"
         )
-    n_total = round(duration * rate) if math.isfinite(rate) and rate > 0 else 0
-    target = output_file(output, force=force)  # a place that cannot be written: first
-    check_room(output, n_total)
-    source = ride_source(duration, rate, terrain_class, speed, seed)
+    return round(duration * rate) if math.isfinite(rate) and rate > 0 else 0
+
+
+def _stream_ride(target: Path, ride: tuple, params, n_total: int, force: bool):
+    """Generate the ride chunk by chunk into the log ``target``, with a progress bar.
+
+    ``ride`` is (duration [s], rate [Hz], terrain class, speed [m/s], seed).
+    Returns (source text, rows written, lift-off counts of shape (3,)).
+    """
+    import numpy as np
+    from tqdm import tqdm
+
+    from ..motion.cablog import LogWriter
+    from ..motion.ride import generate_chunks, ride_source
+
+    source = ride_source(*ride)
     lift_off = np.zeros(3, dtype=np.int64)
-    chunks = generate_chunks(
-        duration, rate, terrain_class, speed, seed, d.params, lift_off=lift_off
-    )
+    chunks = generate_chunks(*ride, params, lift_off=lift_off)
     with (
         LogWriter(target, source=source, overwrite=force) as w,
         tqdm(
@@ -134,30 +171,7 @@ def generate(
         for t, omega, acc in chunks:
             w.write(t, omega, acc)
             bar.update(t.size)
-    summary = {
-        "output": str(output),
-        "samples": w.rows,
-        "duration_s": duration,
-        "rate_hz": rate,
-        "terrain_class": terrain_class.upper(),
-        "speed_m_s": speed,
-        "seed": seed,
-        # Share of the samples with each contact off the ground (front left, front
-        # right, rear axle): the wheels of a loader on rough ground do leave it.
-        "lift_off_fraction": dict(
-            zip(
-                ("front_left", "front_right", "rear"),
-                (lift_off / max(w.rows, 1)).tolist(),
-                strict=True,
-            )
-        ),
-    }
-    if json:
-        echo_json(summary)
-        return
-    print(f"wrote {w.rows} samples ({duration:g} s at {rate:g} Hz) to {output}")
-    print(f"source: {source}")
-    print(lift_off_line(lift_off, w.rows))
+    return source, w.rows, lift_off
 
 
 def lift_off_line(lift_off, samples: int) -> str:

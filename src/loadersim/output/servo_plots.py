@@ -49,10 +49,29 @@ def plot_simulation(result, path=None, *, compare=None) -> dict:
     plt = _pyplot()
     r = result
     sl = _every(r.t.size)
-    t = r.t[sl]
     ff = "FF+PD" if r.settings.get("feedforward") else "PD"
-    figs = {}
+    figs = {
+        "tracking": _tracking_figure(plt, r, sl, ff),
+        "error": _error_figure(plt, r, sl, ff, compare),
+        "forces": _forces_figure(plt, r, sl),
+        "power": _power_figure(plt, r, sl),
+    }
 
+    if path is None:
+        return figs
+    out = Path(path)
+    out.mkdir(parents=True, exist_ok=True)
+    written = {}
+    for name, f in figs.items():
+        written[name] = out / f"{name}.png"
+        f.savefig(written[name], dpi=110)
+        plt.close(f)
+    return written
+
+
+def _tracking_figure(plt, r, sl: slice, ff: str):
+    """Desired and actual lengths s1, s4 [mm] and angles roll, pitch [deg] over t [s]."""
+    t = r.t[sl]
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, constrained_layout=True)
     for j, name in enumerate(("1", "4")):
         ax = axes[0, j]
@@ -67,8 +86,12 @@ def plot_simulation(result, path=None, *, compare=None) -> dict:
         ax.set_ylabel(f"{name} [deg]")
         ax.set_xlabel("t [s]")
     fig.suptitle("Tracking of the plan")
-    figs["tracking"] = fig
+    return fig
 
+
+def _error_figure(plt, r, sl: slice, ff: str, compare):
+    """Tracking errors e1, e4 = s_des - s [mm] over t [s], with ``compare``'s if given."""
+    t = r.t[sl]
     fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True, constrained_layout=True)
     for j, name in enumerate(("1", "4")):
         ax = axes[j]
@@ -81,8 +104,12 @@ def plot_simulation(result, path=None, *, compare=None) -> dict:
         ax.legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle("Tracking error")
-    figs["error"] = fig
+    return fig
 
+
+def _forces_figure(plt, r, sl: slice):
+    """Commanded and applied forces F1, F4 [kN] over t [s], with the force limits."""
+    t = r.t[sl]
     fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True, constrained_layout=True)
     fmax = r.settings.get("force_max_N", [np.nan, np.nan])
     for j, name in enumerate(("1", "4")):
@@ -95,8 +122,12 @@ def plot_simulation(result, path=None, *, compare=None) -> dict:
         ax.legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle("Actuator forces (dotted: force limit)")
-    figs["forces"] = fig
+    return fig
 
+
+def _power_figure(plt, r, sl: slice):
+    """Actuator powers N1, N4 = F s_dot [kW] over t [s]."""
+    t = r.t[sl]
     fig, ax = plt.subplots(figsize=(11, 4), constrained_layout=True)
     p = r.power
     for j, name in enumerate(("1", "4")):
@@ -105,15 +136,4 @@ def plot_simulation(result, path=None, *, compare=None) -> dict:
     ax.set_ylabel("power [kW]")
     ax.legend(loc="best", fontsize=8)
     fig.suptitle("Actuator power")
-    figs["power"] = fig
-
-    if path is None:
-        return figs
-    out = Path(path)
-    out.mkdir(parents=True, exist_ok=True)
-    written = {}
-    for name, f in figs.items():
-        written[name] = out / f"{name}.png"
-        f.savefig(written[name], dpi=110)
-        plt.close(f)
-    return written
+    return fig
