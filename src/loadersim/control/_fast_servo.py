@@ -190,6 +190,78 @@ def _quantize(x, r):
 
 
 @jit
+def _reference(rows, t0, inv_dt, t, out):
+    """Desired s1, s4 [m] and sd1, sd4 [m/s] at t [s]; also written into ``out`` (4,)."""
+    r1 = _desired(rows, t0, inv_dt, t, 0)
+    r4 = _desired(rows, t0, inv_dt, t, 1)
+    v1 = _desired(rows, t0, inv_dt, t, 2)
+    v4 = _desired(rows, t0, inv_dt, t, 3)
+    out[0] = r1
+    out[1] = r4
+    out[2] = v1
+    out[3] = v4
+    return r1, r4, v1, v4
+
+
+@jit
+def _sampled_law(g, pp, rows, t0, inv_dt, t, noise, res, s1, s4, sd1, sd4, r1, r4, v1, v4):
+    """PD (+ feed-forward) law on the quantized, noisy measurements of one sample.
+
+    ``noise`` (4,) and ``res`` (4,) are the sample's sensor noise and the resolutions
+    of s1, s4 [m], sd1, sd4 [m/s]. Returns the errors e1, e4 [m] and the forces F1, F4
+    [N] before the integral term.
+    """
+    m1 = _quantize(s1 + noise[0], res[0])
+    m4 = _quantize(s4 + noise[1], res[1])
+    md1 = _quantize(sd1 + noise[2], res[2])
+    md4 = _quantize(sd4 + noise[3], res[3])
+    e1 = r1 - m1
+    e4 = r4 - m4
+    F1 = g[0] * e1 + g[2] * (v1 - md1)
+    F4 = g[1] * e4 + g[3] * (v4 - md4)
+    if pp[P_FF] != 0.0:
+        F1 += _desired(rows, t0, inv_dt, t, 4)
+        F4 += _desired(rows, t0, inv_dt, t, 5)
+    return e1, e4, F1, F4
+
+
+@jit
+def _rk4_period(c, pp, g, rows, t0, inv_dt, t, h, nsub, phi, th, phd, thd, fa1, fa4, u1, u4):
+    """Integrate the plant over one control period from t [s]: ``nsub`` RK4 steps of h [s].
+
+    The commands u1, u4 [N] are held. Returns the new phi, th [rad], phd, thd
+    [rad/s], fa1, fa4 [N].
+    """
+    for j in range(nsub):
+        ts = t + j * h
+        k1 = _rhs(c, pp, g, rows, t0, inv_dt, ts, phi, th, phd, thd, fa1, fa4, u1, u4)
+        hh = 0.5 * h
+        k2 = _rhs(
+            c, pp, g, rows, t0, inv_dt, ts + hh,
+            phi + hh * k1[0], th + hh * k1[1], phd + hh * k1[2], thd + hh * k1[3],
+            fa1 + hh * k1[4], fa4 + hh * k1[5], u1, u4,
+        )  # fmt: skip
+        k3 = _rhs(
+            c, pp, g, rows, t0, inv_dt, ts + hh,
+            phi + hh * k2[0], th + hh * k2[1], phd + hh * k2[2], thd + hh * k2[3],
+            fa1 + hh * k2[4], fa4 + hh * k2[5], u1, u4,
+        )  # fmt: skip
+        k4 = _rhs(
+            c, pp, g, rows, t0, inv_dt, ts + h,
+            phi + h * k3[0], th + h * k3[1], phd + h * k3[2], thd + h * k3[3],
+            fa1 + h * k3[4], fa4 + h * k3[5], u1, u4,
+        )  # fmt: skip
+        w = h / 6.0
+        phi += w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+        th += w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+        phd += w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+        thd += w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+        fa1 += w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
+        fa4 += w * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5])
+    return phi, th, phd, thd, fa1, fa4
+
+
+@jit
 def run_loop(
     c, pp, g, rows, t0, inv_dt, period, n_ctrl, nsub, y0, noise, res,
     out_q, out_qd, out_s, out_sd, out_ref, out_fcmd, out_f, out_stop, out_sat,
@@ -238,28 +310,13 @@ def run_loop(
         out_s[k, 1] = s4
         out_sd[k, 0] = sd1
         out_sd[k, 1] = sd4
-        r1 = _desired(rows, t0, inv_dt, t, 0)
-        r4 = _desired(rows, t0, inv_dt, t, 1)
-        v1 = _desired(rows, t0, inv_dt, t, 2)
-        v4 = _desired(rows, t0, inv_dt, t, 3)
-        out_ref[k, 0] = r1
-        out_ref[k, 1] = r4
-        out_ref[k, 2] = v1
-        out_ref[k, 3] = v4
+        r1, r4, v1, v4 = _reference(rows, t0, inv_dt, t, out_ref[k])
         if cont:
             F1, F4 = _law(g, pp, rows, t0, inv_dt, t, s1, s4, sd1, sd4)
         else:
-            m1 = _quantize(s1 + noise[k, 0], res[0])
-            m4 = _quantize(s4 + noise[k, 1], res[1])
-            md1 = _quantize(sd1 + noise[k, 2], res[2])
-            md4 = _quantize(sd4 + noise[k, 3], res[3])
-            e1 = r1 - m1
-            e4 = r4 - m4
-            F1 = g[0] * e1 + g[2] * (v1 - md1)
-            F4 = g[1] * e4 + g[3] * (v4 - md4)
-            if pp[P_FF] != 0.0:
-                F1 += _desired(rows, t0, inv_dt, t, 4)
-                F4 += _desired(rows, t0, inv_dt, t, 5)
+            e1, e4, F1, F4 = _sampled_law(
+                g, pp, rows, t0, inv_dt, t, noise[k], res, s1, s4, sd1, sd4, r1, r4, v1, v4
+            )
             if g[4] != 0.0 or g[5] != 0.0:
                 z1 = min(max(z1 + e1 * period, -g[6]), g[6])
                 z4 = min(max(z4 + e4 * period, -g[7]), g[7])
@@ -277,32 +334,9 @@ def run_loop(
         out_stop[k, 1] = _stop(s4, sd4, c[34], c[35], pp[P_KSTOP], pp[P_CSTOP])
         if k == n_ctrl:
             break
-        for j in range(nsub):
-            ts = t + j * h
-            k1 = _rhs(c, pp, g, rows, t0, inv_dt, ts, phi, th, phd, thd, fa1, fa4, u1, u4)
-            hh = 0.5 * h
-            k2 = _rhs(
-                c, pp, g, rows, t0, inv_dt, ts + hh,
-                phi + hh * k1[0], th + hh * k1[1], phd + hh * k1[2], thd + hh * k1[3],
-                fa1 + hh * k1[4], fa4 + hh * k1[5], u1, u4,
-            )  # fmt: skip
-            k3 = _rhs(
-                c, pp, g, rows, t0, inv_dt, ts + hh,
-                phi + hh * k2[0], th + hh * k2[1], phd + hh * k2[2], thd + hh * k2[3],
-                fa1 + hh * k2[4], fa4 + hh * k2[5], u1, u4,
-            )  # fmt: skip
-            k4 = _rhs(
-                c, pp, g, rows, t0, inv_dt, ts + h,
-                phi + h * k3[0], th + h * k3[1], phd + h * k3[2], thd + h * k3[3],
-                fa1 + h * k3[4], fa4 + h * k3[5], u1, u4,
-            )  # fmt: skip
-            w = h / 6.0
-            phi += w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-            th += w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-            phd += w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-            thd += w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
-            fa1 += w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
-            fa4 += w * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5])
+        phi, th, phd, thd, fa1, fa4 = _rk4_period(
+            c, pp, g, rows, t0, inv_dt, t, h, nsub, phi, th, phd, thd, fa1, fa4, u1, u4
+        )
         if not (math.isfinite(phd) and math.isfinite(thd)):
             return 1, k + 1
     return 0, n_ctrl

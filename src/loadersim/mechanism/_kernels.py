@@ -117,26 +117,17 @@ def _intersect(p0y, p0z, r0sq, p1y, p1z, r1sq, sign):
 
 
 @_inline
-def pose_ext(c, phi, th):
-    """pose_kernel with 12 more terms for the accelerations (:func:`sdd_kernel`).
+def _b2_point(c, cr, sr):
+    """Joint B2 of the four-bar at roll cos ``cr``, sin ``sr``: (ok, b2y, b2z) [m].
 
-    The loop's pose_kernel returns the 25 it needs only: a longer tuple slows the
-    inlined stages by about a third.
+    B2 lies on circle(A2, d2) and on circle(A3 - b23 y_p, d3), on the branch
+    ``sigma`` of the design; ok = 0.0 where the circles do not meet (then the
+    nearest point, h = 0).
     """
-    x0 = c[C_X0]
-    a1x, a1y, a1z = c[C_A1X], c[C_A1Y], c[C_A1Z]
     a2y, a2z = c[C_A2Y], c[C_A2Z]
     a3y, a3z = c[C_A3Y], c[C_A3Z]
-    a4y, a4z = c[C_A4Y], c[C_A4Z]
     d2, d3, b23 = c[C_D2], c[C_D3], c[C_B23]
-    al_i, be_i, sig_i = c[C_ALPHA_I], c[C_BETA_I], c[C_SIG_I]
-    bx, by, bz = c[C_BX], c[C_BY], c[C_BZ]
-    kx, ky, kz = c[C_KX], c[C_KY], c[C_KZ]
-    cr = math.cos(phi)
-    sr = math.sin(phi)
-    cp = math.cos(th)
-    sp = math.sin(th)
-    # B2 on circle(A2, d2) and circle(A3 - b23 y_p, d3)
+    sig_i = c[C_SIG_I]
     p1y = a3y - b23 * cr
     p1z = a3z - b23 * sr
     dy = p1y - a2y
@@ -155,6 +146,30 @@ def pose_ext(c, phi, th):
     ez = dz * iL
     b2y = a2y + aa * ey - h * ez
     b2z = a2z + aa * ez + h * ey
+    return ok, b2y, b2z
+
+
+@_inline
+def pose_ext(c, phi, th):
+    """pose_kernel with 12 more terms for the accelerations (:func:`sdd_kernel`).
+
+    The loop's pose_kernel returns the 25 it needs only: a longer tuple slows the
+    inlined stages by about a third.
+    """
+    x0 = c[C_X0]
+    a1x, a1y, a1z = c[C_A1X], c[C_A1Y], c[C_A1Z]
+    a2y, a2z = c[C_A2Y], c[C_A2Z]
+    a3y, a3z = c[C_A3Y], c[C_A3Z]
+    a4y, a4z = c[C_A4Y], c[C_A4Z]
+    b23 = c[C_B23]
+    al_i, be_i = c[C_ALPHA_I], c[C_BETA_I]
+    bx, by, bz = c[C_BX], c[C_BY], c[C_BZ]
+    kx, ky, kz = c[C_KX], c[C_KY], c[C_KZ]
+    cr = math.cos(phi)
+    sr = math.sin(phi)
+    cp = math.cos(th)
+    sp = math.sin(th)
+    ok, b2y, b2z = _b2_point(c, cr, sr)
     r2y = b2y - a2y
     r2z = b2z - a2z
     c4y = a2y + al_i * r2y - be_i * r2z
