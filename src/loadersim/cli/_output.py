@@ -53,7 +53,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import time
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -73,11 +72,7 @@ from ..output._files import (
     where,
     write_atomic,
 )
-
-try:
-    import fcntl
-except ImportError:  # no flock (Windows): runs are not serialised there
-    fcntl = None
+from ._lock import locked
 
 MARK = ".loadersim-output"
 #: The first field of a mark: a complete output, or a directory still being built.
@@ -195,76 +190,6 @@ def _check_existing(out: Path, shown: Path, option: str) -> None:
             f"{option} {shown}: {shown / foreign} was not written by loadersim (its {MARK} "
             f"does not list it); move it out of {shown} or give another {option}"
         )
-
-
-# ------------------------------------------------------------------ the lock
-
-
-def _holder(fd: int) -> str:
-    """`` (pid N)`` of the run holding the lock (it writes N just after locking)."""
-    for _ in range(20):  # up to 0.1 s for a holder that has just locked
-        try:
-            os.lseek(fd, 0, os.SEEK_SET)
-            text = os.read(fd, 32).decode("ascii", "replace").strip()
-        except OSError:
-            return ""
-        if text.isdigit():
-            return f" (pid {text})"
-        time.sleep(0.005)
-    return ""
-
-
-def _acquire(lock: Path, shown: Path, option: str) -> int:
-    """An open descriptor of ``lock``, locked exclusively; refuse if another run holds it.
-
-    After locking, the path must still name the locked file: a run that removed the
-    lock file at its end between our open and our flock would otherwise leave two
-    runs each holding a lock on a different file.
-    """
-    for _ in range(100):
-        try:
-            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
-        except OSError as exc:
-            raise InputError(
-                f"{option} {shown}: cannot write in {lock.parent}: {exc.strerror}"
-            ) from None
-        if fcntl is None:
-            return fd
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            pid = _holder(fd)
-            os.close(fd)
-            raise InputError(
-                f"another loadersim run{pid} is writing {shown}; wait for it or give another "
-                f"{option}"
-            ) from None
-        except OSError as exc:
-            os.close(fd)
-            raise InputError(f"{option} {shown}: cannot lock {lock}: {exc.strerror}") from None
-        st = os.fstat(fd)
-        try:
-            now = os.stat(lock)
-            if (now.st_ino, now.st_dev) == (st.st_ino, st.st_dev):
-                return fd
-        except FileNotFoundError:
-            pass
-        os.close(fd)
-    raise InputError(f"{option} {shown}: cannot lock {lock}: it keeps being replaced")
-
-
-@contextmanager
-def _locked(out: Path, shown: Path, option: str) -> Iterator[None]:
-    """Hold the lock ``.{name}.loadersim.lock`` beside ``out``; remove it at the end."""
-    lock = out.with_name(f".{out.name}.loadersim.lock")
-    fd = _acquire(lock, shown, option)
-    try:
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
-        yield
-    finally:
-        lock.unlink(missing_ok=True)  # while still holding it: see _acquire
-        os.close(fd)
 
 
 # ------------------------------------------------------------------ leftovers
@@ -407,7 +332,7 @@ def output_dir(
     _check_inputs(target, shown, option, inputs)
     created = make_parent(target, option, shown)
     try:
-        with _locked(target, shown, option):
+        with locked(target, shown, option):
             _recover_and_clean(target)
             _check_existing(target, shown, option)
             part = temp_path(target)
