@@ -176,7 +176,7 @@ def clipped_motion(mech, s, sd, sdd):
     """(q, q_dot, q_ddot, omega, v_Ok, a_Ok, F) of limited actuator motion (s, s_dot, s_ddot)."""
     pose = forward(mech, s)
     pm = platform_motion(mech, pose, sd, sdd)
-    F = inverse_dynamics(mech, s, sd, sdd)
+    F = inverse_dynamics(mech, pose, sd, sdd)  # the pose solved once, above
     return pose.q, pm.qd, pm.qdd, pm.omega, pm.v_Ok, pm.a_Ok, F
 
 
