@@ -45,15 +45,19 @@ def parse_columns(items: list[str] | None) -> dict[str, str]:
     return out
 
 
+def read_options(column, time_unit, omega_unit, acc_unit, resample) -> dict:
+    """The keywords of :func:`loadersim.read_log` from the command's log-reading options."""
+    return {
+        "columns": parse_columns(column),
+        "time_unit": time_unit,
+        "omega_unit": omega_unit,
+        "acc_unit": acc_unit,
+        "resample": resample,
+    }
+
+
 def read(log: Path, column, time_unit, omega_unit, acc_unit, resample):
     """Read and validate the log with the command's options (:func:`loadersim.read_log`)."""
     from ..motion.cablog import read_log
 
-    return read_log(
-        log,
-        columns=parse_columns(column),
-        time_unit=time_unit,
-        omega_unit=omega_unit,
-        acc_unit=acc_unit,
-        resample=resample,
-    )
+    return read_log(log, **read_options(column, time_unit, omega_unit, acc_unit, resample))

@@ -16,8 +16,8 @@ from ._log import (
     OmegaUnitOption,
     ResampleOption,
     TimeUnitOption,
-    parse_columns,
     read,
+    read_options,
 )
 from ._output import output_dir, output_file
 
@@ -184,13 +184,7 @@ def plan_command(
     """Plan the platform's motion for a cab-motion LOG; write plan.csv, summary.json, plots."""
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
-    reading = {
-        "columns": parse_columns(column),
-        "time_unit": time_unit,
-        "omega_unit": omega_unit,
-        "acc_unit": acc_unit,
-        "resample": resample,
-    }
+    reading = read_options(column, time_unit, omega_unit, acc_unit, resample)
     f_gr = None if no_filter else fgr
     summary = run_plan(mech, log, output, f_gr, opts, read_options=reading, inputs=[log, design])
     if json:
