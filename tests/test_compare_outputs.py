@@ -41,3 +41,16 @@ def test_equal_within_rtol_and_each_difference_one_line(tmp_path, capsys):
         "sub/summary.json/x: 1.0 != 1.1",
     ]
     assert cmp.main([str(a), str(a)]) == 0
+
+
+def test_column_scale_takes_a_cell_relative_to_its_column(tmp_path, capsys):
+    cmp = _load()
+    # The second column is a difference of large numbers: 1e-16 on a 1e-6 cell is 1e-10
+    # relative to the cell but 1e-16 relative to the column's largest value, 1.0.
+    a = _write(tmp_path / "a", {}, "t,e\n0,1.0\n1,1e-06\n")
+    b = _write(tmp_path / "b", {}, "t,e\n0,1.0\n1,1.0000000001e-06\n")
+    assert cmp.main([str(a), str(b)]) == 1
+    assert capsys.readouterr().out.splitlines() == ["plan.csv:3:2: 1e-06 != 1.0000000001e-06"]
+    assert cmp.main([str(a), str(b), "--scale", "column"]) == 0
+    c = _write(tmp_path / "c", {}, "t,e\n0,1.0\n1,1.1e-06\n")  # 1e-7 of the column: found
+    assert cmp.main([str(a), str(c), "--scale", "column"]) == 1

@@ -25,9 +25,9 @@ def test_kernel_equals_the_numpy_reference(mech, rng):
     qdd = rng.normal(0.0, 5.0, (n, 2))
     s, sd, sdd, omega, v, a, F, ok = _fast.motion_forces_q(mech, q, qd, qdd)
     assert ok.all()
-    ref = _motion(mech, q, qd, qdd)
-    F_ref = inverse_dynamics(mech, ref[0], ref[1], ref[2])
-    for x, y in zip((s, sd, sdd, omega, v, a, F), (*ref, F_ref), strict=True):
+    ref = _motion(mech, q, qd, qdd)  # its forces take the Pose solved from q
+    F_s = inverse_dynamics(mech, ref[0], ref[1], ref[2])  # the forces solved again from s
+    for x, y in zip((s, sd, sdd, omega, v, a, F, F), (*ref, F_s), strict=True):
         np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * np.abs(y).max())
 
 

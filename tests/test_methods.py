@@ -63,7 +63,7 @@ def design(request, mech):
 
 @pytest.fixture(scope="module")
 def ride():
-    return generate(duration=8.0, rate=500.0, seed=11)
+    return generate(duration=8.0, fs=500.0, seed=11)
 
 
 def _close(a, b, rtol_of_peak, what):

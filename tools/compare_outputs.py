@@ -1,6 +1,6 @@
 """Compare two output directories of loadersim (e.g. the demo's before and after a change).
 
-    python tools/compare_outputs.py BEFORE AFTER [--rtol 1e-12]
+    python tools/compare_outputs.py BEFORE AFTER [--rtol 1e-12] [--scale cell|column]
 
 Every ``*.json`` is compared value by value (numbers to ``rtol`` relative, everything
 else exactly), every ``*.csv`` cell by cell (numbers to ``rtol`` relative, comment
@@ -8,6 +8,12 @@ lines and text cells exactly), and every other file byte for byte, except figure
 (``*.png``) and the HTML report, which embed renderer and time details and are only
 required to exist on both sides. One line per difference; the exit status is 1 if
 there is any, 0 otherwise.
+
+``--scale cell`` (the default) takes each number relative to itself. ``--scale column``
+takes a CSV cell relative to the largest magnitude of its column in BEFORE (or to itself,
+if larger): a column that is a small difference of large numbers, such as a servo's
+tracking error (micrometres, from lengths of half a metre), changes by the rounding of
+those numbers, which is not small relative to the difference itself.
 """
 
 from __future__ import annotations
@@ -22,12 +28,12 @@ from pathlib import Path
 PRESENCE_ONLY = {".png", ".html"}
 
 
-def _close(a: float, b: float, rtol: float) -> bool:
+def _close(a: float, b: float, rtol: float, scale: float = 0.0) -> bool:
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
     if math.isinf(a) or math.isinf(b):
         return a == b
-    return abs(a - b) <= rtol * max(abs(a), abs(b))
+    return abs(a - b) <= rtol * max(abs(a), abs(b), scale)
 
 
 def _number(x):
@@ -64,10 +70,27 @@ def _cell(text: str):
         return None
 
 
-def compare_csv(pa: Path, pb: Path, where: str, rtol: float, out: list[str]) -> None:
+def column_scales(lines: list[str]) -> list[float]:
+    """The largest finite magnitude of each column's numbers (0 where there is none)."""
+    scales: list[float] = []
+    for row in lines:
+        if row.startswith("#"):
+            continue
+        cells = [_cell(x) for x in row.split(",")]
+        scales.extend([0.0] * (len(cells) - len(scales)))
+        for j, v in enumerate(cells):
+            if v is not None and math.isfinite(v):
+                scales[j] = max(scales[j], abs(v))
+    return scales
+
+
+def compare_csv(
+    pa: Path, pb: Path, where: str, rtol: float, out: list[str], by_column: bool = False
+) -> None:
     """Append one line to ``out`` for each line or cell of two CSV files that differs."""
     la = pa.read_text("utf-8").splitlines()
     lb = pb.read_text("utf-8").splitlines()
+    scales = column_scales(la) if by_column else []
     if len(la) != len(lb):
         out.append(f"{where}: {len(la)} lines != {len(lb)}")
     for i, (ra, rb) in enumerate(zip(la, lb, strict=False), start=1):
@@ -79,11 +102,14 @@ def compare_csv(pa: Path, pb: Path, where: str, rtol: float, out: list[str]) -> 
             continue
         for j, (x, y) in enumerate(zip(ca, cb, strict=True), start=1):
             fx, fy = _cell(x), _cell(y)
-            if x != y and (fx is None or fy is None or not _close(fx, fy, rtol)):
+            scale = scales[j - 1] if j <= len(scales) else 0.0
+            if x != y and (fx is None or fy is None or not _close(fx, fy, rtol, scale)):
                 out.append(f"{where}:{i}:{j}: {x} != {y}")
 
 
-def compare_dirs(before: Path, after: Path, rtol: float = 1e-12) -> list[str]:
+def compare_dirs(
+    before: Path, after: Path, rtol: float = 1e-12, by_column: bool = False
+) -> list[str]:
     """Every difference between two output directories, one line each."""
     out: list[str] = []
     fa = {p.relative_to(before) for p in before.rglob("*") if p.is_file()}
@@ -101,7 +127,7 @@ def compare_dirs(before: Path, after: Path, rtol: float = 1e-12) -> list[str]:
                 out,
             )
         elif rel.suffix == ".csv":
-            compare_csv(pa, pb, str(rel), rtol, out)
+            compare_csv(pa, pb, str(rel), rtol, out, by_column)
         elif rel.suffix not in PRESENCE_ONLY and pa.read_bytes() != pb.read_bytes():
             out.append(f"{rel}: bytes differ")
     return out
@@ -112,12 +138,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("before", type=Path)
     ap.add_argument("after", type=Path)
     ap.add_argument("--rtol", type=float, default=1e-12, help="relative tolerance of numbers")
+    ap.add_argument(
+        "--scale",
+        choices=("cell", "column"),
+        default="cell",
+        help="CSV numbers relative to themselves (cell) or to their column's largest (column)",
+    )
     args = ap.parse_args(argv)
     for d in (args.before, args.after):
         if not d.is_dir():
             print(f"compare_outputs: {d} is not a directory", file=sys.stderr)
             return 2
-    diffs = compare_dirs(args.before, args.after, args.rtol)
+    diffs = compare_dirs(args.before, args.after, args.rtol, args.scale == "column")
     for line in diffs:
         print(line)
     print(f"{len(diffs)} difference(s)", file=sys.stderr)

@@ -29,6 +29,10 @@ import math
 import numpy as np
 
 from ..mechanism._kernels import (
+    C_S1_MAX,
+    C_S1_MIN,
+    C_S4_MAX,
+    C_S4_MIN,
     constants,
     fk_constants,
     forces_kernel,
@@ -125,8 +129,12 @@ def _core(c, pp, phi, th, phd, thd, fa1, fa4, u1, u4):
         dfa1 = 0.0
         dfa4 = 0.0
     k, cd = pp[P_KSTOP], pp[P_CSTOP]
-    F1 += _stop(P[1], sd1, c[32], c[33], k, cd) - _friction(sd1, pp[P_CV1], pp[P_CC1], pp[P_VS])
-    F4 += _stop(P[2], sd4, c[34], c[35], k, cd) - _friction(sd4, pp[P_CV4], pp[P_CC4], pp[P_VS])
+    F1 += _stop(P[1], sd1, c[C_S1_MIN], c[C_S1_MAX], k, cd) - _friction(
+        sd1, pp[P_CV1], pp[P_CC1], pp[P_VS]
+    )
+    F4 += _stop(P[2], sd4, c[C_S4_MIN], c[C_S4_MAX], k, cd) - _friction(
+        sd4, pp[P_CV4], pp[P_CC4], pp[P_VS]
+    )
     # M_q q_ddot = G^T F - Q(q, q_dot, q_ddot = 0)
     b0, b1 = genforces(c, P, phd, thd, 0.0, 0.0, 1.0)
     m00, m01, m11 = mass_q(c, P)
@@ -330,8 +338,8 @@ def run_loop(
         out_sat[k, 1] = sa4
         out_f[k, 0] = fa1 if lag else u1
         out_f[k, 1] = fa4 if lag else u4
-        out_stop[k, 0] = _stop(s1, sd1, c[32], c[33], pp[P_KSTOP], pp[P_CSTOP])
-        out_stop[k, 1] = _stop(s4, sd4, c[34], c[35], pp[P_KSTOP], pp[P_CSTOP])
+        out_stop[k, 0] = _stop(s1, sd1, c[C_S1_MIN], c[C_S1_MAX], pp[P_KSTOP], pp[P_CSTOP])
+        out_stop[k, 1] = _stop(s4, sd4, c[C_S4_MIN], c[C_S4_MAX], pp[P_KSTOP], pp[P_CSTOP])
         if k == n_ctrl:
             break
         phi, th, phd, thd, fa1, fa4 = _rk4_period(

@@ -4,7 +4,9 @@ The dynamics kernels (:mod:`loadersim.mechanism.generalized_force`) work on
 components, tuples of 1-D arrays, in blocks of samples: :func:`pose_block` is the
 configuration (R, the four-bar ratios, the actuator unit vectors and G = ds/dq),
 :func:`rates_block` the velocities and accelerations of every body from (s_dot,
-s_ddot).
+s_ddot), :func:`angle_rates_block` the same from (q_dot, q_ddot). This is the one NumPy
+form of the chain: :mod:`loadersim.mechanism.differential` (any shape), the dynamics and
+the reactions (blocks) all use it; its compiled twin is :mod:`loadersim.mechanism._kernels`.
 """
 
 from __future__ import annotations
@@ -13,7 +15,16 @@ from types import SimpleNamespace
 
 from .kinematics import forward_block
 
-__all__ = ["add3", "cross3", "dot3", "pose_block", "rates_block", "scale3"]
+__all__ = [
+    "add3",
+    "angle_rates_block",
+    "cross3",
+    "dot3",
+    "pose_block",
+    "q_rates",
+    "rates_block",
+    "scale3",
+]
 
 
 def cross3(a, b):
@@ -82,22 +93,30 @@ def pose_block(k, s1, s4, planar=None):
     return p
 
 
-def rates_block(p, sd1, sd4, sdd1, sdd4, legs: bool):
-    """Velocities and accelerations of every body from (s_dot, s_ddot) (Eqs. 3.2-3.5).
-
-    The same closed forms as :func:`loadersim.mechanism.differential.chain_rates`, in components:
-    q_dot = G^-1 s_dot, s_ddot = G q_ddot + c(q, q_dot), q_ddot = G^-1 (s_ddot - c).
-    """
-    r = SimpleNamespace()
+def q_rates(p, sd1, sd4):
+    """(roll_dot, pitch_dot) of actuator rates: q_dot = G^-1 s_dot, exact since d s4 /
+    d pitch = 0 (G is triangular)."""
     phd = sd4 / p.G10
-    thd = (sd1 - p.G00 * phd) / p.G01
-    ps2 = p.k2 * phd
-    ps3 = p.k3 * phd
+    return phd, (sd1 - p.G00 * phd) / p.G01
+
+
+def _velocity(p, phd, thd):
+    """Velocities of the bodies from (roll_dot, pitch_dot), in components."""
+    v = SimpleNamespace(phd=phd, thd=thd)
+    v.psd = (p.k2 * phd, p.k3 * phd)
+    v.omega = (phd, thd * p.cr, thd * p.sr)
+    v.vOp = (0.0, phd * p.uOp[1], phd * p.uOp[2])
+    v.vB1 = add3(v.vOp, cross3(v.omega, p.rb))
+    v.vC4 = (0.0, phd * p.uC4[1], phd * p.uC4[2])
+    v.v_Ok = add3(v.vOp, cross3(v.omega, p.rk))
+    return v
+
+
+def _bias(p, v, sd1, sd4):
+    """The velocity-product accelerations (at q_ddot = 0) and c = s_ddot - G q_ddot."""
+    phd, thd = v.phd, v.thd
+    ps2, ps3 = v.psd
     cy, cz = p.c
-    omega = (phd, thd * p.cr, thd * p.sr)
-    vOp = (0.0, phd * p.uOp[1], phd * p.uOp[2])
-    vB1 = add3(vOp, cross3(omega, p.rb))
-    vC4 = (0.0, phd * p.uC4[1], phd * p.uC4[2])
     # Four-bar accelerations at roll_ddot = 0 (the velocity-product part b2, b3).
     phd2 = phd * phd
     q2 = ps2 * ps2
@@ -105,35 +124,80 @@ def rates_block(p, sd1, sd4, sdd1, sdd4, legs: bool):
     Wy = -phd2 * cy + q3 * p.r3[0] - q2 * p.r2[0]
     Wz = -phd2 * cz + q3 * p.r3[1] - q2 * p.r2[1]
     # psi_ddot = cross2(r, Wp) / den with Wp = (Wz, -Wy).
-    b2 = (-p.r3[0] * Wy - p.r3[1] * Wz) / p.den
-    b3 = (-p.r2[0] * Wy - p.r2[1] * Wz) / p.den
-    aOp0 = (
+    v.b2 = (-p.r3[0] * Wy - p.r3[1] * Wz) / p.den
+    v.b3 = (-p.r2[0] * Wy - p.r2[1] * Wz) / p.den
+    v.aOp0 = (
         0.0,
-        0.5 * (-b2 * p.r2[1] - q2 * p.r2[0] - b3 * p.r3[1] - q3 * p.r3[0]),
-        0.5 * (b2 * p.r2[0] - q2 * p.r2[1] + b3 * p.r3[0] - q3 * p.r3[1]),
+        0.5 * (-v.b2 * p.r2[1] - q2 * p.r2[0] - v.b3 * p.r3[1] - q3 * p.r3[0]),
+        0.5 * (v.b2 * p.r2[0] - q2 * p.r2[1] + v.b3 * p.r3[0] - q3 * p.r3[1]),
     )
     pt = phd * thd
-    eps0 = (0.0, -pt * p.sr, pt * p.cr)
-    w_rb = cross3(omega, p.rb)
-    aB1_0 = add3(add3(aOp0, cross3(eps0, p.rb)), cross3(omega, w_rb))
-    aC4_0 = (0.0, -b2 * p.r4[1] - q2 * p.r4[0], b2 * p.r4[0] - q2 * p.r4[1])
-    c1 = (dot3(vB1, vB1) - sd1 * sd1) / p.s1 + dot3(p.e1, aB1_0)
-    c4 = (vC4[1] ** 2 + vC4[2] ** 2 - sd4 * sd4) / p.s4 + p.e4[1] * aC4_0[1] + p.e4[2] * aC4_0[2]
-    phdd = (sdd4 - c4) / p.G10
-    thdd = (sdd1 - c1 - p.G00 * phdd) / p.G01
+    v.eps0 = (0.0, -pt * p.sr, pt * p.cr)
+    w_rb = cross3(v.omega, p.rb)
+    v.aB1_0 = add3(add3(v.aOp0, cross3(v.eps0, p.rb)), cross3(v.omega, w_rb))
+    v.aC4_0 = (0.0, -v.b2 * p.r4[1] - q2 * p.r4[0], v.b2 * p.r4[0] - q2 * p.r4[1])
+    vB1, vC4 = v.vB1, v.vC4
+    v.c1 = (dot3(vB1, vB1) - sd1 * sd1) / p.s1 + dot3(p.e1, v.aB1_0)
+    v.c4 = (
+        (vC4[1] ** 2 + vC4[2] ** 2 - sd4 * sd4) / p.s4 + p.e4[1] * v.aC4_0[1] + p.e4[2] * v.aC4_0[2]
+    )
+
+
+def _accelerations(p, v, phdd, thdd, legs: bool):
+    """Every body's rates, given the velocity terms ``v`` (with its bias) and q_ddot."""
+    r = SimpleNamespace()
+    omega, eps0 = v.omega, v.eps0
     eps = (phdd, eps0[1] + thdd * p.cr, eps0[2] + thdd * p.sr)
-    aOp = (0.0, aOp0[1] + phdd * p.uOp[1], aOp0[2] + phdd * p.uOp[2])
-    r.omega, r.eps = omega, eps
+    aOp = (0.0, v.aOp0[1] + phdd * p.uOp[1], v.aOp0[2] + phdd * p.uOp[2])
+    r.omega, r.eps, r.v_Ok = omega, eps, v.v_Ok
     r.a_Ok = add3(add3(aOp, cross3(eps, p.rk)), cross3(omega, cross3(omega, p.rk)))
-    r.qd = (phd, thd)
+    r.qd = (v.phd, v.thd)
     r.qdd = (phdd, thdd)
-    r.psd = (ps2, ps3)
-    r.psdd = (p.k2 * phdd + b2, p.k3 * phdd + b3)
+    r.psd = v.psd
+    r.psdd = (p.k2 * phdd + v.b2, p.k3 * phdd + v.b3)
     if legs:
-        r.vB1, r.vC4 = vB1, vC4
+        r.vB1, r.vC4 = v.vB1, v.vC4
         r.aB1 = add3(
-            add3(aB1_0, scale3(phdd, p.uOp)), cross3((phdd, thdd * p.cr, thdd * p.sr), p.rb)
+            add3(v.aB1_0, scale3(phdd, p.uOp)), cross3((phdd, thdd * p.cr, thdd * p.sr), p.rb)
         )
-        r.aC4 = (0.0, aC4_0[1] + phdd * p.uC4[1], aC4_0[2] + phdd * p.uC4[2])
-        r.a_Op, r.v_Op = aOp, vOp
+        r.aC4 = (0.0, v.aC4_0[1] + phdd * p.uC4[1], v.aC4_0[2] + phdd * p.uC4[2])
+        r.a_Op, r.v_Op = aOp, v.vOp
+    return r
+
+
+def rates_block(p, sd1, sd4, sdd1, sdd4, legs: bool):
+    """Velocities and accelerations of every body from (s_dot, s_ddot) (Eqs. 3.2-3.5).
+
+    q_dot = G^-1 s_dot, s_ddot = G q_ddot + c(q, q_dot), q_ddot = G^-1 (s_ddot - c);
+    G is triangular (d s4 / d pitch = 0), so both solves are exact divisions.
+
+    Returns
+    -------
+    SimpleNamespace
+        ``omega``, ``eps`` (angular velocity and acceleration), ``v_Ok``, ``a_Ok`` (of the
+        cab's mass centre), ``qd``, ``qdd``, the rocker rates ``psd``, ``psdd``, and
+        with ``legs`` the end points' ``vB1``, ``vC4``, ``aB1``, ``aC4``, ``v_Op``,
+        ``a_Op``; each a tuple of components.
+    """
+    v = _velocity(p, *q_rates(p, sd1, sd4))
+    _bias(p, v, sd1, sd4)
+    phdd = (sdd4 - v.c4) / p.G10
+    thdd = (sdd1 - v.c1 - p.G00 * phdd) / p.G01
+    return _accelerations(p, v, phdd, thdd, legs)
+
+
+def angle_rates_block(p, phd, thd, phdd=None, thdd=None, legs: bool = False):
+    """The same chain from (q_dot, q_ddot): s_dot = G q_dot, s_ddot = G q_ddot + c.
+
+    Without ``phdd`` and ``thdd`` (None) only the velocity level: ``sd``, ``qd``,
+    ``omega``, ``v_Ok``. Otherwise as :func:`rates_block`, with ``sd`` and ``sdd``.
+    """
+    sd = (p.G00 * phd + p.G01 * thd, p.G10 * phd)
+    v = _velocity(p, phd, thd)
+    if phdd is None:
+        return SimpleNamespace(sd=sd, qd=(phd, thd), omega=v.omega, v_Ok=v.v_Ok)
+    _bias(p, v, *sd)
+    r = _accelerations(p, v, phdd, thdd, legs)
+    r.sd = sd
+    r.sdd = (p.G00 * phdd + p.G01 * thdd + v.c1, p.G10 * phdd + v.c4)
     return r

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from .differential import chain_terms, jacobians_of
 from .geometry import Mechanism
 from .kinematics import pose_from_angles
 
@@ -48,22 +49,19 @@ def singularity_measures(mech: Mechanism, pose) -> dict[str, np.ndarray]:
         Eq. 3.3 matrix [[h1.x_r, h4.x_r], [h1.y_r, h4.y_r]], dimensionless since all
         its entries are in rad/m).
     """
-    from .differential import G_matrix, chain_geometry, omega_and_v
-
-    g = chain_geometry(pose)
+    p = chain_terms(pose)
     k = mech._k
-    cy, cz = g.c
-    G = G_matrix(g)
-    Jw = omega_and_v(g, G)[0]
+    cy, cz = p.c
+    Jw = jacobians_of(p)[0]
     with np.errstate(invalid="ignore"):
         cond = np.linalg.cond(Jw[..., :2, :]) if Jw.size else np.empty(pose.shape)
     return {
         # d s1 / d pitch = r1y for B1 on the x_p axis: the general form of the paper's r1y.
-        "r1y": G[..., 0, 1],
+        "r1y": np.broadcast_to(p.G01, pose.shape),
         # d s4 / d psi2 = moment arm of actuator 4 about A2 (the paper's r2).
-        "r2": (g.w4[0] * -g.r4[1] + g.w4[1] * g.r4[0]) / g.s4,
-        "transmission": (g.r3[0] * cz - g.r3[1] * cy) / (k.d3 * k.b23),
-        "rockers": g.den / (k.d2 * k.d3),
+        "r2": p.e4[1] * -p.r4[1] + p.e4[2] * p.r4[0],
+        "transmission": (p.r3[0] * cz - p.r3[1] * cy) / (k.d3 * k.b23),
+        "rockers": p.den / (k.d2 * k.d3),
         "cond": cond,
     }
 

@@ -34,7 +34,7 @@ import numpy as np
 from .._core._blocks import block_slices
 from .._core._checks import check_array, check_record_length
 from ..errors import InputError, WorkspaceError
-from ..mechanism.differential import chain_geometry, chain_rates, platform_motion
+from ..mechanism.differential import motion_from_angle_rates, platform_motion
 from ..mechanism.dynamics import inverse_dynamics
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward, pose_from_angles
@@ -69,15 +69,16 @@ __all__ = [
 
 
 def _motion(mech: Mechanism, q, qd, qdd):
-    """s, s_dot, s_ddot, omega, v_Ok, a_Ok of (q, q_dot, q_ddot), shape (n, ...).
+    """s, s_dot, s_ddot, omega, v_Ok, a_Ok, F of (q, q_dot, q_ddot), shape (n, ...).
 
-    One pass of the chain of :mod:`loadersim.mechanism.differential` per block: the rates of
-    every point follow from q_dot and q_ddot directly (no solve).
+    One pass of the chain (:func:`.motion_from_angle_rates`) per block: the rates of every
+    point follow from q_dot and q_ddot directly (no solve); the forces
+    (:func:`.inverse_dynamics`) take the block's Pose, so the position problem is solved
+    once. F is NaN in a block that leaves the workspace (reported by the caller).
     """
     n = q.shape[0]
     s = np.empty((n, 2))
-    sd = np.empty((n, 2))
-    sdd = np.empty((n, 2))
+    sd, sdd, F = np.full((n, 2), np.nan), np.full((n, 2), np.nan), np.full((n, 2), np.nan)
     omega = np.empty((n, 3))
     v = np.empty((n, 3))
     a = np.empty((n, 3))
@@ -86,10 +87,12 @@ def _motion(mech: Mechanism, q, qd, qdd):
         s[sl] = pose.s
         if not pose.assembled.all():
             continue  # reported by the caller
-        c = chain_rates(chain_geometry(pose), qd[sl], qdd[sl])
-        sd[sl], sdd[sl] = c["sd"], c["sdd"]
-        omega[sl], v[sl], a[sl] = c["omega"], c["v_Ok"], c["a_Ok"]
-    return s, sd, sdd, omega, v, a
+        m = motion_from_angle_rates(mech, pose, qd[sl], qdd[sl])
+        sd[sl], sdd[sl] = m.sd, m.sdd
+        omega[sl], v[sl], a[sl] = m.omega, m.v_Ok, m.a_Ok
+        if pose.valid.all():
+            F[sl] = inverse_dynamics(mech, pose, sd[sl], sdd[sl])
+    return s, sd, sdd, omega, v, a, F
 
 
 def _angles(t, w, fs, opts: PlanOptions):
@@ -148,10 +151,11 @@ def motion_forces(mech, q, qd, qdd, method: str = "compiled"):
         if mech.friction is not None:  # the kernel has the paper's frictionless model
             F = F + mech.friction.force(sd)
         return s, sd, sdd, omega, v, a, F, inside
-    s, sd, sdd, omega, v, a = _motion(mech, q, qd, qdd)
+    s, sd, sdd, omega, v, a, F = _motion(mech, q, qd, qdd)
     st = mech.stroke
     inside = np.isfinite(s).all(axis=1) & ((s >= st[:, 0]) & (s <= st[:, 1])).all(axis=1)
-    F = inverse_dynamics(mech, s, sd, sdd) if inside.all() else np.full_like(s, np.nan)
+    if not inside.all():
+        F = np.full_like(s, np.nan)
     return s, sd, sdd, omega, v, a, F, inside
 
 
