@@ -27,3 +27,35 @@ def random_q(mech: Mechanism, rng: np.random.Generator, n: int) -> np.ndarray:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20141001)
+
+
+#: Link masses of a test design ([links.NAME] tables of the design file), plausible for
+#: the reference design's parts (not from the paper, whose links are massless): steel
+#: rockers of 25 kg about 0.38 m long (|A2B2|), their centres near the middle of A2-B2
+#: (A3-B3), I_xx = m L^2 / 12 = 0.30 kg m^2; hydraulic cylinders of 15 kg with barrels
+#: of 0.3-0.35 m for the 0.2-0.3 m strokes (centres 0.15-0.18 m from A1, A4; m L^2 / 12
+#: = 0.11-0.15 kg m^2), pistons with rods of 8 kg, 0.3-0.4 m (centres 0.15-0.2 m from
+#: B1, C4; 0.06-0.11 kg m^2).
+TEST_LINKS = {
+    "rocker2": {
+        "mass_kg": 25.0,
+        "centre_m": [0.0, -0.38, 0.17],
+        "inertia_kg_m2": [0.30, 0.16, 0.16],
+    },
+    "rocker3": {
+        "mass_kg": 25.0,
+        "centre_m": [0.0, 0.38, 0.17],
+        "inertia_kg_m2": [0.30, 0.16, 0.16],
+    },
+    "cylinder1": {"mass_kg": 15.0, "distance_m": 0.18, "inertia_kg_m2": 0.15},
+    "piston1": {"mass_kg": 8.0, "distance_m": 0.20, "inertia_kg_m2": 0.11},
+    "cylinder4": {"mass_kg": 15.0, "distance_m": 0.15, "inertia_kg_m2": 0.11},
+    "piston4": {"mass_kg": 8.0, "distance_m": 0.15, "inertia_kg_m2": 0.06},
+}
+
+
+def with_links(mech: Mechanism, links: dict | None = None) -> Mechanism:
+    """``mech`` with link masses (default :data:`TEST_LINKS`), through its design file form."""
+    d = mech.to_dict()
+    d["links"] = TEST_LINKS if links is None else links
+    return Mechanism.from_dict(d)

@@ -78,7 +78,51 @@ def _data(mech):
         (lambda d: d.pop("points_m"), "missing table [points_m]"),
         (lambda d: d.__setitem__("format", 7), "unsupported design format"),
         # Keys format 1 does not read are refused, not ignored.
-        (lambda d: d.__setitem__("links", {"rocker2": {"mass_kg": 12.0}}), "unknown key 'links'"),
+        (lambda d: d.__setitem__("linkz", {}), "unknown key 'linkz' at the top level"),
+        # Link masses ([links.NAME]): each table, key and value is checked and named.
+        (lambda d: d.__setitem__("links", {"rocker4": {}}), "unknown key 'rocker4' in [links]"),
+        (lambda d: d.__setitem__("links", {"rocker2": 12.0}), "[links.rocker2] must be a table"),
+        (
+            lambda d: d.__setitem__("links", {"rocker2": {"mass_kg": 12.0}}),
+            "[links.rocker2] missing key centre_m",
+        ),
+        (
+            lambda d: d.__setitem__("links", {"piston1": {"mass_kg": 8.0, "stroke_m": 0.2}}),
+            "unknown key 'stroke_m' in [links.piston1]",
+        ),
+        (
+            lambda d: d.__setitem__("links", {"piston4": {"mass_kg": -8.0, "distance_m": 0.2}}),
+            "[links.piston4] mass_kg = -8.0: must be finite and non-negative",
+        ),
+        (
+            lambda d: d.__setitem__("links", {"cylinder1": {"mass_kg": 15.0}}),
+            "missing key distance_m in [links.cylinder1]",
+        ),
+        (
+            lambda d: d.__setitem__(
+                "links", {"cylinder4": {"mass_kg": 15e3 * 1e3, "distance_m": 0.2}}
+            ),
+            "[links.cylinder4] mass_kg: 1.5e+07 kg is beyond the plausible 100000 kg",
+        ),
+        (
+            lambda d: d.__setitem__(
+                "links",
+                {
+                    "rocker3": {
+                        "mass_kg": 25.0,
+                        "centre_m": [0, 0.4, 0.2],
+                        "inertia_kg_m2": [1, -1, 1],
+                    }
+                },
+            ),
+            "[links.rocker3] rocker inertia must be positive semi-definite",
+        ),
+        (
+            lambda d: d.__setitem__(
+                "links", {"rocker2": {"mass_kg": 25.0, "centre_m": [0, -400.0, 200.0]}}
+            ),
+            "[links.rocker2] centre_m: 400 m is beyond the plausible 10 m",
+        ),
         (lambda d: d["platform"].__setitem__("mas_kg", 9.0), "unknown key 'mas_kg' in [platform]"),
         (lambda d: d["actuator"]["1"].__setitem__("speed", 2.0), "in [actuator.1]"),
         (lambda d: d["actuator"].__setitem__("2", {}), "unknown key '2' in [actuator]"),

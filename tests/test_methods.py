@@ -2,14 +2,12 @@
 
 The same seeded ride is planned both ways (on_limit report, scale and clip; zero-phase
 and causal filtering) and simulated both ways (with and without feed-forward), for
-the reference design and for it with actuator friction; every output array is
-compared.
-
-Link masses: neither :func:`loadersim.planning.planner.plan` nor
-:func:`loadersim.control.servo.simulate` takes link masses (no ``LinkInertia``): the
-compiled planner and servo have only the paper's model (massless links), and so have
-their references here. Link masses are only in
-:func:`loadersim.mechanism.dynamics.inverse_dynamics` (``links=``), tested there.
+four designs: the reference design, it with actuator friction, with link masses
+(conftest.TEST_LINKS: rockers, cylinders and pistons), and with both; every output
+array is compared. Friction and link masses are the design's (``Mechanism.friction``,
+``Mechanism.links``): the compiled planner and servo take them from the design vector
+(:mod:`loadersim.mechanism._design_vector`), their references from
+:func:`loadersim.mechanism.dynamics.inverse_dynamics` and ``forward_dynamics``.
 """
 
 from __future__ import annotations
@@ -19,6 +17,7 @@ from dataclasses import fields
 import numpy as np
 import pytest
 
+from conftest import with_links
 from loadersim import Mechanism, generate
 from loadersim.control.controller import Controller, Trajectory
 from loadersim.control.servo import simulate
@@ -38,14 +37,20 @@ SIM_ARRAYS = ("t", "s", "sd", "s_des", "sd_des", "q", "qd", "F_cmd", "F", "F_sto
 PLAN_RTOL_OF_PEAK = 1e-11
 #: Servo: the two loops integrate the same ODE in other coordinates (q against s), so
 #: they differ by the difference of their discretisation errors: tests/test_servo.py
-#: measured 7.5e-9 m over 10 s; here (2 s, 100 Hz, one RK4 step) <= 6.5e-9 m. 1e-7 m is
-#: 1/10 of a 1 um encoder count.
+#: measured 7.5e-9 m over 10 s; here (2 s, 100 Hz, one RK4 step) <= 6.5e-9 m, with or
+#: without link masses. 1e-7 m is 1/10 of a 1 um encoder count. (A compiled plant and
+#: feed-forward that left the links out would be 3.8e-6 m off with feed-forward, 3.1e-4
+#: m without, in the 1 s run below.)
 SERVO_ATOL_S_M = 1e-7
 #: Servo rates, angles and forces, relative to each array's peak. Measured <= 2.8e-8
-#: without friction, <= 1.5e-6 with it: the Coulomb term's steep change through
-#: s_dot = 0 makes the ODE stiffer there, and the two coordinates' RK4 errors differ
-#: more. Tolerances 1e-7 and 1e-5: 3.5x and 6.5x margin.
+#: without friction, <= 1.5e-6 with it (link masses change neither): the Coulomb term's
+#: steep change through s_dot = 0 makes the ODE stiffer there, and the two
+#: coordinates' RK4 errors differ more. Tolerances 1e-7 and 1e-5: 3.5x and 6.5x margin.
 SERVO_RTOL_OF_PEAK = {False: 1e-7, True: 1e-5}
+#: Simulated time [s]: the reference loop's NumPy dynamics cost 1.8x as much with the
+#: six link masses (2.1 ms against 1.15 ms a forward_dynamics call), so the designs
+#: with links run 1 s (the first half period of the roll) to keep this file's time.
+SERVO_DURATION_S = {False: 2.0, True: 1.0}
 
 
 def _with_friction(mech) -> Mechanism:
@@ -56,9 +61,15 @@ def _with_friction(mech) -> Mechanism:
     return Mechanism.from_dict(d)
 
 
-@pytest.fixture(scope="module", params=[False, True], ids=["frictionless", "friction"])
+@pytest.fixture(
+    scope="module",
+    params=[(False, False), (True, False), (False, True), (True, True)],
+    ids=["reference", "friction", "links", "friction+links"],
+)
 def design(request, mech):
-    return _with_friction(mech) if request.param else mech
+    friction, links = request.param
+    out = _with_friction(mech) if friction else mech
+    return with_links(out) if links else out
 
 
 @pytest.fixture(scope="module")
@@ -107,8 +118,9 @@ def _sine(mech, duration=2.0, fs=100.0):
 
 @pytest.mark.parametrize("feedforward", [True, False], ids=["feed-forward", "PD"])
 def test_simulate_compiled_equals_reference(design, feedforward):
-    # 2 s at 100 Hz, one RK4 step per period: the reference loop costs ~1.5 ms a stage.
-    traj = _sine(design)
+    # 2 s (1 s) at 100 Hz, one RK4 step per period: the reference loop costs ~1.5 ms a
+    # stage (~2.5 ms with links).
+    traj = _sine(design, duration=SERVO_DURATION_S[design.links is not None])
     ctl = Controller.from_bandwidth(design, 3.0, 0.7, rate_hz=100.0).copy(feedforward=feedforward)
     a = simulate(design, traj, ctl, substeps=1)
     b = simulate(design, traj, ctl, substeps=1, method="reference")
@@ -123,17 +135,27 @@ def test_simulate_compiled_equals_reference(design, feedforward):
     np.testing.assert_array_equal(a.saturated, b.saturated)
 
 
-def test_sweep_and_block_plan_take_the_method(mech, ride, tmp_path):
-    a = sweep(mech, ride, [5.0, 10.0], workers=1)
-    b = sweep(mech, ride, [5.0, 10.0], workers=1, method="reference")
+@pytest.mark.parametrize("links", [False, True], ids=["massless", "links"])
+def test_sweep_and_block_plan_take_the_method(mech, ride, tmp_path, links):
+    design = with_links(mech) if links else mech
+    a = sweep(design, ride, [5.0, 10.0], workers=1)
+    b = sweep(design, ride, [5.0, 10.0], workers=1, method="reference")
     # Metrics of plans that agree to rounding (see PLAN_RTOL_OF_PEAK).
     np.testing.assert_allclose(a.peak_force, b.peak_force, rtol=1e-11)
     np.testing.assert_allclose(a.pearson, b.pearson, rtol=1e-11)
     (tmp_path / "c").mkdir()
     (tmp_path / "r").mkdir()
-    sa = plan_to_directory(mech, ride, tmp_path / "c", plots=False)
-    sb = plan_to_directory(mech, ride, tmp_path / "r", plots=False, method="reference")
+    sa = plan_to_directory(design, ride, tmp_path / "c", plots=False)
+    sb = plan_to_directory(design, ride, tmp_path / "r", plots=False, method="reference")
     assert sa.keys() == sb.keys()
+    peaks = [s["metrics"]["peaks"]["force_N"] for s in (sa, sb)]
+    np.testing.assert_allclose(peaks[0], peaks[1], rtol=1e-11)
+    # The same forces as plan() of the whole ride (the block planner's own path).
+    whole = plan(design, ride, 7.0)
+    np.testing.assert_allclose(peaks[0], np.abs(whole.F).max(axis=0), rtol=1e-11)
+    if links:  # the links' share of the peak forces is far above the tolerance
+        massless = sweep(mech, ride, [5.0, 10.0], workers=1)
+        assert np.abs(a.peak_force - massless.peak_force).max() > 1e-3 * a.peak_force.max()
 
 
 @pytest.mark.parametrize(

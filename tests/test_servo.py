@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import random_q
+from conftest import random_q, with_links
+from loadersim import Mechanism
 from loadersim.control import _fast_servo
 from loadersim.control.controller import (
     ActuatorModel,
@@ -42,23 +43,39 @@ def sine_plan(mech, duration=10.0, fs=1000.0, amp=(0.05, 0.04), f=(0.5, 0.65)):
 NO_SAT = ActuatorModel(saturate=False)
 
 
-def test_compiled_plant_equals_forward_dynamics(mech, rng):
-    """The kernel's q_ddot = platform_motion(forward_dynamics) at seeded random states."""
-    q = random_q(mech, rng, 200)
+@pytest.fixture(params=[False, True], ids=["massless", "links"])
+def plant(request, mech):
+    """The reference design, and the same with the link masses of conftest.TEST_LINKS."""
+    return with_links(mech) if request.param else mech
+
+
+def test_compiled_plant_equals_forward_dynamics(plant, rng):
+    """The kernel's q_ddot = platform_motion(forward_dynamics) at seeded random states.
+
+    With link masses the kernel's mass matrix and bias include the links' (through
+    _kernels.links_q), forward_dynamics the NumPy forces_block's: two forms of them.
+    """
+    q = random_q(plant, rng, 200)
     qd = rng.normal(0.0, 0.5, (200, 2))
     F = rng.normal(0.0, 1e4, (200, 2))
-    s = inverse(mech, q)
-    sd = np.einsum("...ij,...j->...i", joint_jacobian(mech, s), qd)
-    want = platform_motion(mech, s, sd, forward_dynamics(mech, s, sd, F)).qdd
-    got = _fast_servo.plant_accelerations(_fast_servo.constants(mech), np.zeros(13), q, qd, F)
+    s = inverse(plant, q)
+    sd = np.einsum("...ij,...j->...i", joint_jacobian(plant, s), qd)
+    want = platform_motion(plant, s, sd, forward_dynamics(plant, s, sd, F)).qdd
+    got = _fast_servo.plant_accelerations(_fast_servo.constants(plant), np.zeros(13), q, qd, F)
     # Same equations in other coordinates: rounding of ~100 operations on O(10) rad/s^2.
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-10 * np.max(np.abs(want)))
+    if plant.links is not None:  # the links change q_ddot by far more than the tolerance
+        massless = _fast_servo.plant_accelerations(
+            _fast_servo.constants(Mechanism.reference()), np.zeros(13), q, qd, F
+        )
+        assert np.abs(got - massless).max() > 1e-3 * np.abs(want).max()
 
 
-def test_compiled_feedforward_equals_inverse_dynamics(mech, rng):
+def test_compiled_feedforward_equals_inverse_dynamics(plant, rng):
     """The fast path's F_ff (forward problem + Eq. 3.7, compiled) = inverse_dynamics."""
     from loadersim.control.servo import _feedforward
 
+    mech = plant
     s = inverse(mech, random_q(mech, rng, 300))
     sd = rng.normal(0.0, 0.5, (300, 2))
     sdd = rng.normal(0.0, 5.0, (300, 2))

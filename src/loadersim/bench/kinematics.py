@@ -20,7 +20,8 @@ import math
 import numpy as np
 from scipy.optimize import root
 
-from ..mechanism._kernels import constants, fk_constants, forward_q
+from ..mechanism._design_vector import constants, fk_constants
+from ..mechanism._kernels import forward_q
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward, inverse
 from ._common import Measurement, timed

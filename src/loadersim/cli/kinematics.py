@@ -74,6 +74,9 @@ def geometry(
                 else "; frictionless"
             )
         )
+    if mech.links is not None:
+        parts = ", ".join(f"{n} {p.mass:g} kg" for n, p in mech.links.parts().items())
+        print(f"link masses: {parts}")
     s = mech.s_reference
     print(f"reference lengths: s1 = {s[0]:.9f} m, s4 = {s[1]:.9f} m")
 

@@ -28,17 +28,19 @@ import math
 
 import numpy as np
 
-from ..mechanism._kernels import (
+from ..mechanism._design_vector import (
     C_S1_MAX,
     C_S1_MIN,
     C_S4_MAX,
     C_S4_MIN,
     constants,
     fk_constants,
+    jit,
+)
+from ..mechanism._kernels import (
     forces_kernel,
     forward_q,
     genforces,
-    jit,
     mass_q,
     pose_ext,
     pose_kernel,
@@ -278,7 +280,7 @@ def run_loop(
 
     Parameters (all float64 arrays unless said)
     ----------
-    c : (36,) design constants of the plant (:func:`constants`).
+    c : design constants of the plant (:func:`constants`, ``DESIGN_LAYOUT``).
     pp : (13,) plant settings (indices P_*).
     g : (8,) kp1, kp4, kd1, kd4, ki1, ki4, zmax1, zmax4 (integral clamps [m s]).
     rows : (n, 6) plan rows s1, s4, sd1, sd4, Fff1, Fff4 on its uniform time base.

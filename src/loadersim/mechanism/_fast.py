@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 
 try:
-    from . import _kernels
+    from . import _design_vector, _kernels
 
     AVAILABLE = True
 except ImportError:  # pragma: no cover - numba is a dependency; this is the fallback
-    _kernels = None
+    _design_vector = _kernels = None
     AVAILABLE = False
 
 __all__ = ["AVAILABLE", "motion_forces_q"]
@@ -48,5 +48,7 @@ def motion_forces_q(mech, q, qd, qdd):
     s, sd, sdd, F = (np.empty((n, 2)) for _ in range(4))
     omega, v, a = (np.empty((n, 3)) for _ in range(3))
     ok = np.zeros(n, dtype=np.bool_)
-    _kernels.motion_kernel(_kernels.constants(mech), q, qd, qdd, s, sd, sdd, omega, v, a, F, ok)
+    _kernels.motion_kernel(
+        _design_vector.constants(mech), q, qd, qdd, s, sd, sdd, omega, v, a, F, ok
+    )
     return s, sd, sdd, omega, v, a, F, ok

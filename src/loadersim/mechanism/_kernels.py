@@ -18,75 +18,22 @@ from __future__ import annotations
 
 import math
 
-import numba
-import numpy as np
+# isort: off
+from ._design_vector import (
+    C_A1X, C_A1Y, C_A1Z, C_A2Y, C_A2Z, C_A3Y, C_A3Z, C_A4Y, C_A4Z,
+    C_ALPHA_I, C_B23, C_BETA_I, C_BX, C_BY, C_BZ, C_D2, C_D3,
+    C_I00, C_I01, C_I02, C_I10, C_I11, C_I12, C_I20, C_I21, C_I22,
+    C_KX, C_KY, C_KZ, C_L1_MC, C_L4_MC, C_LINKS, C_MASS, C_R2_A, C_R3_A,
+    C_S1_MAX, C_S1_MIN, C_S4_MAX, C_S4_MIN, C_SIG_I, C_X0,
+    F_ALPHA, F_BETA, F_C2, F_D3, F_SIG_1, F_SIG_3, F_SIG_C,
+    inline, jit,
+)  # fmt: skip
 
+# isort: on
+from ._link_kernels import leg_force, rocker_moment_q
 from .parameters import G_Z
 
 GZ = G_Z  # m/s^2, along z_r (reference-design.md)
-
-jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
-#: Inlined by Numba into their caller (constants such as q_ddot = 0 fold away).
-_inline = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
-
-
-#: Layout of the design vector of :func:`constants`, the one place that fixes it: the
-#: packer fills it by these names and every kernel reads it through the indices below.
-DESIGN_LAYOUT = (
-    "x0",  # x of the four-bar's plane [m]
-    "a1x", "a1y", "a1z",  # A1 [m]
-    "a2y", "a2z", "a3y", "a3z", "a4y", "a4z",  # A2, A3, A4 in the plane (y, z) [m]
-    "d2", "d3", "b23",  # rocker and coupler lengths [m] (Eq. 3.2)
-    "alpha_i", "beta_i", "sig_i",  # C4 - A2 = alpha_i r + beta_i perp(r); branch sign
-    "bx", "by", "bz",  # B1 - O_p in platform axes [m]
-    "kx", "ky", "kz",  # O_k - O_p in platform axes [m]
-    "mass",  # m_p [kg]
-    "i00", "i01", "i02", "i10", "i11", "i12", "i20", "i21", "i22",  # I_p [kg m^2]
-    "s1_min", "s1_max", "s4_min", "s4_max",  # strokes [m]
-)  # fmt: skip
-(
-    C_X0,
-    C_A1X, C_A1Y, C_A1Z,
-    C_A2Y, C_A2Z, C_A3Y, C_A3Z, C_A4Y, C_A4Z,
-    C_D2, C_D3, C_B23,
-    C_ALPHA_I, C_BETA_I, C_SIG_I,
-    C_BX, C_BY, C_BZ,
-    C_KX, C_KY, C_KZ,
-    C_MASS,
-    C_I00, C_I01, C_I02, C_I10, C_I11, C_I12, C_I20, C_I21, C_I22,
-    C_S1_MIN, C_S1_MAX, C_S4_MIN, C_S4_MAX,
-) = range(len(DESIGN_LAYOUT))  # fmt: skip
-#: Layout of :func:`fk_constants`, the constants of the forward position problem.
-FK_LAYOUT = ("c2", "sig_c", "alpha", "beta", "d3", "sig_3", "sig_1")
-F_C2, F_SIG_C, F_ALPHA, F_BETA, F_D3, F_SIG_3, F_SIG_1 = range(len(FK_LAYOUT))
-
-
-def _design_values(mech) -> dict[str, float]:
-    """The design's constants by the names of :data:`DESIGN_LAYOUT`."""
-    k = mech._k
-    vals = {"x0": k.x0, "d2": k.d2, "d3": k.d3, "b23": k.b23, "mass": mech.mass}
-    vals.update(alpha_i=k.alpha_i, beta_i=k.beta_i, sig_i=k.sig_i)
-    vals.update(zip(("a1x", "a1y", "a1z"), k.A1, strict=True))
-    for n in ("A2", "A3", "A4"):
-        vals.update(zip((n.lower() + "y", n.lower() + "z"), getattr(k, n), strict=True))
-    vals.update(zip(("bx", "by", "bz"), k.b, strict=True))
-    vals.update(zip(("kx", "ky", "kz"), k.kvec, strict=True))
-    names = [f"i{i}{j}" for i in range(3) for j in range(3)]
-    vals.update(zip(names, np.asarray(mech.inertia).ravel(), strict=True))
-    vals.update(zip(("s1_min", "s1_max", "s4_min", "s4_max"), mech.stroke.ravel(), strict=True))
-    return vals
-
-
-def constants(mech) -> np.ndarray:
-    """The design's constants packed into one float64 vector, in :data:`DESIGN_LAYOUT` order."""
-    vals = _design_values(mech)
-    return np.array([vals[n] for n in DESIGN_LAYOUT], dtype=float)
-
-
-def fk_constants(mech) -> np.ndarray:
-    """Constants of the forward position problem, in :data:`FK_LAYOUT` order."""
-    k = mech._k
-    return np.array([getattr(k, n) for n in FK_LAYOUT], dtype=float)
 
 
 @jit
@@ -101,7 +48,7 @@ def _acc(aOy, aOz, ex, ey, ez, wx, wy, wz, rx, ry, rz):
     return ax, ay, az
 
 
-@_inline
+@inline
 def _intersect(p0y, p0z, r0sq, p1y, p1z, r1sq, sign):
     """Circle (p0, r0) meets circle (p1, r1): the point on side ``sign`` and h^2."""
     dy = p1y - p0y
@@ -116,7 +63,7 @@ def _intersect(p0y, p0z, r0sq, p1y, p1z, r1sq, sign):
     return p0y + a * ey - h * ez, p0z + a * ez + h * ey, h2
 
 
-@_inline
+@inline
 def _b2_point(c, cr, sr):
     """Joint B2 of the four-bar at roll cos ``cr``, sin ``sr``: (ok, b2y, b2z) [m].
 
@@ -149,21 +96,42 @@ def _b2_point(c, cr, sr):
     return ok, b2y, b2z
 
 
-@_inline
+@inline
+def _legs(c, cr, sr, cp, sp, b2y, b2z, k2):
+    """The legs' terms at a pose: r_b = B1 - O_p, w1 = B1 - A1, w4 = C4 - A4 (y, z),
+    r4 = C4 - A2 and u4 = d v_C4 / d roll_dot = k2 perp(r4), from roll (cos ``cr``,
+    sin ``sr``), pitch (cos ``cp``, sin ``sp``), B2 and k2 [m]."""
+    a2y, a2z = c[C_A2Y], c[C_A2Z]
+    al_i, be_i = c[C_ALPHA_I], c[C_BETA_I]
+    bx, by, bz = c[C_BX], c[C_BY], c[C_BZ]
+    b23 = c[C_B23]
+    r2y = b2y - a2y
+    r2z = b2z - a2z
+    c4y = a2y + al_i * r2y - be_i * r2z
+    c4z = a2z + al_i * r2z + be_i * r2y
+    rbx = cp * bx + sp * bz
+    rby = sr * sp * bx + cr * by - sr * cp * bz
+    rbz = -cr * sp * bx + sr * by + cr * cp * bz
+    opy = b2y + 0.5 * (b23 * cr)
+    opz = b2z + 0.5 * (b23 * sr)
+    r4y = c4y - a2y
+    r4z = c4z - a2z
+    return (
+        rbx, rby, rbz, c[C_X0] + rbx - c[C_A1X], opy + rby - c[C_A1Y], opz + rbz - c[C_A1Z],
+        c4y - c[C_A4Y], c4z - c[C_A4Z], r4y, r4z, -k2 * r4z, k2 * r4y,
+    )  # fmt: skip
+
+
+@inline
 def pose_ext(c, phi, th):
     """pose_kernel with 12 more terms for the accelerations (:func:`sdd_kernel`).
 
     The loop's pose_kernel returns the 25 it needs only: a longer tuple slows the
-    inlined stages by about a third.
+    inlined stages by about a third. The 12 are those of :func:`_legs`.
     """
-    x0 = c[C_X0]
-    a1x, a1y, a1z = c[C_A1X], c[C_A1Y], c[C_A1Z]
     a2y, a2z = c[C_A2Y], c[C_A2Z]
     a3y, a3z = c[C_A3Y], c[C_A3Z]
-    a4y, a4z = c[C_A4Y], c[C_A4Z]
     b23 = c[C_B23]
-    al_i, be_i = c[C_ALPHA_I], c[C_BETA_I]
-    bx, by, bz = c[C_BX], c[C_BY], c[C_BZ]
     kx, ky, kz = c[C_KX], c[C_KY], c[C_KZ]
     cr = math.cos(phi)
     sr = math.sin(phi)
@@ -172,56 +140,37 @@ def pose_ext(c, phi, th):
     ok, b2y, b2z = _b2_point(c, cr, sr)
     r2y = b2y - a2y
     r2z = b2z - a2z
-    c4y = a2y + al_i * r2y - be_i * r2z
-    c4z = a2z + al_i * r2z + be_i * r2y
-    w4y = c4y - a4y
-    w4z = c4z - a4z
-    s4 = math.sqrt(w4y * w4y + w4z * w4z)
     R00, R02 = cp, sp
     R10, R11, R12 = sr * sp, cr, -sr * cp
     R20, R21, R22 = -cr * sp, sr, cr * cp
     cy = b23 * cr
     cz = b23 * sr
-    opy = b2y + 0.5 * cy
-    opz = b2z + 0.5 * cz
-    rbx = R00 * bx + R02 * bz
-    rby = R10 * bx + R11 * by + R12 * bz
-    rbz = R20 * bx + R21 * by + R22 * bz
     rkx = R00 * kx + R02 * kz
     rky = R10 * kx + R11 * ky + R12 * kz
     rkz = R20 * kx + R21 * ky + R22 * kz
-    w1x = x0 + rbx - a1x
-    w1y = opy + rby - a1y
-    w1z = opz + rbz - a1z
-    s1 = math.sqrt(w1x * w1x + w1y * w1y + w1z * w1z)
     r3y = b2y + cy - a3y
     r3z = b2z + cz - a3z
-    r4y = c4y - a2y
-    r4z = c4z - a2z
     iden = 1.0 / (r2y * r3z - r2z * r3y)
     k2 = (r3y * cz - r3z * cy) * iden
     k3 = (r2y * cz - r2z * cy) * iden
-    u2y, u2z = -k2 * r2z, k2 * r2y
-    u3y, u3z = -k3 * r3z, k3 * r3y
-    u4y, u4z = -k2 * r4z, k2 * r4y
-    uOy = 0.5 * (u2y + u3y)
-    uOz = 0.5 * (u2z + u3z)
+    L = _legs(c, cr, sr, cp, sp, b2y, b2z, k2)
+    rbx, rby, rbz, w1x, w1y, w1z, w4y, w4z, _, _, u4y, u4z = L
+    s4 = math.sqrt(w4y * w4y + w4z * w4z)
+    s1 = math.sqrt(w1x * w1x + w1y * w1y + w1z * w1z)
+    uOy = 0.5 * (-k2 * r2z + -k3 * r3z)
+    uOz = 0.5 * (k2 * r2y + k3 * r3y)
     is1 = 1.0 / s1
     g10 = (w1y * (uOy - rbz) + w1z * (uOz + rby)) * is1
-    yxbx = cr * rbz - sr * rby
-    yxby = sr * rbx
-    yxbz = -cr * rbx
-    g11 = (w1x * yxbx + w1y * yxby + w1z * yxbz) * is1
+    g11 = (w1x * (cr * rbz - sr * rby) + w1y * (sr * rbx) + w1z * (-cr * rbx)) * is1
     g40 = (w4y * u4y + w4z * u4z) / s4
-    zk = opz + rkz
-    return (
+    zk = b2z + 0.5 * cz + rkz
+    return (  # noqa: RUF005  (concatenation: Numba builds the tuple statically)
         ok, s1, s4, g10, g11, g40, cr, sr, cy, cz, r2y, r2z, r3y, r3z, iden, k2, k3,
         rkx, rky, rkz, R00, R02, uOy, uOz, zk,
-        rbx, rby, rbz, w1x, w1y, w1z, w4y, w4z, r4y, r4z, u4y, u4z,
-    )  # fmt: skip
+    ) + L  # fmt: skip
 
 
-@_inline
+@inline
 def pose_kernel(c, phi, th):
     """Configuration terms at q = (roll, pitch): the inverse problem, G and the four-bar.
 
@@ -236,14 +185,15 @@ def pose_kernel(c, phi, th):
     )  # fmt: skip
 
 
-@_inline
+@inline
 def _fourbar_acc(P, phd, thd, phdd, thdd):
     """Accelerations of the chain at pose P (from :func:`pose_kernel` or :func:`pose_ext`).
 
     Returns (aOy, aOz, eps_x, eps_y, eps_z, omega_x, omega_y, omega_z, psi2_dot,
-    psi2_ddot): a_Op in the plane of the four-bar, the platform's angular
-    acceleration and velocity, and rocker 2's rate and acceleration. The four-bar:
-    psi3_ddot perp(r3) - psi2_ddot perp(r2) = W (docs/derivation.md).
+    psi2_ddot, psi3_ddot): a_Op in the plane of the four-bar, the platform's angular
+    acceleration and velocity, rocker 2's rate and acceleration, and rocker 3's
+    acceleration. The four-bar: psi3_ddot perp(r3) - psi2_ddot perp(r2) = W
+    (docs/derivation.md).
     """
     cr, sr, cy, cz = P[6], P[7], P[8], P[9]
     r2y, r2z, r3y, r3z, iden, k2, k3 = P[10], P[11], P[12], P[13], P[14], P[15], P[16]
@@ -260,12 +210,15 @@ def _fourbar_acc(P, phd, thd, phdd, thdd):
     ex = phdd
     ey = thdd * cr - phd * thd * sr
     ez = thdd * sr + phd * thd * cr
-    return aOy, aOz, ex, ey, ez, phd, thd * cr, thd * sr, psd2, psdd2
+    return aOy, aOz, ex, ey, ez, phd, thd * cr, thd * sr, psd2, psdd2, psdd3
 
 
-@_inline
+@inline
 def genforces(c, P, phd, thd, phdd, thdd, grav):
-    """Generalized forces Q = (Q_roll, Q_pitch) the platform's motion needs (Eqs. 3.6-3.7)."""
+    """Generalized forces Q = (Q_roll, Q_pitch) the motion needs (Eqs. 3.6-3.7).
+
+    The platform's, and the links' (:func:`links_q`) when the design has link masses.
+    """
     m = c[C_MASS]
     I00, I01, I02, I10, I11, I12, I20, I21, I22 = (
         c[C_I00], c[C_I01], c[C_I02], c[C_I10], c[C_I11], c[C_I12], c[C_I20], c[C_I21], c[C_I22],
@@ -274,7 +227,7 @@ def genforces(c, P, phd, thd, phdd, thdd, grav):
     rkx, rky, rkz = P[17], P[18], P[19]
     R00, R02 = P[20], P[21]
     uOy, uOz = P[22], P[23]
-    aOy, aOz, ex, ey_, ez_, wx, wy, wz, _, _ = _fourbar_acc(P, phd, thd, phdd, thdd)
+    aOy, aOz, ex, ey_, ez_, wx, wy, wz, _, _, _ = _fourbar_acc(P, phd, thd, phdd, thdd)
     akx, aky, akz = _acc(aOy, aOz, ex, ey_, ez_, wx, wy, wz, rkx, rky, rkz)
     # I eps + omega x I omega in platform axes: R^T x_r = (cos pitch, 0, sin pitch),
     # R^T y_p = e_y, R^T (x_r x y_p) = (-sin pitch, 0, cos pitch); of the moment only
@@ -302,6 +255,9 @@ def genforces(c, P, phd, thd, phdd, thdd, grav):
     yxky = sr * rkx
     yxkz = -cr * rkx
     Q1 = fx * yxkx + fy * yxky + fz * yxkz + Mpitch
+    if c[C_LINKS] != 0.0:
+        L0, L1 = links_q(c, P, phd, thd, phdd, thdd, grav)
+        return Q0 + L0, Q1 + L1
     return Q0, Q1
 
 
@@ -313,13 +269,13 @@ def forces_kernel(c, P, phd, thd, phdd, thdd, grav):
     return F1, (Q0 - P[3] * F1) / P[5]
 
 
-@_inline
+@inline
 def mass_q(c, P):
     """Generalized mass matrix M_q = m V^T V + E^T I E in q = (roll, pitch).
 
     V = d v_Ok / d q_dot has columns (0, uOy - rkz, uOz + rky) and y_p x r_k;
     E = (x_r, y_p); with I = R I_p R^T, R^T y_p = e_y and R^T x_r = (cos pitch, 0,
-    sin pitch), so E^T I E needs I_p only.
+    sin pitch), so E^T I E needs I_p only. Plus the links' share with link masses.
     """
     m = c[C_MASS]
     I00, I01, I02, I11, I21, I22 = c[C_I00], c[C_I01], c[C_I02], c[C_I11], c[C_I21], c[C_I22]
@@ -334,10 +290,16 @@ def mass_q(c, P):
     m00 = m * (vy * vy + vz * vz) + (cp * cp * I00 + 2.0 * cp * sp * I02 + sp * sp * I22)
     m01 = m * (vy * yxky + vz * yxkz) + (cp * I01 + sp * I21)
     m11 = m * (yxkx * yxkx + yxky * yxky + yxkz * yxkz) + I11
+    if c[C_LINKS] != 0.0:
+        # The links' Q is affine in q_ddot: at q_dot = 0 without weight, column j of
+        # their mass matrix is their Q of q_ddot = e_j (exact, no differences).
+        a0, a1 = links_q(c, P, 0.0, 0.0, 1.0, 0.0, 0.0)
+        b0, b1 = links_q(c, P, 0.0, 0.0, 0.0, 1.0, 0.0)
+        return m00 + a0, m01 + 0.5 * (a1 + b0), m11 + b1
     return m00, m01, m11
 
 
-@_inline
+@inline
 def forward_q(c, f, s1, s4):
     """Direct position problem s -> (roll, pitch), as :func:`.kinematics.forward`.
 
@@ -381,14 +343,18 @@ def forward_q(c, f, s1, s4):
     return math.atan2(sr, cr), math.atan2(sp, cp), ok
 
 
-@_inline
-def sdd_kernel(c, P, phd, thd, phdd, thdd):
-    """Actuator accelerations of the platform motion (q_dot, q_ddot) at pose P."""
+@inline
+def _leg_rates(P, L, A, phd, thd):
+    """Velocities and accelerations of the legs' far joints, and the legs' rates.
+
+    ``P`` a pose, ``L`` its legs' terms (:func:`_legs`), ``A`` the chain's accelerations
+    (:func:`_fourbar_acc`). Returns v_B1, a_B1, v_C4, a_C4 (each (3,)), s_dot1,
+    s_dot4 and s_ddot1, s_ddot4 (s_ddot = (|v|^2 + w . a - s_dot^2) / s).
+    """
     s1, s4, g10, g11, g40 = P[1], P[2], P[3], P[4], P[5]
     uOy, uOz = P[22], P[23]
-    rbx, rby, rbz, w1x, w1y, w1z = P[25], P[26], P[27], P[28], P[29], P[30]
-    w4y, w4z, r4y, r4z, u4y, u4z = P[31], P[32], P[33], P[34], P[35], P[36]
-    aOy, aOz, ex, ey_, ez_, wx, wy, wz, psd2, psdd2 = _fourbar_acc(P, phd, thd, phdd, thdd)
+    rbx, rby, rbz, w1x, w1y, w1z, w4y, w4z, r4y, r4z, u4y, u4z = L
+    aOy, aOz, ex, ey_, ez_, wx, wy, wz, psd2, psdd2, _ = A
     vOy = phd * uOy
     vOz = phd * uOz
     vbx = wy * rbz - wz * rby
@@ -403,7 +369,43 @@ def sdd_kernel(c, P, phd, thd, phdd, thdd):
     sd4 = g40 * phd
     sdd1 = (vbx * vbx + vby * vby + vbz * vbz + w1x * abx + w1y * aby + w1z * abz - sd1 * sd1) / s1
     sdd4 = (vc4y * vc4y + vc4z * vc4z + w4y * aC4y + w4z * aC4z - sd4 * sd4) / s4
-    return sdd1, sdd4
+    return (
+        (vbx, vby, vbz), (abx, aby, abz), (0.0, vc4y, vc4z), (0.0, aC4y, aC4z),
+        sd1, sd4, sdd1, sdd4,
+    )  # fmt: skip
+
+
+@inline
+def sdd_kernel(c, P, phd, thd, phdd, thdd):
+    """Actuator accelerations of the platform motion (q_dot, q_ddot) at pose P (pose_ext)."""
+    L = (P[25], P[26], P[27], P[28], P[29], P[30], P[31], P[32], P[33], P[34], P[35], P[36])
+    R = _leg_rates(P, L, _fourbar_acc(P, phd, thd, phdd, thdd), phd, thd)
+    return R[6], R[7]
+
+
+@inline
+def links_q(c, P, phd, thd, phdd, thdd, grav):
+    """Generalized forces (Q_roll, Q_pitch) the links' inertia and weight need.
+
+    At pose P (:func:`pose_kernel` or :func:`pose_ext`) and (q_dot, q_ddot); ``grav``
+    1.0 with the weights, 0.0 without. Leg 1 acts on the platform at B1 through its
+    force f_1 (virtual power v_B1 . f_1), leg 4 on rocker 2 at C4, the rockers through
+    k J_A psi_ddot - m (r_c x g)_x in Q_roll (docs/dynamics.md, "Link masses").
+    """
+    cr, sr = P[6], P[7]
+    L = _legs(c, cr, sr, P[20], P[21], P[10] + c[C_A2Y], P[11] + c[C_A2Z], P[15])
+    A = _fourbar_acc(P, phd, thd, phdd, thdd)
+    vB1, aB1, vC4, aC4, sd1, sd4, sdd1, sdd4 = _leg_rates(P, L, A, phd, thd)
+    rbx, rby, rbz, w1x, w1y, w1z, w4y, w4z, _, _, u4y, u4z = L
+    s1, s4 = P[1], P[2]
+    e1 = (w1x / s1, w1y / s1, w1z / s1)
+    f1 = leg_force(c, C_L1_MC, e1, s1, sd1, sdd1, vB1, aB1, grav)
+    f4 = leg_force(c, C_L4_MC, (0.0, w4y / s4, w4z / s4), s4, sd4, sdd4, vC4, aC4, grav)
+    q0 = f1[1] * (P[22] - rbz) + f1[2] * (P[23] + rby) + u4y * f4[1] + u4z * f4[2]
+    q0 += P[15] * rocker_moment_q(c, C_R2_A, P[10], P[11], A[9], grav)
+    q0 += P[16] * rocker_moment_q(c, C_R3_A, P[12], P[13], A[10], grav)
+    q1 = f1[0] * (cr * rbz - sr * rby) + f1[1] * (sr * rbx) - f1[2] * (cr * rbx)
+    return q0, q1
 
 
 @jit
@@ -426,7 +428,7 @@ def motion_kernel(c, q, qd, qdd, s, sd, sdd, omega, v, a, F, ok):
         phd, thd, phdd, thdd = qd[i, 0], qd[i, 1], qdd[i, 0], qdd[i, 1]
         sd[i, 0] = P[3] * phd + P[4] * thd
         sd[i, 1] = P[5] * phd
-        aOy, aOz, ex, ey, ez, wx, wy, wz, _, _ = _fourbar_acc(P, phd, thd, phdd, thdd)
+        aOy, aOz, ex, ey, ez, wx, wy, wz, _, _, _ = _fourbar_acc(P, phd, thd, phdd, thdd)
         omega[i, 0] = wx
         omega[i, 1] = wy
         omega[i, 2] = wz

@@ -2,20 +2,31 @@
 
 :func:`mechanism_from_dict` checks every table and key (units in the key names,
 docs/conventions.md) and names the first that is missing, unknown or of the wrong
-type; :func:`dict_from_mechanism` is its inverse. The TOML text itself is read and
-written by :class:`loadersim.mechanism.geometry.Mechanism`.
+type; :func:`dict_from_mechanism` is its inverse. The optional tables are the
+actuators' friction (keys in ``[actuator.N]``) and the link masses (``[links.NAME]``,
+one table per part of :class:`~loadersim.mechanism.parameters.LinkInertia`). The TOML
+text itself is read and written by :class:`loadersim.mechanism.geometry.Mechanism`.
 """
 
 from __future__ import annotations
 
 from ..errors import DesignError
 from .limits import DESIGN_POINTS, ActuatorLimits
-from .parameters import MAX_FORCE_N, Friction
+from .parameters import (
+    LINK_PARTS,
+    MAX_FORCE_N,
+    ActuatorPartInertia,
+    Friction,
+    LinkInertia,
+    RockerInertia,
+)
 
 __all__ = ["dict_from_mechanism", "mechanism_from_dict"]
 
 #: The top-level keys of design format 1, and those of an [actuator.N] table.
-_TOP_KEYS = ("format", "name", "description", "points_m", "revolute_axes", "platform", "actuator")
+_TOP_KEYS = (
+    "format", "name", "description", "points_m", "revolute_axes", "platform", "actuator", "links",
+)  # fmt: skip
 _ACTUATOR_KEYS = (
     "stroke_m",
     "speed_m_s",
@@ -97,6 +108,49 @@ def _actuators(act: dict) -> tuple[tuple[ActuatorLimits, ActuatorLimits], Fricti
     return tuple(limits), friction
 
 
+#: The keys of a [links.rocker2] (rocker3) table and of a [links.cylinder1] (piston1, ...)
+#: table; inertia_kg_m2 is optional (default 0).
+_ROCKER_KEYS = ("mass_kg", "centre_m", "inertia_kg_m2")
+_PART_KEYS = ("mass_kg", "distance_m", "inertia_kg_m2")
+
+
+def _nonnegative(tab, tname, key) -> float:
+    v = _num(tab, tname, key)
+    if not 0 <= v < float("inf"):
+        raise DesignError(f"[{tname}] {key} = {v!r}: must be finite and non-negative")
+    return v
+
+
+def _link(tab: dict, name: str):
+    """The RockerInertia or ActuatorPartInertia of the table [links.NAME]."""
+    tname = f"links.{name}"
+    if not isinstance(tab, dict):
+        raise DesignError(f"[{tname}] must be a table")
+    rocker = name.startswith("rocker")
+    _known(tab, tname, _ROCKER_KEYS if rocker else _PART_KEYS)
+    mass = _nonnegative(tab, tname, "mass_kg")
+    try:
+        if not rocker:
+            inertia = _nonnegative(tab, tname, "inertia_kg_m2") if "inertia_kg_m2" in tab else 0.0
+            return ActuatorPartInertia(mass, _nonnegative(tab, tname, "distance_m"), inertia)
+        if "centre_m" not in tab:
+            raise DesignError("missing key centre_m")
+        inertia = tab.get("inertia_kg_m2", [[0.0] * 3] * 3)
+        if isinstance(inertia, list) and len(inertia) == 3 and not isinstance(inertia[0], list):
+            inertia = [[inertia[i] if i == j else 0.0 for j in range(3)] for i in range(3)]
+        return RockerInertia(mass, tab["centre_m"], inertia)
+    except DesignError as exc:
+        raise DesignError(f"[{tname}] {exc}") from None
+
+
+def _links(tab) -> LinkInertia | None:
+    """The LinkInertia of the [links] tables (None if there are none)."""
+    if not isinstance(tab, dict):
+        raise DesignError("[links] must be a table of [links.NAME] tables")
+    _known(tab, "links", LINK_PARTS)
+    return LinkInertia(**{n: _link(tab[n], n) for n in LINK_PARTS if n in tab}) if tab else None
+
+
 def mechanism_from_dict(cls, data: dict):
     """Build a design of class ``cls`` from the dictionary form of the TOML file."""
     fmt = data.get("format", 1)
@@ -123,6 +177,7 @@ def mechanism_from_dict(cls, data: dict):
         name=str(data.get("name", "unnamed")),
         description=str(data.get("description", "")),
         friction=friction,
+        links=_links(data["links"]) if "links" in data else None,
     )
 
 
@@ -148,4 +203,17 @@ def dict_from_mechanism(mech) -> dict:
         for j, i in enumerate(("1", "4")):
             d["actuator"][i]["friction_viscous_N_s_m"] = float(mech.friction.viscous[j])
             d["actuator"][i]["friction_coulomb_N"] = float(mech.friction.coulomb[j])
+    if mech.links is not None:
+        d["links"] = {n: _link_dict(part) for n, part in mech.links.parts().items()}
     return d
+
+
+def _link_dict(part) -> dict:
+    """A [links.NAME] table of a RockerInertia or an ActuatorPartInertia."""
+    if isinstance(part, RockerInertia):
+        return {
+            "mass_kg": part.mass,
+            "centre_m": part.centre.tolist(),
+            "inertia_kg_m2": part.inertia.tolist(),
+        }
+    return {"mass_kg": part.mass, "distance_m": part.distance, "inertia_kg_m2": part.inertia}

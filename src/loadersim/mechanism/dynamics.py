@@ -18,7 +18,8 @@ reads G^T F = Q with the generalized force
 where u_Op = d v_Op / d roll_dot (the four-bar moves O_p with the roll rate only)
 and r_k = O_k - O_p. G is triangular, so no matrix is inverted.
 
-Beyond the paper, each off by default (``docs/dynamics.md``):
+Beyond the paper, each off by default and used from the design (``Mechanism.links``,
+``.friction``) unless given (``links=``, ``friction=``; ``docs/dynamics.md``):
 
 * :class:`LinkInertia`: masses and inertias of the rockers (rotating about x_r)
   and of the cylinders and pistons (slender, axisymmetric, on the actuator axis);
@@ -200,7 +201,9 @@ def inverse_dynamics(
     sdd : array-like, shape (..., 2) [m/s^2]
         Actuator accelerations. s, sd and sdd broadcast against each other.
     links : LinkInertia, optional
-        Masses of rockers, cylinders and pistons; default None, massless (paper).
+        Masses of rockers, cylinders and pistons; default None: the design's
+        (``mech.links``; None, massless, in the paper's and the reference design).
+        ``LinkInertia()`` makes the links massless whatever the design has.
     friction : Friction, optional
         Actuator friction; default None: the design's (``mech.friction``), which is
         None, frictionless, for the paper's and the reference design. Give

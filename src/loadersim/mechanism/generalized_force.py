@@ -16,7 +16,14 @@ from .chain_blocks import add3, cross3, dot3, scale3
 from .geometry import Mechanism
 from .parameters import G_Z, LinkInertia, RockerInertia
 
-__all__ = ["DynamicsModel", "forces_block", "platform_torque", "rocker_moment"]
+__all__ = [
+    "DynamicsModel",
+    "design_links",
+    "forces_block",
+    "platform_torque",
+    "rocker_constants",
+    "rocker_moment",
+]
 
 
 def _leg_force(e, s, sd, sdd, vP, aP, cyl, pis, grav: bool, inert: bool):
@@ -59,7 +66,7 @@ def _leg_force(e, s, sd, sdd, vP, aP, cyl, pis, grav: bool, inert: bool):
     return f
 
 
-def _rocker_constants(mech: Mechanism, rk: RockerInertia, pivot: str, tip: str):
+def rocker_constants(mech: Mechanism, rk: RockerInertia, pivot: str, tip: str):
     """(a, b, J_A, m): centre - pivot = a r + b perp(r) in the plane, J_A about x_r."""
     P = mech.points
     r0 = np.array([P[tip][1] - P[pivot][1], P[tip][2] - P[pivot][2]])
@@ -83,12 +90,27 @@ def rocker_moment(consts, r, psdd, grav: bool, inert: bool):
     return out
 
 
+def design_links(mech: Mechanism, links: LinkInertia | None = None) -> LinkInertia | None:
+    """The link masses to use: ``links`` if given, else the design's (may be None).
+
+    As :func:`loadersim.mechanism.dynamics.design_friction` for friction: an explicit
+    ``LinkInertia()`` means massless links whatever the design has.
+    """
+    if links is None:
+        return mech.links
+    if not isinstance(links, LinkInertia):
+        raise InputError(f"links must be a LinkInertia or None, got {type(links).__name__}")
+    return links
+
+
 class DynamicsModel:
-    """The constants of one (mechanism, links) pair that the force kernel needs."""
+    """The constants of one (mechanism, links) pair that the force kernel needs.
+
+    ``links`` None: the design's (:func:`design_links`).
+    """
 
     def __init__(self, mech: Mechanism, links: LinkInertia | None):
-        if links is not None and not isinstance(links, LinkInertia):
-            raise InputError(f"links must be a LinkInertia or None, got {type(links).__name__}")
+        links = design_links(mech, links)
         self.mech = mech
         self.k = mech._k
         self.m = float(mech.mass)
@@ -97,8 +119,8 @@ class DynamicsModel:
         self.Ip_diag = bool(np.all(Ip == np.diag(np.diag(Ip))))
         links = links or LinkInertia()
         self.links = links
-        self.r2 = _rocker_constants(mech, links.rocker2, "A2", "B2") if links.rocker2 else None
-        self.r3 = _rocker_constants(mech, links.rocker3, "A3", "B3") if links.rocker3 else None
+        self.r2 = rocker_constants(mech, links.rocker2, "A2", "B2") if links.rocker2 else None
+        self.r3 = rocker_constants(mech, links.rocker3, "A3", "B3") if links.rocker3 else None
         self.leg1 = links.cylinder1 is not None or links.piston1 is not None
         self.leg4 = links.cylinder4 is not None or links.piston4 is not None
 

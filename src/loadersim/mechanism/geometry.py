@@ -40,9 +40,10 @@ from .limits import (  # noqa: F401  (re-exported: the names' home before the sp
     MIN_LINK_M,
     PLANAR_TOL_M,
     ActuatorLimits,
+    check_links,
     check_vec3,
 )
-from .parameters import POINT_NAMES, Friction
+from .parameters import POINT_NAMES, Friction, LinkInertia
 
 __all__ = ["POINT_NAMES", "ActuatorLimits", "Mechanism"]
 
@@ -174,6 +175,11 @@ class Mechanism:
         Friction in the actuators (viscous and Coulomb). None (default, and the
         paper): frictionless. The dynamics, the planner and the servo simulation use
         it whenever they are not given a friction of their own.
+    links : loadersim.mechanism.parameters.LinkInertia, optional
+        Masses of the rockers, cylinders and pistons. None (default, and the paper):
+        massless links; a ``LinkInertia()`` with no part given is stored as None.
+        The dynamics, the reactions, the planner and the servo simulation (compiled
+        and reference) use them whenever they are not given links of their own.
 
     Raises
     ------
@@ -193,6 +199,7 @@ class Mechanism:
     name: str = "unnamed"
     description: str = ""
     friction: Any = None
+    links: Any = None
     _k: SimpleNamespace = field(init=False, repr=False)
 
     # ------------------------------------------------------------------ building
@@ -204,6 +211,14 @@ class Mechanism:
                 raise DesignError(
                     f"friction must be a Friction or None, got {type(self.friction).__name__}"
                 )
+        if self.links is not None:
+            if not isinstance(self.links, LinkInertia):
+                raise DesignError(
+                    f"links must be a LinkInertia or None, got {type(self.links).__name__}"
+                )
+            check_links(self.links)
+            if not self.links.parts():
+                object.__setattr__(self, "links", None)
         object.__setattr__(self, "mass", _checked_mass(self.mass))
         object.__setattr__(self, "inertia", _checked_inertia(self.inertia))
         if len(self.limits) != 2 or not all(isinstance(x, ActuatorLimits) for x in self.limits):

@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import DesignError
-from .parameters import MAX_FORCE_N
+from .parameters import MAX_FORCE_N, LinkInertia, RockerInertia
 
-__all__ = ["DESIGN_POINTS", "ActuatorLimits", "check_vec3"]
+__all__ = ["DESIGN_POINTS", "ActuatorLimits", "check_links", "check_vec3"]
 
 #: Names of the joint centres (and platform points) a design gives, in base coordinates.
 DESIGN_POINTS = ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4", "Ok")
@@ -101,3 +101,30 @@ def check_vec3(value: Any, what: str) -> np.ndarray:
         raise DesignError(f"{what} must be three finite numbers [x, y, z], got {value!r}")
     a.setflags(write=False)
     return a
+
+
+def check_links(links: LinkInertia) -> None:
+    """Refuse link masses beyond the design ranges, naming the design file's key.
+
+    Each part's mass is at most :data:`MAX_MASS_KG`, its inertia (a rocker's principal
+    moments) at most :data:`MAX_INERTIA_KG_M2`, a rocker's centre within
+    :data:`MAX_COORD_M` of the base origin, a cylinder's or piston's distance at most
+    :data:`MAX_STROKE_M` (docs/conventions.md, "Design ranges").
+    """
+    for name, part in links.parts().items():
+        if isinstance(part, RockerInertia):
+            inertia = float(np.linalg.eigvalsh(part.inertia).max())
+            size = ("centre_m", float(np.abs(part.centre).max()), MAX_COORD_M, "m")
+        else:
+            inertia = part.inertia
+            size = ("distance_m", part.distance, MAX_STROKE_M, "m")
+        for key, v, hi, unit in (
+            ("mass_kg", part.mass, MAX_MASS_KG, "kg"),
+            ("inertia_kg_m2", inertia, MAX_INERTIA_KG_M2, "kg m^2"),
+            size,
+        ):
+            if v > hi:
+                raise DesignError(
+                    f"[links.{name}] {key}: {v:g} {unit} is beyond the plausible {hi:g} "
+                    f"{unit} (docs/conventions.md, design ranges); check the unit"
+                )

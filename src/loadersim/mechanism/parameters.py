@@ -1,8 +1,8 @@
 """The design's parameters below the design: point names, force bound, link masses, friction.
 
-:class:`~loadersim.mechanism.geometry.Mechanism` carries a :class:`Friction`, and the
-dynamics (:mod:`loadersim.mechanism.dynamics`) take :class:`LinkInertia`; both import
-them from here, so the design does not import the dynamics.
+:class:`~loadersim.mechanism.geometry.Mechanism` carries a :class:`Friction` and a
+:class:`LinkInertia`, and the dynamics (:mod:`loadersim.mechanism.dynamics`) take them;
+both import them from here, so the design does not import the dynamics.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from ..errors import DesignError
 __all__ = [
     "GRAVITY",
     "G_Z",
+    "LINK_PARTS",
     "MAX_FORCE_N",
     "POINT_NAMES",
     "ActuatorPartInertia",
@@ -126,6 +127,10 @@ class ActuatorPartInertia:
         object.__setattr__(self, "inertia", _number(self.inertia, "actuator part inertia [kg m^2]"))
 
 
+#: The parts of :class:`LinkInertia`, rockers first (the design file's [links.NAME] tables).
+LINK_PARTS = ("rocker2", "rocker3", "cylinder1", "piston1", "cylinder4", "piston4")
+
+
 @dataclass(frozen=True)
 class LinkInertia:
     """Masses of the links the paper treats as massless; each None = massless.
@@ -154,6 +159,10 @@ class LinkInertia:
                 raise DesignError(
                     f"{name} must be an ActuatorPartInertia or None, got {type(v).__name__}"
                 )
+
+    def parts(self) -> dict:
+        """The parts given (not None), by the names of :data:`LINK_PARTS`, in that order."""
+        return {n: getattr(self, n) for n in LINK_PARTS if getattr(self, n) is not None}
 
 
 @dataclass(frozen=True)

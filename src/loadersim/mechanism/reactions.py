@@ -184,7 +184,7 @@ def joint_reactions(
         workspace; they broadcast against each other.
     links : LinkInertia, optional
         Link masses, as in :func:`loadersim.mechanism.dynamics.inverse_dynamics`; default
-        massless (the paper's model).
+        None: the design's (``mech.links``; None, massless, in the paper's model).
 
     Returns
     -------

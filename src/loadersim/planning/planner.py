@@ -142,13 +142,14 @@ def motion_forces(mech, q, qd, qdd, method: str = "compiled"):
 
     ``method`` "compiled": the compiled kernel (:mod:`loadersim.mechanism._fast`) when
     Numba is there; "reference" (or no Numba): the NumPy reference (:func:`_motion` and
-    :func:`inverse_dynamics`). See :mod:`loadersim.planning.method`.
+    :func:`inverse_dynamics`). See :mod:`loadersim.planning.method`. Both take the
+    design's link masses and friction (``mech.links``, ``mech.friction``).
     """
     from ..mechanism import _fast
 
     if check_method(method) and _fast.AVAILABLE:
         s, sd, sdd, omega, v, a, F, inside = _fast.motion_forces_q(mech, q, qd, qdd)
-        if mech.friction is not None:  # the kernel has the paper's frictionless model
+        if mech.friction is not None:  # the kernel has the design's links, not its friction
             F = F + mech.friction.force(sd)
         return s, sd, sdd, omega, v, a, F, inside
     s, sd, sdd, omega, v, a, F = _motion(mech, q, qd, qdd)

@@ -114,7 +114,7 @@ class MujocoPlatform:
     ):
         mj = self._mj = _mujoco()
         self.mech = mech
-        self.links = links
+        self.links = mech.links if links is None else links
         self.xml = mjcf_from_mechanism(mech, link_mass=link_mass, links=links)
         self.model = m = mj.MjModel.from_xml_string(self.xml)
         self.data = d = mj.MjData(m)

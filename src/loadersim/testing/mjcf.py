@@ -149,13 +149,14 @@ def mjcf_from_mechanism(
     Parameters
     ----------
     mech : Mechanism
-        The design; only its joint centres and the platform's mass properties are used.
+        The design: its joint centres, the platform's mass properties and its links.
     link_mass : float, default :data:`LINK_MASS_KG` [kg]
         Mass of each rocker, cylinder and piston (massless in the paper's model),
         with inertia ``link_mass * 0.1**2`` [kg m^2] about each axis.
     links : LinkInertia, optional
         Real masses of the links, as :func:`loadersim.mechanism.dynamics.inverse_dynamics`
-        takes them; links not given (and all, by default) get ``link_mass``.
+        takes them; default None: the design's (``mech.links``). Links not given (all,
+        for a design without link masses) get ``link_mass``.
 
     Returns
     -------
@@ -169,6 +170,7 @@ def mjcf_from_mechanism(
         raise DesignError(f"link_mass must be a positive number of kg, got {link_mass!r}")
     if links is not None and not isinstance(links, LinkInertia):
         raise DesignError(f"links must be a LinkInertia or None, got {type(links).__name__}")
+    links = mech.links if links is None else links
     p = mech.points
     A1, A2, A3, A4, B1, B2, B3, C4, Op, Ok = (
         p[n] for n in ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4", "Op", "Ok")
