@@ -130,7 +130,7 @@ def test_integral_accumulates_and_is_clamped(mech):
     """z_k = k e T (backward rectangle) until |Ki z| reaches the force limit."""
     s0 = mech.s_reference
     plan = Trajectory.hold(s0, 1.0, 100.0)
-    ctl = Controller(mech, kp=1.0, kd=0.0, ki=1e5, feedforward=False, plan=plan, rate_hz=100.0)
+    ctl = Controller(mech, kp=1.0, kd=0.0, ki=1e5, feedforward=False, plan=plan, fs=100.0)
     e = np.array([0.01, -0.02])
     for _ in range(3):
         F = ctl.step(0.0, tuple(s0 - e), (0.0, 0.0))
@@ -174,3 +174,18 @@ def test_actuator_and_sensor_settings(mech):
     assert not np.any(SensorModel().noise(5))
     with pytest.raises(InputError):
         SensorModel(resolution_s=-1e-6)
+
+
+def test_the_old_name_of_the_control_rate_still_works_and_warns(mech):
+    """issue 11, item 6: the control rate is fs; rate_hz= is its deprecated alias."""
+    with pytest.warns(DeprecationWarning, match=r"Controller\(rate_hz=...\) is deprecated"):
+        old = Controller.from_bandwidth(mech, 5.0, rate_hz=250.0)
+    assert old.fs == 250.0 and old.period == 1 / 250.0
+    with pytest.warns(DeprecationWarning, match="Controller.rate_hz is deprecated"):
+        assert old.rate_hz == 250.0
+    with pytest.raises(TypeError, match="both fs and its old name rate_hz"):
+        Controller.from_bandwidth(mech, 5.0, fs=250.0, rate_hz=250.0)
+    with pytest.warns(DeprecationWarning, match=r"Trajectory.hold\(rate_hz=...\)"):
+        held = Trajectory.hold(mech.s_reference, 1.0, rate_hz=50.0)
+    np.testing.assert_array_equal(held.t, Trajectory.hold(mech.s_reference, 1.0, 50.0).t)
+    assert held.t.size == 51  # 1 s at 50 Hz, both ends

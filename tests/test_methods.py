@@ -63,7 +63,7 @@ def design(request, mech):
 
 @pytest.fixture(scope="module")
 def ride():
-    return generate(duration=8.0, rate=500.0, seed=11)
+    return generate(duration=8.0, fs=500.0, seed=11)
 
 
 def _close(a, b, rtol_of_peak, what):
@@ -109,7 +109,7 @@ def _sine(mech, duration=2.0, fs=100.0):
 def test_simulate_compiled_equals_reference(design, feedforward):
     # 2 s at 100 Hz, one RK4 step per period: the reference loop costs ~1.5 ms a stage.
     traj = _sine(design)
-    ctl = Controller.from_bandwidth(design, 3.0, 0.7, rate_hz=100.0).copy(feedforward=feedforward)
+    ctl = Controller.from_bandwidth(design, 3.0, 0.7, fs=100.0).copy(feedforward=feedforward)
     a = simulate(design, traj, ctl, substeps=1)
     b = simulate(design, traj, ctl, substeps=1, method="reference")
     np.testing.assert_allclose(a.s, b.s, rtol=0, atol=SERVO_ATOL_S_M)
@@ -144,7 +144,7 @@ def test_sweep_and_block_plan_take_the_method(mech, ride, tmp_path):
         lambda m, lg, tmp: sweep(m, lg, [5.0], method=None),
         lambda m, lg, tmp: plan_to_directory(m, lg, tmp, plots=False, method="Compiled"),
         lambda m, lg, tmp: simulate(
-            m, _sine(m), Controller.from_bandwidth(m, 3.0, 0.7, rate_hz=100.0), method="euler"
+            m, _sine(m), Controller.from_bandwidth(m, 3.0, 0.7, fs=100.0), method="euler"
         ),
     ],
     ids=["plan", "plan_from_rates", "sweep", "plan_to_directory", "simulate"],
@@ -156,7 +156,7 @@ def test_a_bad_method_names_the_choices(mech, ride, tmp_path, call):
 
 def test_simulate_keeps_the_former_name_fast(mech):
     traj = _sine(mech, duration=0.5)
-    ctl = Controller.from_bandwidth(mech, 3.0, 0.7, rate_hz=100.0)
+    ctl = Controller.from_bandwidth(mech, 3.0, 0.7, fs=100.0)
     a = simulate(mech, traj, ctl, method="fast")
     b = simulate(mech, traj, ctl)
     np.testing.assert_array_equal(a.s, b.s)  # the same compiled loop

@@ -121,7 +121,7 @@ def test_energy_conserved_under_pure_p(mech):
 def test_rk4_converges_at_fourth_order(mech):
     """Sub-steps 1, 2, 4, 8 against 64: the error ratio per halving tends to 2^4 = 16."""
     p = sine_plan(mech, duration=2.0, fs=100.0)
-    ctl = Controller.from_bandwidth(mech, 3.0, 0.7, rate_hz=100.0)
+    ctl = Controller.from_bandwidth(mech, 3.0, 0.7, fs=100.0)
     act = ActuatorModel(lag_hz=20.0, friction=Friction(500.0, 100.0, velocity_scale=0.01))
     runs = {n: simulate(mech, p, ctl, actuator=act, substeps=n) for n in (1, 2, 4, 8, 64)}
     err = [np.max(np.abs(runs[n].s - runs[64].s)) for n in (1, 2, 4, 8)]
@@ -153,7 +153,7 @@ def test_fast_equals_reference_on_a_10_s_run(mech):
     1/10 of a 1 um encoder count, < 1/1800 of the RMS tracking error, 13x margin.
     """
     p = sine_plan(mech, duration=10.0, fs=100.0)
-    ctl = Controller.from_bandwidth(mech, 3.0, 0.7, rate_hz=100.0)
+    ctl = Controller.from_bandwidth(mech, 3.0, 0.7, fs=100.0)
     ref = simulate(mech, p, ctl, substeps=1, method="reference", **_settings())
     fast = simulate(mech, p, ctl, substeps=1, **_settings())
     fine = simulate(mech, p, ctl, substeps=8, **_settings())
@@ -262,7 +262,7 @@ def test_non_uniform_time_base_is_refused(mech):
 def test_unstable_gains_are_refused(mech):
     p = sine_plan(mech, duration=1.0)
     with pytest.raises(InputError, match="unstable gains for actuator"):
-        simulate(mech, p, Controller.from_bandwidth(mech, 80.0, 1.0, rate_hz=200.0))
+        simulate(mech, p, Controller.from_bandwidth(mech, 80.0, 1.0, fs=200.0))
     with pytest.raises(InputError, match="lag"):  # stable without the lag, not with it
         simulate(
             mech, p, Controller.from_bandwidth(mech, 10.0, 0.7), actuator=ActuatorModel(lag_hz=3.0)

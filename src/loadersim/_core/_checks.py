@@ -157,3 +157,22 @@ def check_record_length(n: int, minimum: int, source: str, purpose: str) -> None
             f"{source or 'the log'}: {n} samples are too few {purpose}; give a record of "
             f"at least {minimum}"
         )
+
+
+def renamed_keyword(caller: str, new: str, value, old: str, old_value, default):
+    """The value of the keyword ``new``, or of its deprecated old name ``old``.
+
+    For a keyword argument renamed with a deprecated alias (``rate_hz=`` -> ``fs=``):
+    both default to None in the signature. ``old`` given: a ``DeprecationWarning``
+    (naming ``caller``) and its value; both given: ``TypeError``; neither: ``default``.
+    """
+    if old_value is None:
+        return default if value is None else value
+    if value is not None:
+        raise TypeError(f"{caller}() got both {new} and its old name {old}; give {new} only")
+    import warnings
+
+    warnings.warn(
+        f"{caller}({old}=...) is deprecated; use {new}=", DeprecationWarning, stacklevel=3
+    )
+    return old_value

@@ -27,11 +27,11 @@ __all__ = ["run"]
 def run(quick: bool = False) -> list[Measurement]:
     """Generate+write and read back one hour at 1 kHz (``quick``: 20 s) of the default ride."""
     duration = 20.0 if quick else 3600.0
-    rate = 1000.0
+    fs = 1000.0
     d = DEFAULT_SCENARIO
-    s = dataclasses.replace(d, duration=duration, fs=rate)
-    n = round(duration * rate)
-    label = f"{duration:g} s at {rate:g} Hz ({n} samples)"
+    s = dataclasses.replace(d, duration=duration, fs=fs)
+    n = round(duration * fs)
+    label = f"{duration:g} s at {fs:g} Hz ({n} samples)"
     with tempfile.TemporaryDirectory(prefix="loadersim-bench-") as tmp:
         path = Path(tmp) / "ride.csv"
         t0 = time.perf_counter()
@@ -68,7 +68,7 @@ def run(quick: bool = False) -> list[Measurement]:
         exact = bool(np.array_equal(back, arr))
         del arr, back
     mem = peak_memory_mb()
-    rec = _recursion(d, rate, 2.0 if quick else 10.0)
+    rec = _recursion(d, fs, 2.0 if quick else 10.0)
     return [
         Measurement(
             name=f"ride generate+write CSV, {label}",
@@ -97,11 +97,11 @@ def run(quick: bool = False) -> list[Measurement]:
     ]
 
 
-def _recursion(d, rate: float, seconds: float) -> Measurement:
-    """The compiled model loop against ``simulate_reference`` on the same road."""
-    model = RideModel(d.params, rate)
-    n = round(seconds * rate)
-    road = road_chunks(dataclasses.replace(d, duration=seconds, fs=rate), n)
+def _recursion(d, fs: float, seconds: float) -> Measurement:
+    """The compiled model loop against ``simulate_reference`` on the same road (``fs`` [Hz])."""
+    model = RideModel(d.params, fs)
+    n = round(seconds * fs)
+    road = road_chunks(dataclasses.replace(d, duration=seconds, fs=fs), n)
     u = next(u for u, start in road if start >= 0)  # the record's road
     model.simulate(u[:, :10])  # compile or load the cached kernel
     t_fast = timed(lambda: model.simulate(u), repeat=5)
@@ -110,7 +110,7 @@ def _recursion(d, rate: float, seconds: float) -> Measurement:
     y_ref = model.simulate_reference(u)
     dev = float(np.abs(y_fast - y_ref).max() / np.abs(y_ref).max())
     return Measurement(
-        name=f"ride model recursion, {seconds:g} s at {rate:g} Hz (from rest)",
+        name=f"ride model recursion, {seconds:g} s at {fs:g} Hz (from rest)",
         value=n / t_fast,
         unit="samples/s",
         baseline="RideModel.simulate_reference (plain NumPy loop) on the same road",

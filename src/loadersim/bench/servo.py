@@ -25,9 +25,10 @@ from ._common import Measurement, timed
 __all__ = ["run", "sine_plan"]
 
 
-def sine_plan(mech: Mechanism, duration_s: float, rate_hz: float = 1000.0) -> Trajectory:
-    """roll = 0.05 sin(pi t), pitch = 0.04 sin(1.3 pi t) [rad], mapped to the actuators."""
-    t = np.arange(round(duration_s * rate_hz) + 1) / rate_hz
+def sine_plan(mech: Mechanism, duration_s: float, fs: float = 1000.0) -> Trajectory:
+    """roll = 0.05 sin(pi t), pitch = 0.04 sin(1.3 pi t) [rad], sampled at ``fs`` [Hz],
+    mapped to the actuators."""
+    t = np.arange(round(duration_s * fs) + 1) / fs
     a = np.array([0.05, 0.04])
     w = 2 * np.pi * np.array([0.5, 0.65])
     ph = np.outer(t, w)
@@ -90,7 +91,7 @@ def run(quick: bool = False) -> list[Measurement]:
     sub = 4
     simulate(mech, plan, ctl, actuator=act, substeps=sub, duration_s=0.01)  # compile/load
     t_fast = timed(lambda: simulate(mech, plan, ctl, actuator=act, substeps=sub), repeat=7)
-    steps = round(dur * ctl.rate_hz) * sub
+    steps = round(dur * ctl.fs) * sub
     dur_ref = 0.02 if quick else 0.1
     t_ref = timed(
         lambda: simulate(
@@ -98,7 +99,7 @@ def run(quick: bool = False) -> list[Measurement]:
         ),
         repeat=1,
     )
-    steps_ref = round(dur_ref * ctl.rate_hz) * sub
+    steps_ref = round(dur_ref * ctl.fs) * sub
     rate = steps / t_fast
     rows.append(
         Measurement(
@@ -110,7 +111,7 @@ def run(quick: bool = False) -> list[Measurement]:
             goal=">= 1e6 plant steps/s",
             note=(
                 f"a step = one RK4 sub-step (4 dynamics evaluations); "
-                f"{rate / sub:.3g} control periods/s = {rate / sub / ctl.rate_hz:.0f}x real time; "
+                f"{rate / sub:.3g} control periods/s = {rate / sub / ctl.fs:.0f}x real time; "
                 "includes setup (checks, feed-forward of the 1 kHz plan, result); "
                 "30 Hz force lag; best of 7"
             ),
@@ -120,7 +121,7 @@ def run(quick: bool = False) -> list[Measurement]:
     # (checks, feed-forward of the whole plan, initial state) and result assembly.
     run_ctl = ctl.copy()
     run_ctl.set_plan(plan)
-    n_ctrl = round(dur * ctl.rate_hz)
+    n_ctrl = round(dur * ctl.fs)
     noise = np.zeros((n_ctrl + 1, 4))
     y0 = np.concatenate([plan.s[0], plan.sd[0], run_ctl.ff[0]])
     t_loop = timed(
@@ -135,7 +136,7 @@ def run(quick: bool = False) -> list[Measurement]:
             baseline="plain Python reference loop (as above)",
             baseline_value=steps_ref / t_ref,
             goal=">= 1e6 plant steps/s",
-            note=f"{steps / t_loop / sub / ctl.rate_hz:.0f}x real time",
+            note=f"{steps / t_loop / sub / ctl.fs:.0f}x real time",
         )
     )
     return rows

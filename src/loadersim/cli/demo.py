@@ -240,7 +240,7 @@ def _write_simulation(mech, p7, tmp: Path) -> None:
     from .servo import print_simulation
 
     print("\n== servo simulation of the 7 Hz plan -> simulation/")
-    ctl = Controller.from_bandwidth(mech, 5.0, 1.0, rate_hz=1000.0)
+    ctl = Controller.from_bandwidth(mech, 5.0, 1.0, fs=1000.0)
     with_ff, without_ff = compare_feedforward(mech, p7, ctl)
     sim = with_ff.save(tmp / "simulation", without_ff, title="Servo simulation of plan-7hz")
     print_simulation(sim)

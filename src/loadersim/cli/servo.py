@@ -145,7 +145,7 @@ def simulate_command(
     mech = load_design(design)
     plan = read_plan_csv(plan_csv)
     ctl = Controller.from_bandwidth(
-        mech, bandwidth_hz, damping, integral_hz, rate_hz=rate_hz, feedforward=feedforward
+        mech, bandwidth_hz, damping, integral_hz, fs=rate_hz, feedforward=feedforward
     )
     act = ActuatorModel(saturate=saturate, lag_hz=lag_hz)
     sen = SensorModel(

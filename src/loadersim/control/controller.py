@@ -7,7 +7,7 @@ send to the actuators". Per actuator i, with e_i = s_des,i - s_i,
     F_i = F_ff,i + Kp_i e_i + Kd_i e_dot_i + Ki_i z_i,      z_i = sum_k e_i(t_k) T,
 
 where F_ff is the inverse dynamics (Eq. 3.7) of the desired motion in the
-controller's model (optional) and T = 1 / rate_hz the control period. Gains from a
+controller's model (optional) and T = 1 / fs the control period. Gains from a
 bandwidth f [Hz] and a damping ratio zeta (:func:`gains_from_bandwidth`) place the
 poles of each actuator's loop, decoupled, at w = 2 pi f:
 
@@ -29,6 +29,7 @@ import copy
 
 import numpy as np
 
+from .._core._checks import renamed_keyword
 from ..errors import InputError
 from ..mechanism.dynamics import Friction, inverse_dynamics, mass_matrix
 from ..mechanism.geometry import Mechanism
@@ -151,14 +152,14 @@ def _loop_matrix(m, kp, kd, ki, lag_w, period):
 
 
 def check_stability(
-    mech: Mechanism, kp, kd, ki, rate_hz: float | None, lag_hz: float | None = None
+    mech: Mechanism, kp, kd, ki, fs: float | None, lag_hz: float | None = None
 ) -> np.ndarray:
     """Check that each actuator's loop is stable; return its stability margin.
 
     Each actuator is taken alone (decoupled) with its mass M_ii at the reference pose
     (gravity is a constant load and does not change stability). Sampled control
-    (``rate_hz``): the spectral radius of the closed-loop transition matrix of the
-    zero-order-hold loop must be < 1. Continuous control (``rate_hz`` None): the
+    (control rate ``fs`` [Hz]): the spectral radius of the closed-loop transition matrix
+    of the zero-order-hold loop must be < 1. Continuous control (``fs`` None): the
     eigenvalues must have real parts <= 0 (a pure P loop, a conservative spring,
     is accepted as marginally stable).
 
@@ -176,7 +177,7 @@ def check_stability(
     kd = pair(kd, "kd [N s/m]")
     ki = pair(ki, "ki [N/(m s)]")
     m = np.diag(mass_matrix(mech, mech.s_reference))
-    period = None if rate_hz is None else 1.0 / rate_hz
+    period = None if fs is None else 1.0 / fs
     lag_w = None if lag_hz is None else 2 * np.pi * lag_hz
     margin = np.empty(2)
     for i in range(2):
@@ -191,7 +192,7 @@ def check_stability(
             margin[i] = 1.0 - np.max(np.abs(ev))
             bad = margin[i] <= 0.0
         if bad:
-            where = f"at {rate_hz:g} Hz sampled control" if period else "in continuous time"
+            where = f"at {fs:g} Hz sampled control" if period else "in continuous time"
             lag = f" with a {lag_hz:g} Hz force lag" if lag_hz else ""
             raise InputError(
                 f"unstable gains for actuator {(1, 4)[i]} {where}{lag}: kp = {kp[i]:.6g} N/m, "
@@ -225,8 +226,9 @@ class Controller:
         The controller's model (feed-forward and the masses of the gain rule).
     kp, kd, ki : float or array-like, shape (2,)
         Gains [N/m], [N s/m], [N/(m s)] of actuators (1, 4).
-    rate_hz : float, default 1000
+    fs : float, default 1000
         Control rate 1 / T [Hz]; the loop holds each command for T (ZOH).
+        ``rate_hz=`` is its deprecated old name (it warns).
     feedforward : bool, default True
         Add F_ff = inverse_dynamics(mech, s_des, sd_des, sdd_des) (Eq. 3.7).
     plan : object with t, s, sd, sdd, optional
@@ -252,22 +254,24 @@ class Controller:
         kd,
         ki=0.0,
         *,
-        rate_hz: float = 1000.0,
+        fs: float | None = None,
         feedforward: bool = True,
         plan=None,
         friction: Friction | None = None,
+        rate_hz: float | None = None,
     ):
         self.mech = mech
         self.kp = pair(kp, "kp [N/m]", positive=True)
         self.kd = pair(kd, "kd [N s/m]")
         self.ki = pair(ki, "ki [N/(m s)]")
-        self.rate_hz = positive(rate_hz, "rate_hz [Hz]")
+        fs = renamed_keyword("Controller", "fs", fs, "rate_hz", rate_hz, 1000.0)
+        self.fs = positive(fs, "fs [Hz]")
         self.feedforward = bool(feedforward)
         if friction is not None and not isinstance(friction, Friction):
             raise InputError(f"friction must be a Friction or None, got {type(friction).__name__}")
         self.friction = friction
         self._gains = tuple(float(x) for x in (*self.kp, *self.kd, *self.ki))
-        self._period = 1.0 / self.rate_hz
+        self._period = 1.0 / self.fs
         self._zmax = [
             (float(f) / k if k > 0 else 0.0) for f, k in zip(mech.force_max, self.ki, strict=True)
         ]
@@ -289,7 +293,17 @@ class Controller:
     @property
     def period(self) -> float:
         """Control period T [s]."""
-        return 1.0 / self.rate_hz
+        return 1.0 / self.fs
+
+    @property
+    def rate_hz(self) -> float:
+        """Control rate [Hz]; deprecated alias of :attr:`fs`."""
+        import warnings
+
+        warnings.warn(
+            "Controller.rate_hz is deprecated; use Controller.fs", DeprecationWarning, stacklevel=2
+        )
+        return self.fs
 
     def copy(self, *, feedforward: bool | None = None) -> Controller:
         """A copy with fresh state (and optionally feed-forward switched)."""

@@ -274,9 +274,7 @@ def _controller_for(controller: Controller, traj, continuous: bool, act) -> Cont
     ctl.set_plan(traj)
     if continuous and np.any(ctl.ki):
         raise InputError("continuous control has no integral: set ki = 0 or use sampled control")
-    check_stability(
-        ctl.mech, ctl.kp, ctl.kd, ctl.ki, None if continuous else ctl.rate_hz, act.lag_hz
-    )
+    check_stability(ctl.mech, ctl.kp, ctl.kd, ctl.ki, None if continuous else ctl.fs, act.lag_hz)
     return ctl
 
 
@@ -286,7 +284,7 @@ def _control_steps(traj, ctl: Controller, duration_s) -> int:
     dur = span if duration_s is None else float(duration_s)
     if not (math.isfinite(dur) and 0 < dur):
         raise InputError(f"duration_s must be positive, got {duration_s!r}")
-    n_ctrl = math.floor(dur * ctl.rate_hz + 1e-9)
+    n_ctrl = math.floor(dur * ctl.fs + 1e-9)
     if n_ctrl < 1:
         raise InputError(
             f"the run of {dur:g} s is shorter than one control period ({ctl.period:g} s)"
@@ -299,7 +297,7 @@ def _settings(compiled: bool, ctl, act, sen, mech, substeps, continuous) -> dict
     return {
         # summary.json keeps its v1 spelling of the compiled loop, "fast".
         "method": "fast" if compiled else "reference",
-        "control_rate_hz": ctl.rate_hz,
+        "control_rate_hz": ctl.fs,
         "control_period_s": ctl.period,
         "substeps": int(substeps),
         "integrator": "classical RK4",

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._core._checks import check_array
+from .._core._checks import check_array, renamed_keyword
 from ..errors import InputError, WorkspaceError
 from ..mechanism.geometry import Mechanism
 from .models import positive
@@ -64,11 +64,15 @@ class Trajectory:
         return cls(check_array(t, "t"), s, sd, sdd)
 
     @classmethod
-    def hold(cls, s, duration_s: float, rate_hz: float = 1000.0) -> Trajectory:
-        """A fixed set-point s, shape (2,) [m], held for ``duration_s`` [s]."""
+    def hold(
+        cls, s, duration_s: float, fs: float | None = None, *, rate_hz: float | None = None
+    ) -> Trajectory:
+        """A fixed set-point s, shape (2,) [m], held for ``duration_s`` [s], sampled at
+        ``fs`` [Hz] (default 1000; ``rate_hz=`` is its deprecated old name)."""
+        fs = renamed_keyword("Trajectory.hold", "fs", fs, "rate_hz", rate_hz, 1000.0)
         s = check_array(s, "s", 2).reshape(2)
-        n = round(positive(duration_s, "duration_s") * positive(rate_hz, "rate_hz")) + 1
-        t = np.arange(n) / rate_hz
+        n = round(positive(duration_s, "duration_s") * positive(fs, "fs")) + 1
+        t = np.arange(n) / fs
         z = np.zeros((n, 2))
         return cls(t, np.tile(s, (n, 1)), z, z.copy())
 

@@ -424,7 +424,7 @@ class _Output:
         metrics = metrics_summary(
             p,
             samples=job.n,
-            rate_hz=job.fs,
+            fs=job.fs,
             duration_s=job.duration,
             pearson=st.pearson(),
             power=st.summary(),

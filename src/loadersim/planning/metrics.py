@@ -211,7 +211,7 @@ def plan_metrics(plan, baseline=None, *, baseline_power: dict | None = None) -> 
     return metrics_summary(
         plan,
         samples=plan.t.size,
-        rate_hz=plan.fs,
+        fs=plan.fs,
         duration_s=plan.t[-1] - plan.t[0],
         pearson=pearson_matrix(plan.omega[:, :2], plan.sd),
         power=power_stats(plan.N),
@@ -229,11 +229,12 @@ def plan_metrics(plan, baseline=None, *, baseline_power: dict | None = None) -> 
 
 
 def metrics_summary(
-    plan, *, samples, rate_hz, duration_s, pearson, power, extremes, fidelity, baseline_power
+    plan, *, samples, fs, duration_s, pearson, power, extremes, fidelity, baseline_power
 ) -> dict:
     """The dict of :func:`plan_metrics` from the statistics of a plan.
 
-    ``plan`` gives the options, source, design, scale and violations; ``pearson`` is
+    ``plan`` gives the options, source, design, scale and violations; ``fs`` [Hz] is the
+    sample rate (the summary's key ``rate_hz``, kept for its readers); ``pearson`` is
     the 2x2 matrix, ``power`` and ``fidelity`` the dicts of :func:`power_summary` and
     :func:`fidelity_summary`, ``extremes`` the largest |s_dot| ("speed") and |F|
     ("force") and the smallest and largest q and s ("q_min" ... "s_max"), each (2,).
@@ -244,7 +245,7 @@ def metrics_summary(
         "options": plan.options.as_dict(),
         "source": plan.source,
         "samples": int(samples),
-        "rate_hz": float(rate_hz),
+        "rate_hz": float(fs),
         "duration_s": float(duration_s),
         "scale": plan.scale,
         "pearson": {
