@@ -19,10 +19,11 @@ PACKAGE = SRC / "loadersim"
 #: The stages, lowest first: a module may import its own stage and the stages before
 #: it, never a later one. ``loadersim.errors`` belongs to ``_core``; the package's
 #: ``__init__`` (which imports nothing but ``errors`` and the public names, lazily by
-#: name), ``cli``, ``bench`` and ``testing`` sit on top and may import anything.
+#: name), ``cli``, ``bench`` and ``testing`` sit on top and may import anything;
+#: ``loadersim.__main__`` (``python -m loadersim``) is part of ``cli``.
 STAGES = ("_core", "output", "mechanism", "motion", "planning", "control")
 TOP = ("cli", "bench", "testing")
-STAGE_OF_MODULE = {"loadersim.errors": "_core"}
+STAGE_OF_MODULE = {"loadersim.errors": "_core", "loadersim.__main__": "cli"}
 
 
 def _modules() -> dict[str, Path]:

@@ -157,7 +157,7 @@ def test_cli_plan_equals_the_whole_log_plan_in_small_blocks(mech, tmp_path, caps
     path = tmp_path / "ride.csv"
     write_log(sine_log(), path)
     out = tmp_path / "p"
-    assert main(["plan", str(path), "--fgr", "5", "-o", str(out)]) == 0
+    assert main(["plan", str(path), "--fgr-hz", "5", "-o", str(out)]) == 0
     text = capsys.readouterr().out
     lg = read_log(path)
     (tmp_path / "ref").mkdir()

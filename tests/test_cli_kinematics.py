@@ -104,7 +104,7 @@ def test_demo_refuses_a_directory_it_did_not_write(capsys, tmp_path):
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("keep me")
-    code, _, err = run(capsys, "demo", "--out", str(mine))
+    code, _, err = run(capsys, "demo", "--output", str(mine))
     assert code == 2 and "not written by loadersim" in err
     assert [p.name for p in mine.iterdir()] == ["notes.txt"]
     assert (mine / "notes.txt").read_text() == "keep me"
@@ -135,7 +135,7 @@ def _bad_design(tmp_path, mech, edit):
 
 BAD = {
     "non-numeric length": (["fk", "abc", "0.5"], "abc"),
-    "NaN length": (["fk", "nan", "0.5"], "non-finite"),
+    "NaN length": (["fk", "nan", "0.5"], "S1 = nan: give a finite number"),
     "out-of-stroke length": (["fk", "0.30", "0.5554"], "outside the stroke"),
     "unassemblable pose": (["ik", "--deg", "80", "0"], "cannot be assembled"),
     "unknown option": (["fk", "0.5", "0.55", "--bogus"], "--bogus"),

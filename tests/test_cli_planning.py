@@ -38,7 +38,7 @@ def log_path(tmp_path):
 
 def test_plan_writes_csv_summary_and_plots(capsys, tmp_path, log_path):
     out = tmp_path / "p"
-    code, text, err = run(capsys, "plan", log_path, "--fgr", "7", "-o", out)
+    code, text, err = run(capsys, "plan", log_path, "--fgr-hz", "7", "-o", out)
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
     assert {"plan.csv", "summary.json", "inputs.png", "actuators.png", "path.png"} <= names
@@ -53,13 +53,13 @@ def test_plan_writes_csv_summary_and_plots(capsys, tmp_path, log_path):
     assert all(0 < e < 1 for e in pc["eta_rms"] + pc["eta_mean_abs"])
     assert "every actuator stays within" in text
     # A second run replaces the command's own earlier output.
-    assert run(capsys, "plan", log_path, "--fgr", "5", "-o", out)[0] == 0
+    assert run(capsys, "plan", log_path, "--fgr-hz", "5", "-o", out)[0] == 0
     assert json.loads((out / "summary.json").read_text())["metrics"]["options"]["f_gr_hz"] == 5.0
 
 
 def test_sweep_and_report(capsys, tmp_path, log_path):
     sw, pl = tmp_path / "sw", tmp_path / "pl"
-    code, text, err = run(capsys, "sweep", log_path, "--fgr", "2,5,7,15", "-o", sw, "--json")
+    code, text, err = run(capsys, "sweep", log_path, "--fgr-hz", "2,5,7,15", "-o", sw, "--json")
     assert code == 0, err
     d = json.loads(text)
     assert d["f_gr_hz"] == [2.0, 5.0, 7.0, 15.0] and d["recommended_f_gr_hz"] == 15.0
@@ -76,7 +76,7 @@ def test_sweep_and_report(capsys, tmp_path, log_path):
 
 def test_demo_runs_the_whole_job(capsys, tmp_path):
     out = tmp_path / "demo"
-    code, text, err = run(capsys, "demo", "--out", out)
+    code, text, err = run(capsys, "demo", "--output", out)
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
     assert {"report.html", "ride.csv", "sweep", "plan-7hz", "simulation", "workspace.png"} <= names
@@ -88,8 +88,8 @@ def test_demo_runs_the_whole_job(capsys, tmp_path):
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["--fgr", "150"], "Nyquist"),
-        (["--fgr", "0"], "Nyquist"),
+        (["--fgr-hz", "150"], "Nyquist"),
+        (["--fgr-hz", "0"], "--fgr-hz 0: give a finite number > 0 [Hz]"),
         (["--on-limit", "ignore"], "--on-limit"),
         (["--washout-hz", "-1"], "washout"),
     ],
@@ -120,7 +120,7 @@ def test_foreign_output_directory_is_refused(capsys, tmp_path, log_path):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "keep.txt").write_text("x")
-    code, _, err = run(capsys, "sweep", log_path, "-o", out, "--fgr", "5")
+    code, _, err = run(capsys, "sweep", log_path, "-o", out, "--fgr-hz", "5")
     assert code == 2 and "not written by loadersim" in err
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
 
@@ -129,8 +129,8 @@ def test_foreign_output_directory_is_refused(capsys, tmp_path, log_path):
     ("argv", "needle"),
     [
         (["plan", "missing.csv"], "missing.csv"),
-        (["sweep", "LOG", "--fgr", "1:x:2"], "--fgr"),
-        (["sweep", "LOG", "--fgr", "50,150"], "Nyquist"),
+        (["sweep", "LOG", "--fgr-hz", "1:x:2"], "--fgr-hz"),
+        (["sweep", "LOG", "--fgr-hz", "50,150"], "Nyquist"),
         (["report", "."], "summary.json"),
         (["report", ".", "-o", "r.pdf"], ".html"),
     ],

@@ -38,7 +38,7 @@ def test_generate_default_scenario_reads_back_bit_for_bit(tmp_path, capsys, monk
 def test_generate_refuses_a_ride_beyond_the_model(tmp_path, capsys):
     out = tmp_path / "ride.csv"
     out.write_text("what the user had\n")
-    argv = ["generate", "--terrain-class", "H", "--speed", "15", "-o", str(out), "--force"]
+    argv = ["generate", "--terrain-class", "H", "--speed-m-s", "15", "-o", str(out), "--force"]
     code, stdout, err = run(argv, capsys)
     assert stdout == ""
     assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
@@ -53,13 +53,13 @@ def test_generate_options(tmp_path, capsys):
     pytest.importorskip("pyarrow")
     argv = [
         "generate",
-        "--duration",
+        "--duration-s",
         "5",
-        "--rate",
+        "--rate-hz",
         "500",
         "--terrain-class",
         "c",
-        "--speed",
+        "--speed-m-s",
         "2",
         "--seed",
         "7",
@@ -82,7 +82,7 @@ def test_generate_options(tmp_path, capsys):
 def test_generate_refuses_to_overwrite(tmp_path, capsys):
     p = tmp_path / "r.csv"
     p.write_text("precious")
-    code, _, err = run(["generate", "--duration", "2", "-o", str(p)], capsys)
+    code, _, err = run(["generate", "--duration-s", "2", "-o", str(p)], capsys)
     assert code == 2
     assert err.count("\n") == 1 and err.startswith("loadersim: error:") and "--force" in err
     assert p.read_text() == "precious"
@@ -92,9 +92,9 @@ def test_failed_run_leaves_the_old_file(tmp_path, capsys):
     p = tmp_path / "r.csv"
     p.write_text("precious")
     code, _, err = run(
-        ["generate", "--duration", "2", "--speed", "99", "--force", "-o", str(p)], capsys
+        ["generate", "--duration-s", "2", "--speed-m-s", "99", "--force", "-o", str(p)], capsys
     )
-    assert code == 2 and "speed must be between" in err
+    assert code == 2 and "--speed-m-s 99: give a finite number >= 0.1 and <= 15 [m/s]" in err
     assert p.read_text() == "precious"
     assert [x.name for x in tmp_path.iterdir()] == ["r.csv"]  # no partial file left
 
@@ -102,7 +102,7 @@ def test_failed_run_leaves_the_old_file(tmp_path, capsys):
 def test_generate_force_replaces(tmp_path, capsys):
     p = tmp_path / "r.csv"
     p.write_text("old")
-    code, _, _ = run(["generate", "--duration", "2", "--force", "-o", str(p)], capsys)
+    code, _, _ = run(["generate", "--duration-s", "2", "--force", "-o", str(p)], capsys)
     assert code == 0 and read_log(p).n == 400
 
 
@@ -186,15 +186,16 @@ def test_bad_logs_exit_2_with_one_line(tmp_path, capsys, case):
 
 def test_bad_option_exit_2(tmp_path, capsys):
     code, _, err = run(["generate", "--terrain-class", "Z", "-o", str(tmp_path / "r.csv")], capsys)
-    assert code == 2 and "terrain class must be one of" in err and err.count("\n") == 1
+    assert code == 2 and err.count("\n") == 1
+    assert "--terrain-class Z: choose one of A, B, C, D, E, F, G, H" in err
 
 
 @pytest.mark.parametrize(
     ("argv", "match"),
     [
-        (["generate", "--seed", "-5", "--duration", "1"], "seed must be a whole number >= 0"),
-        (["inspect", "LOG", "--fmax", "-1"], "--fmax must be > 0 Hz"),
-        (["inspect", "LOG", "--fmax", "nan"], "--fmax must be > 0 Hz"),
+        (["generate", "--seed", "-5", "--duration-s", "1"], "--seed -5: give a whole number >= 0"),
+        (["inspect", "LOG", "--fmax-hz", "-1"], "--fmax-hz -1: give a finite number > 0 [Hz]"),
+        (["inspect", "LOG", "--fmax-hz", "nan"], "--fmax-hz nan: give a finite number > 0"),
     ],
 )
 def test_bad_values_exit_2_with_one_line(tmp_path, capsys, argv, match):

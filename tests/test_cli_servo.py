@@ -104,6 +104,8 @@ def test_missing_column_and_foreign_directory_exit_2(mech, tmp_path, capsys):
 def test_bad_sensor_options_name_the_option(mech, tmp_path, capsys):
     p = write_plan(mech, tmp_path / "plan.csv")
     out = str(tmp_path / "sim")
-    _fails(capsys, ["simulate", str(p), "-o", out, "--noise-mm", "-1"], "--noise-mm must be")
-    _fails(capsys, ["simulate", str(p), "-o", out, "--resolution-um", "nan"], "--resolution-um")
-    _fails(capsys, ["simulate", str(p), "-o", out, "--seed", "-1", "--noise-mm", "0.01"], "seed")
+    _fails(capsys, ["simulate", str(p), "-o", out, "--noise-mm", "-1"], "--noise-mm -1: give")
+    _fails(capsys, ["simulate", str(p), "-o", out, "--resolution-um", "nan"], "--resolution-um nan")
+    _fails(
+        capsys, ["simulate", str(p), "-o", out, "--seed", "-1", "--noise-mm", "0.01"], "--seed -1"
+    )

@@ -11,7 +11,7 @@ from loadersim import DesignError, Mechanism
 
 
 def test_reference_design_numbers(mech):
-    # reference-design.md: s1 = 0.5 m and s4 = sqrt(0.51^2 + 0.22^2) m at the reference pose.
+    # docs/design.md: s1 = 0.5 m and s4 = sqrt(0.51^2 + 0.22^2) m at the reference pose.
     np.testing.assert_allclose(mech.s_reference, [0.5, np.hypot(0.51, 0.22)], rtol=0, atol=1e-15)
     np.testing.assert_array_equal(mech.points["Op"], [0.0, 0.0, 0.35])  # midpoint of B2B3
     assert mech.mass == 800.0

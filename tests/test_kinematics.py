@@ -78,7 +78,7 @@ def test_reference_pose(mech):
 
 
 def test_signs(mech):
-    # reference-design.md: positive roll raises the left side (+y); positive pitch
+    # docs/conventions.md: positive roll raises the left side (+y); positive pitch
     # (about +y_p) lowers the front, i.e. raises the rear point B1 and lengthens s1.
     s_roll = mech.inverse([0.05, 0.0])
     s_pitch = mech.inverse([0.0, 0.05])

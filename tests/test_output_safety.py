@@ -92,7 +92,7 @@ def test_point_1_rerun_refuses_user_files_in_its_own_directory(capsys, tmp_path,
     (out / "sub").mkdir()
     (out / "sub" / "data.txt").write_text("mine too")
     before = tree(out)
-    code, _, err = run(capsys, "plan", log_path, "--fgr", "5", "-o", out)
+    code, _, err = run(capsys, "plan", log_path, "--fgr-hz", "5", "-o", out)
     # The first foreign entry in name order, and what to do.
     one_line_error(code, err, f"{out / 'notes.txt'} was not written by loadersim", "move it")
     assert tree(out) == before
@@ -127,7 +127,7 @@ def test_point_1_a_design_file_inside_the_output_is_refused(capsys, tmp_path, lo
         mech.to_toml(tmp / "design.toml")
     before = tree(d)
     code, _, err = run(
-        capsys, "sweep", log_path, "--fgr", "5", "--design", d / "design.toml", "-o", d
+        capsys, "sweep", log_path, "--fgr-hz", "5", "--design", d / "design.toml", "-o", d
     )
     one_line_error(code, err, "holds the input")
     assert tree(d) == before
@@ -158,7 +158,7 @@ def test_point_2_a_users_dot_old_sibling_is_never_touched(capsys, tmp_path, plan
     k2 = copy_of(planned, tmp_path / "K2")
     (tmp_path / ".K2.old").write_text("a file of the user's")
     for out in (k, k2):
-        code, _, err = run(capsys, "sweep", log_path, "--fgr", "5", "-o", out)
+        code, _, err = run(capsys, "sweep", log_path, "--fgr-hz", "5", "-o", out)
         assert code == 0, err
         assert json.loads((out / "summary.json").read_text())["kind"] == "sweep"
     assert (tmp_path / ".K.old" / "important.txt").read_text() == "keep"
@@ -191,7 +191,7 @@ def test_point_3_the_next_run_removes_leftovers_and_nothing_else(
     """issue 10, point 3: after kills the next run succeeds and leaves no leftover."""
     left = _leftovers_of_a_killed_run(tmp_path, planned)
     out = tmp_path / "K"
-    code, _, err = run(capsys, "sweep", log_path, "--fgr", "5", "-o", out)
+    code, _, err = run(capsys, "sweep", log_path, "--fgr-hz", "5", "-o", out)
     assert code == 0, err
     assert json.loads((out / "summary.json").read_text())["kind"] == "sweep"
     assert siblings(out) == [left["user"].name]
@@ -243,7 +243,7 @@ def test_point_4_a_second_writer_is_refused_with_one_line(capsys, tmp_path, log_
     with output_dir(out, "test") as tmp:
         (tmp / "a.txt").write_text("first")
         before = sorted(p.name for p in tmp_path.iterdir())
-        code, _, err = run(capsys, "sweep", log_path, "--fgr", "5", "-o", out)
+        code, _, err = run(capsys, "sweep", log_path, "--fgr-hz", "5", "-o", out)
         one_line_error(code, err, f"another loadersim run (pid {os.getpid()}) is writing {out}")
         assert sorted(p.name for p in tmp_path.iterdir()) == before
     assert (out / "a.txt").read_text() == "first" and siblings(out) == []
@@ -278,7 +278,7 @@ def test_point_5_one_policy_for_single_file_outputs(capsys, tmp_path, planned, l
     assert log_path.read_bytes() == log_bytes and link.is_symlink()
     # Only a regular file is replaced, even with --force (as root, os.replace would
     # put a file in the place of /dev/null).
-    code, _, err = run(capsys, "generate", "--duration", "1", "-o", "/dev/null", "--force")
+    code, _, err = run(capsys, "generate", "--duration-s", "1", "-o", "/dev/null", "--force")
     one_line_error(code, err, "-o /dev/null: exists and is not a regular file")
     assert Path("/dev/null").is_char_device()
 
@@ -303,7 +303,11 @@ def test_point_6_bad_output_paths_are_one_line(
     (tmp_path / "existing.txt").write_text("mine")
     monkeypatch.chdir(tmp_path)
     path = name if cmd == "sweep" else name + ".csv"
-    argv = ["sweep", log_path, "--fgr", "5"] if cmd == "sweep" else ["generate", "--duration", "1"]
+    argv = (
+        ["sweep", log_path, "--fgr-hz", "5"]
+        if cmd == "sweep"
+        else ["generate", "--duration-s", "1"]
+    )
     code, _, err = run(capsys, *argv, "-o", path)
     one_line_error(code, err, f"-o {path}", reason)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["existing.txt"]
@@ -315,17 +319,17 @@ def test_point_6_a_symlink_output_is_followed(capsys, tmp_path, planned, log_pat
     real = copy_of(planned, tmp_path / "real")
     link = tmp_path / "LINK"
     link.symlink_to("real")
-    code, _, err = run(capsys, "sweep", log_path, "--fgr", "5", "-o", link)
+    code, _, err = run(capsys, "sweep", log_path, "--fgr-hz", "5", "-o", link)
     assert code == 0, err
     assert link.is_symlink() and os.readlink(link) == "real"
     assert json.loads((real / "summary.json").read_text())["kind"] == "sweep"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["LINK", "real"]
     log_link = tmp_path / "ride-link.csv"
     log_link.symlink_to(tmp_path / "ride-real.csv")
-    code, _, err = run(capsys, "generate", "--duration", "1", "-o", log_link)
+    code, _, err = run(capsys, "generate", "--duration-s", "1", "-o", log_link)
     one_line_error(code, err, "a symbolic link to", "which does not exist")
     (tmp_path / "ride-real.csv").write_text("old")
-    assert run(capsys, "generate", "--duration", "1", "-o", log_link, "--force")[0] == 0
+    assert run(capsys, "generate", "--duration-s", "1", "-o", log_link, "--force")[0] == 0
     assert log_link.is_symlink() and (tmp_path / "ride-real.csv").read_text().startswith("#")
 
 
@@ -448,11 +452,11 @@ def arenas(tmp_path_factory, log_path) -> list[Arena]:
     return [
         Arena(
             root / "plan",
-            ["plan", str(log_path), "--fgr", "5"],
+            ["plan", str(log_path), "--fgr-hz", "5"],
             {**common, ".OUT.old/important.txt": "keep"},
         ),
         Arena(
-            root / "sweep", ["sweep", str(log_path), "--fgr", "3,5"], {**common, ".OUT.old": "x"}
+            root / "sweep", ["sweep", str(log_path), "--fgr-hz", "3,5"], {**common, ".OUT.old": "x"}
         ),
     ]
 
@@ -551,7 +555,7 @@ def test_harness_sweep_killed_while_its_workers_run(capsys, arenas, log_path):
     """(e) with workers: SIGKILL of a sweep (4 cut-offs: 2 worker processes) while they
     plan leaves no process of its group within 5 s; OUT stays; the next run cleans up."""
     a = arenas[1]
-    r = Run(["sweep", str(log_path), "--fgr", "3,4,5,6", "-o", str(a.out)], a.root)
+    r = Run(["sweep", str(log_path), "--fgr-hz", "3,4,5,6", "-o", str(a.out)], a.root)
     a.paused = os.stat(a.out).st_ino
     while not children(r.pid):
         assert r.proc.poll() is None, r.stderr()  # the workers were never seen

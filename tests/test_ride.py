@@ -303,7 +303,7 @@ def test_a_ride_beyond_the_model_is_refused():
     with pytest.raises(RideRangeError, match="leaves the model's range") as e:
         list(generate_chunks(60.0, 200.0, "H", 15.0))
     assert np.deg2rad(15.0) < e.value.angle < np.deg2rad(16.0)  # within one sample
-    assert "--terrain-class" in str(e.value) and "--speed" in str(e.value)
+    assert "--terrain-class" in str(e.value) and "--speed-m-s" in str(e.value)
     # Class F at 4 m/s gets there 3.27 s into the record, and the message says when:
     # the time is that of the sample the state belongs to, at 200 Hz.
     with pytest.raises(RideRangeError, match=r"at t = 3\.270 s") as e:

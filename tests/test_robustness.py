@@ -120,7 +120,7 @@ def _sweep_in_flight(log: Path, out: Path):
     """A running sweep of 196 cut-offs, yielded once its workers are forked; whatever
     of its process group is left afterwards (only if a test failed) is SIGKILLed."""
     p = subprocess.Popen(
-        [CONSOLE, "sweep", str(log), "--fgr", SWEEP_FGR, "-o", str(out)],
+        [CONSOLE, "sweep", str(log), "--fgr-hz", SWEEP_FGR, "-o", str(out)],
         cwd=out.parent,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -251,20 +251,20 @@ def test_issue10_point8_import_loadersim_is_lazy():
 @pytest.mark.parametrize(
     "argv",
     [
-        ["plan", "LOG", "--fgr", "1e-7"],
-        ["plan", "LOG", "--fgr", "1e-300"],
-        ["sweep", "LOG", "--fgr", "1e-10,7"],
+        ["plan", "LOG", "--fgr-hz", "1e-7"],
+        ["plan", "LOG", "--fgr-hz", "1e-300"],
+        ["sweep", "LOG", "--fgr-hz", "1e-10,7"],
     ],
 )
 def test_issue10_point9_unrealisable_cutoff_is_refused(capsys, tmp_path, log_path, argv):
     """Issue 10, point 9: a cut-off too low for the filter design at the log's rate is
-    refused with one line that names --fgr, the value and the smallest usable value
+    refused with one line that names --fgr-hz, the value and the smallest usable value
     (1e-5 of the 100 Hz Nyquist frequency at order 4: 0.001 Hz)."""
     argv = [str(log_path) if a == "LOG" else a for a in argv]
     code, _, err = run(capsys, *argv, "-o", tmp_path / "out")
     assert code == 2 and err.count("\n") == 1, err
-    assert "--fgr" in err and f"{float(argv[3].split(',')[0]):g} Hz" in err
-    assert "give --fgr 0.001 or more" in err
+    assert "--fgr-hz" in err and f"{float(argv[3].split(',')[0]):g} Hz" in err
+    assert "give --fgr-hz 0.001 or more" in err
     assert not (tmp_path / "out").exists()
 
 
@@ -312,7 +312,7 @@ def test_issue10_point10_huge_cutoff_ranges_are_counted_first(tmp_path, log_path
     """Issue 10, point 10: a range of billions of cut-offs is refused at once (within a
     4 GB address space), before the log is read."""
     t0 = time.monotonic()
-    code, _, err = console("sweep", log_path, "--fgr", fgr, "-o", "S", cwd=tmp_path, limit=True)
+    code, _, err = console("sweep", log_path, "--fgr-hz", fgr, "-o", "S", cwd=tmp_path, limit=True)
     assert code == 2 and err.count("\n") == 1 and "give at most 10000" in err, err
     assert time.monotonic() - t0 < 30  # start-up and a count, not a list of 1e9
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ride.csv"]
@@ -321,9 +321,9 @@ def test_issue10_point10_huge_cutoff_ranges_are_counted_first(tmp_path, log_path
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["--rate", "1e9"], "--rate 1e+09 Hz"),
-        (["--rate", "inf"], "--rate inf Hz"),
-        (["--duration", "1e13"], "GB"),  # 2e15 samples: no disk holds them
+        (["--rate-hz", "1e9"], "--rate-hz 1e9: give a finite number >= 20 and <= 100000 [Hz]"),
+        (["--rate-hz", "inf"], "--rate-hz inf: give a finite number"),
+        (["--duration-s", "1e13"], "GB"),  # 2e15 samples: no disk holds them
     ],
 )
 def test_issue10_point10_generate_is_bounded(tmp_path, argv, needle):
@@ -404,7 +404,9 @@ def test_issue10_point12_plan_prints_no_nan(capsys, tmp_path):
     acc = np.zeros_like(om)
     acc[:, 2] = 9.81
     write_log(CabLog(t=t, omega=om, acc=acc), tmp_path / "still.csv")
-    code, out, err = run(capsys, "plan", tmp_path / "still.csv", "--fgr", "5", "-o", tmp_path / "p")
+    code, out, err = run(
+        capsys, "plan", tmp_path / "still.csv", "--fgr-hz", "5", "-o", tmp_path / "p"
+    )
     assert code == 0, err
     assert "n/a" in out and "nan" not in out.lower() and "inf" not in out.lower()
 
@@ -433,7 +435,7 @@ def test_issue10_point13_forces_refuses_absurd_rates(capsys):
     instead of reporting a singular configuration."""
     code, out, err = run(capsys, "forces", "0", "0", "--roll-rate", "1e200")
     assert code == 2 and out == "" and err.count("\n") == 1
-    assert "--roll-rate = 1e+200" in err and "1000 rad/s" in err
+    assert "--roll-rate 1e+200" in err and "1000 rad/s" in err
 
 
 def test_issue10_point14_fk_outside_the_stroke(capsys):
@@ -441,7 +443,7 @@ def test_issue10_point14_fk_outside_the_stroke(capsys):
     loop does not close either comes after)."""
     code, _, err = run(capsys, "fk", "0.1", "0.5")
     assert code == 2 and err.count("\n") == 1
-    assert err.startswith("loadersim: error: s1 = 0.1 m is outside the stroke [0.35, 0.65] m")
+    assert err.startswith("loadersim: error: S1 = 0.1 m is outside the stroke 0.35 ... 0.65 m")
 
 
 @pytest.mark.parametrize(
@@ -455,7 +457,7 @@ def test_issue10_point14_fk_outside_the_stroke(capsys):
 )
 def test_issue10_point14_bad_cutoff_lists(capsys, tmp_path, log_path, fgr, needle):
     """Issue 10, point 14: empty items and repeated cut-offs are refused, naming them."""
-    code, _, err = run(capsys, "sweep", log_path, "--fgr", fgr, "-o", tmp_path / "S")
+    code, _, err = run(capsys, "sweep", log_path, "--fgr-hz", fgr, "-o", tmp_path / "S")
     assert code == 2 and err.count("\n") == 1 and needle in err, err
 
 

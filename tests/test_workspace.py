@@ -45,7 +45,7 @@ def test_axis_ranges_hit_a_stroke_limit(mech):
 
 
 def test_reference_design_covers_the_measured_ranges(mech):
-    # Paper: roll 12.6 deg and pitch 10.6 deg peak to peak (reference-design.md).
+    # Paper: roll 12.6 deg and pitch 10.6 deg peak to peak (docs/design.md).
     cov = coverage(mech)
     assert cov.covered and cov.margin > 1.5
     # The margin is tight: the box scaled a hair beyond it leaves the strokes.

@@ -127,7 +127,7 @@ def check_cutoff(f_gr: float, fs: float, order: int) -> None:
     nyq = 0.5 * fs
     if not (np.isfinite(f_gr) and 0.0 < f_gr < nyq):
         raise InputError(
-            f"f_gr = {f_gr:g} Hz (--fgr): the cut-off must lie between 0 and the Nyquist "
+            f"f_gr = {f_gr:g} Hz (--fgr-hz): the cut-off must lie between 0 and the Nyquist "
             f"frequency {nyq:g} Hz of the log's {fs:g} Hz sampling"
         )
     if not (isinstance(order, int | np.integer) and int(order) in MIN_CUTOFF_NYQUIST):
@@ -137,10 +137,10 @@ def check_cutoff(f_gr: float, fs: float, order: int) -> None:
         step = 10.0 ** (math.floor(math.log10(low)) - 2)
         low = math.ceil(low / step - 1e-6) * step  # rounded up: the value shown is accepted
         raise InputError(
-            f"f_gr = {f_gr:g} Hz (--fgr): below {low:.3g} Hz, the smallest cut-off a "
+            f"f_gr = {f_gr:g} Hz (--fgr-hz): below {low:.3g} Hz, the smallest cut-off a "
             f"Butterworth filter of order {int(order)} realises at the log's {fs:g} Hz "
             f"sampling ({MIN_CUTOFF_NYQUIST[int(order)]:g} of its Nyquist frequency); give "
-            f"--fgr {low:.3g} or more"
+            f"--fgr-hz {low:.3g} or more"
         )
 
 

@@ -179,21 +179,30 @@ def _error(where: str, message: str) -> int:
 
 
 def _run(argv: list[str] | None) -> int:
-    """Import the commands and run them; an error the user can cause is one line, status 2."""
+    """Import the commands and run them; an error the user can cause is one line, status 2.
+
+    No arguments at all: the help, on standard output, status 0.
+    """
     import click
     import typer
 
     from ..errors import LoadersimError
+    from ._group import new_name, restore_argument_help
 
-    command = typer.main.get_command(_commands())
+    args = sys.argv[1:] if argv is None else list(argv)
+    app = _commands()
+    command = typer.main.get_command(app)
+    restore_argument_help(command, app)
     try:
-        rv = command.main(args=argv, prog_name="loadersim", standalone_mode=False)
+        rv = command.main(args=args or ["--help"], prog_name="loadersim", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return exc.exit_code
     except click.exceptions.Abort:
         print("loadersim: aborted", file=sys.stderr)
         return 130
     except click.ClickException as exc:
+        if isinstance(exc, click.NoSuchOption):
+            new_name(exc)
         ctx = getattr(exc, "ctx", None)
         where = f"loadersim {ctx.info_name}" if ctx is not None and ctx.parent else "loadersim"
         return _error(where, exc.format_message())

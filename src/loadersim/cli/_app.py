@@ -8,17 +8,47 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from ._group import PipelineGroup, version
+from ._types import Number, Whole
+
 if TYPE_CHECKING:  # the design (NumPy) is imported when a command loads it, not for --help
     from ..mechanism.geometry import Mechanism
 
 app = typer.Typer(
     name="loadersim",
-    help="Motion of a 2-DOF wheel-loader cab simulator platform (Knapczyk & Tora, 2014).",
+    help="Motion of a 2-DOF wheel-loader cab simulator platform (Knapczyk & Tora, 2014). "
+    "The commands are listed in the order of the pipeline: the design, its kinematics "
+    "and forces, cab motion, motion planning, servo simulation, reports. "
+    "`loadersim demo` runs the whole job on built-in data.",
+    cls=PipelineGroup,
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        print(f"loadersim {version()}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    show_version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            is_eager=True,
+            callback=_print_version,
+            help="Print the version of loadersim and exit.",
+        ),
+    ] = False,
+) -> None:
+    # The group's own options; its help is the Typer's (above).
+    pass
+
 
 #: Lets negative numbers be given as positional arguments (``loadersim ik -0.1 0.05``).
 NUMERIC_ARGS = {"ignore_unknown_options": True}
@@ -34,11 +64,23 @@ DesignOption = Annotated[
 ]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
 #: Options of the (roll, pitch) grid maps (``workspace``, ``statics``).
-GridOption = Annotated[int, typer.Option("--n", min=11, max=2001, help="Grid points per axis.")]
-ExtentOption = Annotated[
-    float, typer.Option("--extent-deg", min=1.0, max=89.0, help="Grid half-width [deg].")
+GridOption = Annotated[
+    int,
+    typer.Option("--n", click_type=Whole(min=11, max=2001), help="Grid points per axis."),
 ]
-ReplacePngOption = Annotated[bool, typer.Option("--force", help="Replace the PNG if it exists.")]
+ExtentOption = Annotated[
+    float,
+    typer.Option(
+        "--extent-deg",
+        click_type=Number(unit="deg", min=1.0, max=89.0),
+        help="Grid half-width [deg].",
+    ),
+]
+#: ``--force`` of every command that writes one file (its ``-o/--output``).
+ForceOption = Annotated[
+    bool,
+    typer.Option("--force", help="Replace the output file if it exists (never one of the inputs)."),
+]
 
 
 def png_output(path: Path, what: str) -> Path:

@@ -12,18 +12,27 @@ from ..errors import LoadersimError
 from ._app import JsonOption, app, echo_json
 
 
-@app.command()
+@app.command(short_help="The benchmarks, each figure beside a same-run baseline.")
 def bench(
     suites: Annotated[
         list[str] | None,
         typer.Argument(help=f"Suites to run (default: all): {', '.join(SUITES)}."),
     ] = None,
     quick: Annotated[
-        bool, typer.Option("--quick", help="Small problem sizes: a smoke run of a few seconds.")
+        bool,
+        typer.Option(
+            "--quick",
+            help="Small problem sizes, a smoke run: a few seconds per suite, but about a "
+            "minute for planning (it starts eight fresh processes); about 1.5 min for all.",
+        ),
     ] = False,
     json: JsonOption = False,
 ):
-    """Run the benchmarks; print each figure with its baseline and their ratio."""
+    """Run the benchmarks; print each figure with its baseline and their ratio.
+
+    The full suites take several minutes (planning alone: plans of 1, 4 and 8 h of
+    1 kHz through the command line); docs/benchmarks.md has the figures.
+    """
     names = list(suites) if suites else list(SUITES)
     unknown = [n for n in names if n not in SUITES]
     if unknown:

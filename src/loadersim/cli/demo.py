@@ -10,7 +10,7 @@
    feed-forward, 5 Hz bandwidth, 1 kHz control, force limits), beside PD alone;
 6. one HTML report of all of it, and where it is.
 
-Everything goes to one directory (``--out``, default ``loadersim-demo``), written
+Everything goes to one directory (``-o/--output``, default ``loadersim-demo``), written
 through :func:`loadersim.cli._output.output_dir`: a directory the user had is never
 overwritten, and a failed run leaves the previous output as it was.
 """
@@ -26,7 +26,7 @@ import typer
 from ._app import DesignOption, app, load_design
 from ._output import output_dir
 
-#: The paper's figures for the comparison table (shared/reference-design.md).
+#: The paper's figures for the comparison table (docs/design.md).
 PAPER_ETA_7HZ = 0.5
 PAPER_F_GR = 7.0
 
@@ -133,18 +133,27 @@ def comparison_rows(sw, plan7: dict) -> list[list]:
     ]
 
 
-@app.command()
+@app.command(short_help="The whole job on built-in data, with an HTML report.")
 def demo(
-    out: Annotated[
-        Path, typer.Option("--out", help="Directory for the demo's files.", file_okay=False)
+    output: Annotated[
+        Path,
+        typer.Option("-o", "--output", help="Directory for the demo's files.", file_okay=False),
     ] = Path("loadersim-demo"),
     design: DesignOption = None,
 ):
-    """Run the main job on the default data: ride, sweep, plans and an HTML report."""
+    """Run the main job on the default data: ride, sweep, plans, servo simulation, report.
+
+    On the reference design (or --design): its workspace; the default synthetic ride
+    ("rough site", 180 s at 200 Hz) beside the paper's measured figures; a cut-off
+    sweep f_gr = 0.5 ... 20 Hz (Figs. 6 and 7); plans at 7 Hz (the paper's choice) and
+    at the highest cut-off within every limit; a closed-loop servo simulation of the
+    7 Hz plan (PD with inverse-dynamics feed-forward, beside PD alone); one HTML report
+    of it all. About 20 s; everything goes to OUTPUT.
+    """
     from ..output.report import write_report
 
     mech = load_design(design)
-    with output_dir(out, "demo", option="--out", inputs=[design]) as tmp:
+    with output_dir(output, "demo", inputs=[design]) as tmp:
         wm, cov = _print_kinematics(mech)
         fig = wm.plot(coverage=cov).figure
         fig.savefig(tmp / "workspace.png", dpi=110)
@@ -165,7 +174,7 @@ def demo(
         )
     sys.stdout.flush()
     print(
-        f"\nwritten to {out}/: report.html (open it in a browser), ride.csv, sweep/, "
+        f"\nwritten to {output}/: report.html (open it in a browser), ride.csv, sweep/, "
         + ", ".join(f"plan-{fg:g}hz/" for fg in cutoffs)
         + ", simulation/, workspace.png, design.toml"
     )

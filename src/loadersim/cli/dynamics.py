@@ -12,18 +12,20 @@ from ._app import (
     NUMERIC_ARGS,
     DesignOption,
     ExtentOption,
+    ForceOption,
     GridOption,
     JsonOption,
-    ReplacePngOption,
     app,
     echo_json,
     load_design,
     png_target,
     write_png,
 )
+from ._types import Number
+from .kinematics import PitchArgument, RollArgument, angles_pose
 
 
-@app.command()
+@app.command(short_help="Forces that hold the cab at rest, over the workspace (PNG).")
 def statics(
     output: Annotated[
         Path, typer.Option("-o", "--output", help="PNG file of the force maps.", dir_okay=False)
@@ -31,7 +33,7 @@ def statics(
     n: GridOption = 121,
     extent_deg: ExtentOption = 25.0,
     design: DesignOption = None,
-    force: ReplacePngOption = False,
+    force: ForceOption = False,
     json: JsonOption = False,
 ):
     """Map the actuator forces F1, F4 that hold the cab at rest; write a PNG, print the peaks."""
@@ -59,22 +61,38 @@ def statics(
     print(f"maps written to {output}")
 
 
-@app.command(context_settings=NUMERIC_ARGS)
+#: The rates and accelerations of ``forces`` as typed: rad/s, rad/s^2 (deg with --deg).
+_RATE = Number(unit="rad/s, or deg/s with --deg")
+_ACC = Number(unit="rad/s^2, or deg/s^2 with --deg")
+
+
+@app.command(context_settings=NUMERIC_ARGS, short_help="Actuator forces of one state (Eq. 3.7).")
 def forces(
-    roll: Annotated[float, typer.Argument(help="Roll angle [rad] (degrees with --deg).")],
-    pitch: Annotated[float, typer.Argument(help="Pitch angle [rad] (degrees with --deg).")],
+    roll: RollArgument,
+    pitch: PitchArgument,
     roll_rate: Annotated[
-        float, typer.Option("--roll-rate", help="Roll rate [rad/s] (deg/s with --deg).")
+        float,
+        typer.Option("--roll-rate", click_type=_RATE, help="Roll rate [rad/s] (deg/s with --deg)."),
     ] = 0.0,
     pitch_rate: Annotated[
-        float, typer.Option("--pitch-rate", help="Pitch rate [rad/s] (deg/s with --deg).")
+        float,
+        typer.Option(
+            "--pitch-rate", click_type=_RATE, help="Pitch rate [rad/s] (deg/s with --deg)."
+        ),
     ] = 0.0,
     roll_acc: Annotated[
-        float, typer.Option("--roll-acc", help="Roll acceleration [rad/s^2] (deg/s^2 with --deg).")
+        float,
+        typer.Option(
+            "--roll-acc", click_type=_ACC, help="Roll acceleration [rad/s^2] (deg/s^2 with --deg)."
+        ),
     ] = 0.0,
     pitch_acc: Annotated[
         float,
-        typer.Option("--pitch-acc", help="Pitch acceleration [rad/s^2] (deg/s^2 with --deg)."),
+        typer.Option(
+            "--pitch-acc",
+            click_type=_ACC,
+            help="Pitch acceleration [rad/s^2] (deg/s^2 with --deg).",
+        ),
     ] = 0.0,
     deg: Annotated[bool, typer.Option("--deg", help="Angles and their rates in degrees.")] = False,
     design: DesignOption = None,
@@ -82,8 +100,8 @@ def forces(
 ):
     """Actuator forces for one state: ROLL PITCH and their rates and accelerations (Eq. 3.7).
 
-    The rates are those of the angles of R = Rx(roll) Ry(pitch): omega_x = roll_rate,
-    omega_y = pitch_rate cos(roll).
+    ROLL and PITCH in radians (degrees with --deg). The rates are those of the angles
+    of R = Rx(roll) Ry(pitch): omega_x = roll_rate, omega_y = pitch_rate cos(roll).
     """
     import numpy as np
 
@@ -92,6 +110,7 @@ def forces(
     if deg:
         x = np.deg2rad(x)
     _check_state(x, [roll, pitch, roll_rate, pitch_rate, roll_acc, pitch_acc], deg)
+    angles_pose(mech, roll, pitch, deg)  # a state outside the workspace: one line
     result = _state_forces(mech, x)
     if json:
         echo_json(result)
@@ -111,7 +130,7 @@ def _check_state(x, given, deg: bool) -> None:
     # of any plausible design stay finite within them: rad, rad/s, rad/s^2.
     bound = np.array([1e3, 1e3, 1e3, 1e3, 1e6, 1e6])
     if not np.all(np.abs(x) <= bound):
-        names = ("ROLL", "PITCH", "--roll-rate", "--pitch-rate", "--roll-acc", "--pitch-acc")
+        names = ("ROLL =", "PITCH =", "--roll-rate", "--pitch-rate", "--roll-acc", "--pitch-acc")
         i = int(np.argmin(np.abs(x) <= bound))
         unit = ("rad", "rad/s", "rad/s^2")[i // 2]
         lim = (
@@ -119,7 +138,7 @@ def _check_state(x, given, deg: bool) -> None:
             if deg
             else f"{bound[i]:g} {unit}"
         )
-        raise LoadersimError(f"{names[i]} = {given[i]:g}: give a finite number within +-{lim}")
+        raise LoadersimError(f"{names[i]} {given[i]:g}: give a finite number within +-{lim}")
 
 
 def _state_forces(mech, x) -> dict:

@@ -9,19 +9,92 @@ from typing import Annotated
 
 import typer
 
+from ..errors import WorkspaceError
 from ._app import (
     NUMERIC_ARGS,
     DesignOption,
     ExtentOption,
+    ForceOption,
     GridOption,
     JsonOption,
-    ReplacePngOption,
     app,
     echo_json,
     load_design,
     png_target,
     write_png,
 )
+from ._types import Number
+
+#: An actuator length as typed (``fk S1 S4``).
+LENGTH = Number(unit="m")
+#: An angle as typed (``ik``, ``forces``): radians, or degrees with ``--deg``.
+ANGLE = Number(unit="rad, or deg with --deg")
+RollArgument = Annotated[
+    float,
+    typer.Argument(click_type=ANGLE, help="Roll angle about x_r [rad]; in degrees with --deg."),
+]
+PitchArgument = Annotated[
+    float,
+    typer.Argument(
+        click_type=ANGLE, help="Pitch angle about the rolled y axis [rad]; in degrees with --deg."
+    ),
+]
+#: Beyond this magnitude [rad] (57 deg) no cab platform reaches: numbers typed as
+#: radians but this large were most likely meant in degrees.
+LOOKS_LIKE_DEGREES = 1.0
+
+
+def lengths_pose(mech, s1: float, s4: float):
+    """The pose of the lengths S1 S4 [m] as typed; one line naming them where there is none."""
+    lo, hi = mech.stroke[:, 0], mech.stroke[:, 1]
+    for i, (name, v) in enumerate((("S1", s1), ("S4", s4))):
+        if not lo[i] <= v <= hi[i]:
+            raise WorkspaceError(
+                f"{name} = {v:g} m is outside the stroke {lo[i]:g} ... {hi[i]:g} m of actuator "
+                f"{(1, 4)[i]}; give a length within it (`loadersim geometry` lists the strokes)"
+            )
+    pose = mech.forward([s1, s4], strict=False)
+    if not bool(pose.valid):
+        raise WorkspaceError(
+            f"S1 = {s1:g} m, S4 = {s4:g} m cannot be assembled (a loop of the mechanism does "
+            "not close); `loadersim ik ROLL PITCH` gives the lengths of a pose"
+        )
+    return pose
+
+
+def angles_pose(mech, roll: float, pitch: float, deg: bool):
+    """The pose of ROLL PITCH as typed (degrees with ``deg``).
+
+    Outside the workspace: one line naming the angles as typed, the workspace's
+    extent along each axis and, for radians beyond any platform's reach, ``--deg``.
+    """
+    import numpy as np
+
+    from ..mechanism.kinematics import pose_from_angles
+    from ..mechanism.workspace import axis_range
+
+    q = np.deg2rad([roll, pitch]) if deg else np.array([roll, pitch], dtype=float)
+    pose = pose_from_angles(mech, q, strict=False)
+    if bool(pose.valid):
+        return pose
+    unit = "deg" if deg else "rad"
+    why = "cannot be assembled"
+    if bool(pose.assembled):
+        s = pose.s
+        i = int(np.argmax((s < mech.stroke[:, 0]) | (s > mech.stroke[:, 1])))
+        why = f"needs s{(1, 4)[i]} = {s[i]:.4g} m, outside the stroke of actuator {(1, 4)[i]}"
+    r = np.rad2deg(axis_range(mech, 0, np.deg2rad(89.0)))
+    p = np.rad2deg(axis_range(mech, 1, np.deg2rad(89.0)))
+    hint = (
+        "; these look like degrees: add --deg"
+        if not deg and max(abs(roll), abs(pitch)) > LOOKS_LIKE_DEGREES
+        else ""
+    )
+    raise WorkspaceError(
+        f"ROLL = {roll:g} {unit}, PITCH = {pitch:g} {unit} {why}: the workspace reaches "
+        f"{r[0]:+.1f} ... {r[1]:+.1f} deg of roll (at zero pitch) and {p[0]:+.1f} ... "
+        f"{p[1]:+.1f} deg of pitch (at zero roll){hint}"
+    )
 
 
 def _design_dict(mech) -> dict:
@@ -33,7 +106,7 @@ def _design_dict(mech) -> dict:
     return d
 
 
-@app.command()
+@app.command(short_help="The design: joints, masses, actuator limits.")
 def geometry(
     design: DesignOption = None,
     json: JsonOption = False,
@@ -41,7 +114,11 @@ def geometry(
         bool, typer.Option("--toml", help="Print the design as a TOML design file.")
     ] = False,
 ):
-    """Show the design: joint centres, mass properties and actuator limits."""
+    """Show the design: joint centres, mass properties and actuator limits.
+
+    Without --design: the project's reference design, after Knapczyk & Tora (2014);
+    its numbers, frames and provenance are in docs/design.md.
+    """
     from ..mechanism.geometry import POINT_NAMES
 
     mech = load_design(design)
@@ -78,18 +155,30 @@ def geometry(
     print(f"reference lengths: s1 = {s[0]:.9f} m, s4 = {s[1]:.9f} m")
 
 
-@app.command(context_settings=NUMERIC_ARGS)
+@app.command(
+    context_settings=NUMERIC_ARGS, short_help="Actuator lengths S1 S4 -> roll, pitch (Eq. 3.1)."
+)
 def fk(
-    s1: Annotated[float, typer.Argument(help="Length of actuator 1 [m].")],
-    s4: Annotated[float, typer.Argument(help="Length of actuator 4 [m].")],
+    s1: Annotated[
+        float,
+        typer.Argument(click_type=LENGTH, help="Length |A1B1| of actuator 1 (rear) [m]."),
+    ],
+    s4: Annotated[
+        float,
+        typer.Argument(click_type=LENGTH, help="Length |A4C4| of actuator 4 (lateral) [m]."),
+    ],
     design: DesignOption = None,
     json: JsonOption = False,
 ):
-    """Direct position problem: actuator lengths S1 S4 [m] -> roll, pitch and joint centres."""
+    """Direct position problem: actuator lengths S1 S4 [m] -> roll, pitch and joint centres.
+
+    S1 and S4 are in metres, each within its actuator's stroke (`loadersim geometry`).
+    Roll and pitch are those of R = Rx(roll) Ry(pitch) (docs/conventions.md).
+    """
     from ..mechanism.geometry import POINT_NAMES
 
     mech = load_design(design)
-    pose = mech.forward([s1, s4])
+    pose = lengths_pose(mech, s1, s4)
     if json:
         echo_json(
             {
@@ -114,20 +203,24 @@ def fk(
         print(f"  {n:3s} {x:+.6f} {y:+.6f} {z:+.6f}")
 
 
-@app.command(context_settings=NUMERIC_ARGS)
+@app.command(
+    context_settings=NUMERIC_ARGS, short_help="Roll, pitch -> actuator lengths s1, s4 (Eq. 3.1)."
+)
 def ik(
-    roll: Annotated[float, typer.Argument(help="Roll angle [rad] (degrees with --deg).")],
-    pitch: Annotated[float, typer.Argument(help="Pitch angle [rad] (degrees with --deg).")],
+    roll: RollArgument,
+    pitch: PitchArgument,
     deg: Annotated[bool, typer.Option("--deg", help="ROLL and PITCH are in degrees.")] = False,
     design: DesignOption = None,
     json: JsonOption = False,
 ):
-    """Inverse position problem: ROLL PITCH -> actuator lengths s1, s4 [m]."""
-    import numpy as np
+    """Inverse position problem: ROLL PITCH -> actuator lengths s1, s4 [m].
 
+    ROLL and PITCH are in radians (degrees with --deg): R = Rx(roll) Ry(pitch)
+    (docs/conventions.md). `loadersim workspace` shows which poses the strokes reach.
+    """
     mech = load_design(design)
-    q = np.deg2rad([roll, pitch]) if deg else np.array([roll, pitch])
-    s = mech.inverse(q)
+    pose = angles_pose(mech, roll, pitch, deg)
+    q, s = (pose.roll, pose.pitch), pose.s
     if json:
         echo_json({"roll": float(q[0]), "pitch": float(q[1]), "s1": float(s[0]), "s4": float(s[1])})
         return
@@ -135,7 +228,7 @@ def ik(
     print(f"s1 = {s[0]:.9f} m\ns4 = {s[1]:.9f} m")
 
 
-@app.command()
+@app.command(short_help="Map of the reachable roll and pitch (PNG).")
 def workspace(
     output: Annotated[
         Path, typer.Option("-o", "--output", help="PNG file of the workspace map.", dir_okay=False)
@@ -143,7 +236,7 @@ def workspace(
     n: GridOption = 201,
     extent_deg: ExtentOption = 25.0,
     design: DesignOption = None,
-    force: ReplacePngOption = False,
+    force: ForceOption = False,
     json: JsonOption = False,
 ):
     """Map the (roll, pitch) workspace within the strokes; write a PNG, print the ranges."""

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from ..errors import InputError
-from ._app import DesignOption, JsonOption, app, echo_json, load_design
+from ._app import DesignOption, ForceOption, JsonOption, app, echo_json, load_design
 from ._log import (
     AccUnitOption,
     ColumnOption,
@@ -20,12 +20,16 @@ from ._log import (
     read_options,
 )
 from ._output import output_dir, output_file
+from ._types import Choice, Whole, positive
 
 LogArgument = Annotated[
     Path, typer.Argument(help="Cab-motion log (.csv or .parquet; see `loadersim inspect`).")
 ]
 OrderOption = Annotated[
-    int, typer.Option("--order", min=1, max=12, help="Butterworth order of the low-pass filter.")
+    int,
+    typer.Option(
+        "--order", click_type=Whole(min=1, max=12), help="Butterworth order of the low-pass filter."
+    ),
 ]
 CausalOption = Annotated[
     bool,
@@ -38,23 +42,29 @@ WashoutOption = Annotated[
     bool, typer.Option("--washout/--no-washout", help="Keep the platform centred (high-pass).")
 ]
 WashoutHzOption = Annotated[
-    float, typer.Option("--washout-hz", help="Corner frequency of the washout [Hz].")
+    float,
+    typer.Option(
+        "--washout-hz",
+        click_type=positive("Hz"),
+        help="Corner frequency of the washout [Hz] (below the log's Nyquist frequency).",
+    ),
 ]
+#: What ``--on-limit`` takes: :data:`loadersim.planning.options.ON_LIMIT` (a test checks),
+#: written here so that ``--help`` imports no NumPy.
+ON_LIMIT = ("report", "scale", "clip")
 OnLimitOption = Annotated[
     str,
     typer.Option(
         "--on-limit",
-        help="Beyond the design's limits: report them, scale the motion down, or clip "
-        "the actuators (rate and position limiter).",
+        click_type=Choice(ON_LIMIT),
+        help="Beyond the design's limits: report (plan as demanded, list the violations), "
+        "scale (the motion down until it fits) or clip (the actuators, by a rate and "
+        "position limiter).",
     ),
 ]
 
 
 def _options(order, causal, washout, washout_hz, on_limit) -> dict:
-    from ..planning.planner import ON_LIMIT
-
-    if on_limit not in ON_LIMIT:
-        raise InputError(f"--on-limit {on_limit!r}: choose one of {', '.join(ON_LIMIT)}")
     return {
         "order": order,
         "zero_phase": not causal,
@@ -156,14 +166,20 @@ def run_plan(
         )
 
 
-@app.command("plan")
+@app.command("plan", short_help="Plan the platform's motion for a log (one cut-off).")
 def plan_command(
     log: LogArgument,
-    fgr: Annotated[
-        float, typer.Option("--fgr", help="Cut-off f_gr of the low-pass filter [Hz].")
+    fgr_hz: Annotated[
+        float,
+        typer.Option(
+            "--fgr-hz",
+            click_type=positive("Hz"),
+            help="Cut-off f_gr of the low-pass filter [Hz] (below the log's Nyquist frequency).",
+        ),
     ] = 7.0,
     no_filter: Annotated[
-        bool, typer.Option("--no-filter", help="Plan without the low-pass filter (--fgr ignored).")
+        bool,
+        typer.Option("--no-filter", help="Plan without the low-pass filter (--fgr-hz ignored)."),
     ] = False,
     output: Annotated[
         Path, typer.Option("-o", "--output", help="Directory for plan.csv, summary.json, plots.")
@@ -185,7 +201,7 @@ def plan_command(
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
     reading = read_options(column, time_unit, omega_unit, acc_unit, resample)
-    f_gr = None if no_filter else fgr
+    f_gr = None if no_filter else fgr_hz
     summary = run_plan(mech, log, output, f_gr, opts, read_options=reading, inputs=[log, design])
     if json:
         echo_json(summary["metrics"])
@@ -212,13 +228,13 @@ def run_sweep(
     return sw, summary
 
 
-@app.command("sweep")
+@app.command("sweep", short_help="Cut-off study of a log (the paper's Figs. 6 and 7).")
 def sweep_command(
     log: LogArgument,
-    fgr: Annotated[
+    fgr_hz: Annotated[
         str,
         typer.Option(
-            "--fgr", help="Cut-offs [Hz]: start:stop:step (stop included) or a list a,b,c."
+            "--fgr-hz", help="Cut-offs [Hz]: start:stop:step (stop included) or a list a,b,c."
         ),
     ] = "0.5:20:0.5",
     output: Annotated[
@@ -240,7 +256,7 @@ def sweep_command(
     """Cut-off study of a LOG: Pearson (Fig. 6) and power coefficients (Fig. 7) vs f_gr."""
     from ..planning.sweep import parse_cutoffs
 
-    f_list = parse_cutoffs(fgr)
+    f_list = parse_cutoffs(fgr_hz)
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
     lg = read(log, column, time_unit, omega_unit, acc_unit, resample)
@@ -276,7 +292,7 @@ def print_sweep(sw) -> None:
     )
 
 
-@app.command("report")
+@app.command("report", short_help="One HTML page of result directories.")
 def report_command(
     directories: Annotated[
         list[Path], typer.Argument(help="Result directories (of plan, sweep or simulate).")
@@ -284,7 +300,7 @@ def report_command(
     output: Annotated[
         Path, typer.Option("-o", "--output", help="HTML file to write.", dir_okay=False)
     ] = Path("report.html"),
-    force: Annotated[bool, typer.Option("--force", help="Replace OUTPUT if it exists.")] = False,
+    force: ForceOption = False,
 ):
     """Write one self-contained HTML page (figures embedded) for result directories."""
     from ..output.report import write_report

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -11,7 +10,7 @@ import typer
 
 from ..errors import InputError
 from ..output._files import write_atomic
-from ._app import JsonOption, app, echo_json, png_output
+from ._app import ForceOption, JsonOption, app, echo_json, png_output
 from ._log import (
     AccUnitOption,
     ColumnOption,
@@ -21,10 +20,11 @@ from ._log import (
     read,
 )
 from ._output import output_file
+from ._types import Choice, Number, Whole, positive
 
 _D = None  # the default scenario, imported lazily (keeps `loadersim --help` fast)
 
-#: Highest ``generate --rate`` [Hz]. The log streams to disk chunk by chunk, but the
+#: Highest ``generate --rate-hz`` [Hz]. The log streams to disk chunk by chunk, but the
 #: rear axle runs over the road the front wheels ran over wheel_base / speed earlier
 #: (32 s at 0.1 m/s): a delay line of that many samples, about 100 MB at 100 kHz.
 #: The ride model's modes lie below 12 Hz; cab IMUs log at a few kHz at most.
@@ -48,7 +48,7 @@ def check_room(output: Path, samples: int) -> None:
     need = samples * _ROW_BYTES.get(Path(output).suffix.lower(), 60)
     if need > free:
         raise InputError(
-            f"--duration x --rate: {samples:.4g} samples need at least {need / 1e9:.3g} GB, "
+            f"--duration-s x --rate-hz: {samples:.4g} samples need at least {need / 1e9:.3g} GB, "
             f"and {where} has {free / 1e9:.3g} GB free; give a shorter ride or a lower rate"
         )
 
@@ -62,7 +62,13 @@ def _default():
     return _D
 
 
-@app.command()
+#: ISO 8608 road classes (``generate --terrain-class``), smoothest first; the same as
+#: :data:`loadersim.motion.terrain.ROAD_CLASSES` (a test checks), written here so that
+#: ``--help`` imports no NumPy.
+TERRAIN_CLASSES = tuple("ABCDEFGH")
+
+
+@app.command(short_help="Synthetic wheel-loader ride -> a log file.")
 def generate(
     output: Annotated[
         Path,
@@ -70,21 +76,50 @@ def generate(
             "-o", "--output", help="Log file to write (.csv or .parquet).", dir_okay=False
         ),
     ] = Path("ride.csv"),
-    duration: Annotated[
-        float | None, typer.Option("--duration", help="Length of the ride [s]; default 180.")
+    duration_s: Annotated[
+        float | None,
+        typer.Option(
+            "--duration-s",
+            click_type=positive("s"),
+            help="Length of the ride [s]; default 180.",
+        ),
     ] = None,
-    rate: Annotated[
-        float | None, typer.Option("--rate", help="Sample rate [Hz]; default 200.")
+    rate_hz: Annotated[
+        float | None,
+        typer.Option(
+            "--rate-hz",
+            click_type=Number(
+                unit="Hz",
+                min=20.0,
+                max=MAX_RATE_HZ,
+                hint="the model's modes reach about 12 Hz; above 100 kHz its rear-axle "
+                "delay line outgrows memory",
+            ),
+            help="Sample rate [Hz]; default 200.",
+        ),
     ] = None,
     terrain_class: Annotated[
         str | None,
-        typer.Option("--terrain-class", help="ISO 8608 road class A-H; default E."),
+        typer.Option(
+            "--terrain-class",
+            click_type=Choice(TERRAIN_CLASSES, upper=True),
+            help="ISO 8608 road class, A (smoothest) to H (roughest); default E (very "
+            "poor: unpaved, rutted site tracks).",
+        ),
     ] = None,
-    speed: Annotated[
-        float | None, typer.Option("--speed", help="Travel speed [m/s]; default 4.2.")
+    speed_m_s: Annotated[
+        float | None,
+        typer.Option(
+            "--speed-m-s",
+            click_type=Number(unit="m/s", min=0.1, max=15.0, hint="loader speeds"),
+            help="Travel speed [m/s]; default 4.2.",
+        ),
     ] = None,
-    seed: Annotated[int | None, typer.Option("--seed", help="Random seed; default 2014.")] = None,
-    force: Annotated[bool, typer.Option("--force", help="Replace OUTPUT if it exists.")] = False,
+    seed: Annotated[
+        int | None,
+        typer.Option("--seed", click_type=Whole(min=0), help="Random seed; default 2014."),
+    ] = None,
+    force: ForceOption = False,
     json: JsonOption = False,
 ):
     """Generate a synthetic wheel-loader ride and stream it to a log file.
@@ -93,12 +128,12 @@ def generate(
     statistics are compared with the paper's measurements).
     """
     d = _default()
-    duration = d.duration if duration is None else duration
-    rate = d.fs if rate is None else rate
+    duration = d.duration if duration_s is None else duration_s
+    rate = d.fs if rate_hz is None else rate_hz
     terrain_class = d.terrain_class if terrain_class is None else terrain_class
-    speed = d.speed if speed is None else speed
+    speed = d.speed if speed_m_s is None else speed_m_s
     seed = d.seed if seed is None else seed
-    n_total = _check_ride(duration, rate)
+    n_total = round(duration * rate)
     target = output_file(output, force=force)  # a place that cannot be written: first
     check_room(output, n_total)
     ride = (duration, rate, terrain_class, speed, seed)
@@ -127,18 +162,6 @@ def generate(
     print(f"wrote {rows} samples ({duration:g} s at {rate:g} Hz) to {output}")
     print(f"source: {source}")
     print(lift_off_line(lift_off, rows))
-
-
-def _check_ride(duration: float, rate: float) -> int:
-    """Refuse a bad ``duration`` [s] or ``rate`` [Hz]; return the number of samples."""
-    if not (math.isfinite(duration) and duration > 0):
-        raise InputError(f"--duration must be > 0 s, got {duration:g}")
-    if not rate <= MAX_RATE_HZ:  # NaN too; the lower bound is the ride model's
-        raise InputError(
-            f"--rate {rate:g} Hz: give a finite rate of at most {MAX_RATE_HZ:g} Hz (the "
-            "model's modes lie below 12 Hz; above it the rear-axle delay line outgrows memory)"
-        )
-    return round(duration * rate) if math.isfinite(rate) and rate > 0 else 0
 
 
 def _stream_ride(target: Path, ride: tuple, params, n_total: int, force: bool):
@@ -185,7 +208,7 @@ def lift_off_line(lift_off, samples: int) -> str:
     )
 
 
-@app.command()
+@app.command(short_help="A log's figures beside the paper's, ISO 2631-1, spectra.")
 def inspect(
     log: Annotated[Path, typer.Argument(help="Cab-motion log (.csv or .parquet).")],
     output: Annotated[
@@ -202,16 +225,21 @@ def inspect(
     omega_unit: OmegaUnitOption = "rad/s",
     acc_unit: AccUnitOption = "m/s2",
     resample: ResampleOption = False,
-    fmax: Annotated[float, typer.Option("--fmax", help="Upper end of the plots [Hz].")] = 20.0,
-    force: Annotated[bool, typer.Option("--force", help="Replace the PNG if it exists.")] = False,
+    fmax_hz: Annotated[
+        float,
+        typer.Option(
+            "--fmax-hz",
+            click_type=positive("Hz"),
+            help="Upper end of the spectra's frequency axis [Hz].",
+        ),
+    ] = 20.0,
+    force: ForceOption = False,
     json: JsonOption = False,
 ):
     """Statistics of a log against the paper's figures, ISO 2631-1 values, spectra PNG."""
     from ..motion.comfort import comfort
     from ..motion.spectra import compare_with_paper, format_comparison
 
-    if not (math.isfinite(fmax) and fmax > 0):
-        raise InputError(f"--fmax must be > 0 Hz (the upper end of the plots), got {fmax:g}")
     png = output if output is not None else Path(f"{log.stem}_spectra.png")
     png_output(png, "the spectra plot")
     target = output_file(png, force=force, inputs=[log])
@@ -219,7 +247,7 @@ def inspect(
     stats = cab.stats()
     rows = compare_with_paper(stats)
     com = comfort(cab)
-    fig = cab.plot(fmax=fmax)
+    fig = cab.plot(fmax=fmax_hz)
     write_atomic(target, lambda p: fig.savefig(p, dpi=110, format="png"))
     if json:
         echo_json(

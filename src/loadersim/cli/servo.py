@@ -9,7 +9,6 @@ writes ``SIMDIR/summary.json``, ``simulation.csv`` and PNG figures.
 from __future__ import annotations
 
 import csv
-import math
 from pathlib import Path
 from typing import Annotated
 
@@ -18,6 +17,7 @@ import typer
 from ..errors import InputError
 from ._app import DesignOption, JsonOption, app, echo_json, load_design
 from ._output import output_dir
+from ._types import Number, Whole, positive
 
 #: Columns of plan.csv the simulation needs.
 PLAN_COLUMNS = ("t", "s1", "s4", "sd1", "sd4", "sdd1", "sdd4")
@@ -88,45 +88,90 @@ def print_simulation(summary: dict) -> None:
     row("end-stop time [s]", m["end_stop_time_s"], fmt="12.4f")
 
 
-@app.command("simulate")
+#: A frequency of ``simulate`` [Hz]: finite, > 0.
+_HZ = positive("Hz")
+
+
+@app.command("simulate", short_help="Closed-loop servo simulation of a plan.")
 def simulate_command(
     plan_csv: Annotated[Path, typer.Argument(help="The planner's plan.csv (columns by name).")],
     output: Annotated[
         Path, typer.Option("-o", "--output", help="Directory for summary.json, CSV, plots.")
     ] = Path("simulation"),
     bandwidth_hz: Annotated[
-        float, typer.Option("--bandwidth-hz", help="Closed-loop bandwidth of each actuator [Hz].")
+        float,
+        typer.Option(
+            "--bandwidth-hz",
+            click_type=_HZ,
+            help="Closed-loop bandwidth of each actuator [Hz].",
+        ),
     ] = 5.0,
-    damping: Annotated[float, typer.Option("--damping", help="Damping ratio zeta.")] = 1.0,
+    damping: Annotated[
+        float,
+        typer.Option("--damping", click_type=Number(min=0), help="Damping ratio zeta."),
+    ] = 1.0,
     integral_hz: Annotated[
-        float, typer.Option("--integral-hz", help="Integral corner [Hz]; 0: PD.")
+        float,
+        typer.Option(
+            "--integral-hz",
+            click_type=Number(unit="Hz", min=0),
+            help="Integral corner [Hz]; 0: PD.",
+        ),
     ] = 0.0,
-    rate_hz: Annotated[float, typer.Option("--rate-hz", help="Control rate [Hz].")] = 1000.0,
+    rate_hz: Annotated[
+        float, typer.Option("--rate-hz", click_type=_HZ, help="Control rate [Hz].")
+    ] = 1000.0,
     substeps: Annotated[
-        int, typer.Option("--substeps", min=1, help="RK4 sub-steps per control period.")
+        int,
+        typer.Option(
+            "--substeps", click_type=Whole(min=1), help="RK4 sub-steps per control period."
+        ),
     ] = 4,
     feedforward: Annotated[
         bool,
         typer.Option("--feedforward/--no-feedforward", help="Inverse-dynamics feed-forward."),
     ] = True,
     lag_hz: Annotated[
-        float | None, typer.Option("--lag-hz", help="Bandwidth of the actuator force lag [Hz].")
+        float | None,
+        typer.Option("--lag-hz", click_type=_HZ, help="Bandwidth of the actuator force lag [Hz]."),
     ] = None,
     saturate: Annotated[
         bool, typer.Option("--saturate/--no-saturate", help="Clip forces at the design's limit.")
     ] = True,
     noise_mm: Annotated[
-        float, typer.Option("--noise-mm", help="Length-sensor noise, standard deviation [mm].")
+        float,
+        typer.Option(
+            "--noise-mm",
+            click_type=Number(unit="mm", min=0),
+            help="Length-sensor noise, standard deviation [mm].",
+        ),
     ] = 0.0,
     noise_mm_s: Annotated[
-        float, typer.Option("--noise-mm-s", help="Rate-sensor noise, standard deviation [mm/s].")
+        float,
+        typer.Option(
+            "--noise-mm-s",
+            click_type=Number(unit="mm/s", min=0),
+            help="Rate-sensor noise, standard deviation [mm/s].",
+        ),
     ] = 0.0,
     resolution_um: Annotated[
-        float, typer.Option("--resolution-um", help="Length-sensor resolution [um]; 0: none.")
+        float,
+        typer.Option(
+            "--resolution-um",
+            click_type=Number(unit="um", min=0),
+            help="Length-sensor resolution [um]; 0: none.",
+        ),
     ] = 0.0,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the sensor noise.")] = 0,
+    seed: Annotated[
+        int, typer.Option("--seed", click_type=Whole(min=0), help="Seed of the sensor noise.")
+    ] = 0,
     duration_s: Annotated[
-        float | None, typer.Option("--duration-s", help="Simulated time [s]; default: the plan.")
+        float | None,
+        typer.Option(
+            "--duration-s",
+            click_type=positive("s"),
+            help="Simulated time [s]; default: the plan's.",
+        ),
     ] = None,
     design: DesignOption = None,
     json: JsonOption = False,
@@ -135,13 +180,6 @@ def simulate_command(
     from ..control.controller import ActuatorModel, Controller, SensorModel
     from ..control.servo import compare_feedforward
 
-    for name, v in (
-        ("--noise-mm", noise_mm),
-        ("--noise-mm-s", noise_mm_s),
-        ("--resolution-um", resolution_um),
-    ):
-        if not (math.isfinite(v) and v >= 0):
-            raise InputError(f"{name} must be a finite number >= 0, got {v:g}")
     mech = load_design(design)
     plan = read_plan_csv(plan_csv)
     ctl = Controller.from_bandwidth(

@@ -202,7 +202,8 @@ def check_stability(
                     if period
                     else f"pole real part {-margin[i]:.6g} 1/s > 0"
                 )
-                + "); lower the bandwidth, add damping or raise the control rate"
+                + "); lower the bandwidth (--bandwidth-hz), add damping (--damping) or raise "
+                "the control rate (--rate-hz)"
             )
     return margin
 

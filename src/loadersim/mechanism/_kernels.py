@@ -23,7 +23,7 @@ import numpy as np
 
 from .parameters import G_Z
 
-GZ = G_Z  # m/s^2, along z_r (reference-design.md)
+GZ = G_Z  # m/s^2, along z_r (docs/design.md)
 
 jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 #: Inlined by Numba into their caller (constants such as q_ddot = 0 fold away).

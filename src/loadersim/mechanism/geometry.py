@@ -265,7 +265,7 @@ class Mechanism:
     # ------------------------------------------------------------------ files
     @classmethod
     def reference(cls) -> Mechanism:
-        """The project's default design (``shared/reference-design.md``), shipped as TOML."""
+        """The project's default design (``docs/design.md``), shipped as TOML."""
         return _reference()
 
     @classmethod

@@ -30,8 +30,8 @@ __all__ = [
 POINT_NAMES = ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4", "Op", "Ok")
 #: Largest actuator force limit [N] (also bounds the friction, N and N s/m): 10 MN.
 MAX_FORCE_N = 1e7
-#: Gravitational acceleration along z_r [m/s^2] (reference-design.md).
-G_Z = -9.81  # m/s^2, gravity along z_r (reference-design.md); the one value every module uses
+#: Gravitational acceleration along z_r [m/s^2] (docs/design.md).
+G_Z = -9.81  # m/s^2, gravity along z_r (docs/design.md); the one value every module uses
 GRAVITY = np.array([0.0, 0.0, G_Z])
 
 

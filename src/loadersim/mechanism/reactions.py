@@ -23,7 +23,7 @@ motion, from Newton-Euler of each body once the actuator forces are known
    moment, whose x_r component is zero (a check of the actuator forces).
 
 Sign convention: each force is the one the joint exerts on the *second* body of
-the pair of ``reference-design.md`` ("carried by" column): A1 frame on cylinder 1,
+the pair of ``docs/design.md`` ("carried by" column): A1 frame on cylinder 1,
 A2 frame on rocker 2, A3 frame on rocker 3, A4 frame on cylinder 4, C4 piston 4 on
 rocker 2, B2 rocker 2 on the platform, B3 rocker 3 on the platform, B1 piston 1 on
 the platform. All in base axes [N]. Friction in the actuators is internal to

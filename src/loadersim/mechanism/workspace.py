@@ -32,7 +32,7 @@ __all__ = [
     "workspace_map",
 ]
 
-#: Measured ranges of the paper (reference-design.md), peak to peak [rad].
+#: Measured ranges of the paper (docs/design.md), peak to peak [rad].
 MEASURED_ROLL_RANGE = np.deg2rad(12.6)
 MEASURED_PITCH_RANGE = np.deg2rad(10.6)
 

@@ -1,6 +1,6 @@
 """The ride model: machine and cab on tyres and isolators, discretized (:class:`RideModel`).
 
-Model (linear, small angles; frames of ``reference-design.md``: x forward, y left,
+Model (linear, small angles; frames of ``docs/design.md``: x forward, y left,
 z up; roll phi about x, pitch theta about y, positive by the right-hand rule, so a
 positive pitch lowers the nose and a positive roll lifts the left side):
 
@@ -230,7 +230,7 @@ class RideRangeError(InputError):
             f"{np.rad2deg(angle):.3g} deg{when} (the model holds to "
             f"{np.rad2deg(MAX_MACHINE_ANGLE):.0f} deg: small angles, the rear axle "
             "against its stops, a machine tipping over); choose a smoother "
-            "--terrain-class or a lower --speed"
+            "--terrain-class or a lower --speed-m-s"
         )
 
 

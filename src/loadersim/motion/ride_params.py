@@ -15,7 +15,7 @@ from ..mechanism.dynamics import G_Z
 
 __all__ = ["G", "RideParameters"]
 
-G = -G_Z  # [m/s^2], as in reference-design.md
+G = -G_Z  # [m/s^2], as in docs/design.md
 
 
 @dataclass(frozen=True)
@@ -75,9 +75,9 @@ class RideParameters:
         radius 0.8 m and about 90 mm deflection give a chord of 2 sqrt(2 r d) =
         0.76 m; the loaded patch of a flat-profile OTR tyre is shorter).
     cab_mass : float [kg]
-        800 kg, the platform mass of ``reference-design.md`` (cab, seat, operator).
+        800 kg, the platform mass of ``docs/design.md`` (cab, seat, operator).
     cab_pitch_inertia, cab_roll_inertia : float [kg m^2]
-        About the cab's mass centre: 301 and 283 kg m^2 (``reference-design.md``).
+        About the cab's mass centre: 301 and 283 kg m^2 (``docs/design.md``).
     cab_cg_height : float [m]
         Height of the cab's mass centre above its mount plane, 0.8 m (a 2.1 m high
         cab with its floor and operator low).

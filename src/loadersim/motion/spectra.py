@@ -198,7 +198,7 @@ class CabStats(AsDictMixin):
 
 
 #: The paper's measured figures (Knapczyk & Tora 2014, section 4; YTO ZL50D-11,
-#: Crossbow block at P1; reproduced in reference-design.md). "About 4.5 m/s^2" for
+#: Crossbow block at P1; reproduced in docs/design.md). "About 4.5 m/s^2" for
 #: both horizontal accelerations, "up to 8 Hz" for the important excitation range.
 PAPER_STATS = {
     "max_abs_omega_x": 4.5,

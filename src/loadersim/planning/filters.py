@@ -87,7 +87,10 @@ def washout_design(fs: float, corner_hz: float | None, damping: float):
     if corner_hz is None:
         return None
     if not (np.isfinite(corner_hz) and 0.0 < corner_hz < 0.5 * fs):
-        raise InputError(f"washout corner {corner_hz:g} Hz: give a frequency in (0, {fs / 2:g}) Hz")
+        raise InputError(
+            f"washout corner {corner_hz:g} Hz (--washout-hz): give a frequency in "
+            f"(0, {fs / 2:g}) Hz"
+        )
     if not (np.isfinite(damping) and damping > 0):
         raise InputError(f"washout damping {damping:g}: give a positive damping ratio")
     w = 2.0 * np.pi * corner_hz

@@ -42,29 +42,31 @@ def parse_cutoffs(text: str) -> list[float]:
     """
     text = str(text).strip()
     if not text:
-        raise InputError("--fgr '': no cut-off given")
+        raise InputError("--fgr-hz '': no cut-off given")
     values = _range(text) if ":" in text else _list(text)
     # 12 significant digits: a range's rounding (0.1 + 0.2) leaves no trace.
     values = [float(f"{v:.12g}") for v in values]
     seen = set()
     for v in values:
         if v in seen:
-            raise InputError(f"--fgr {text!r}: cut-off {v:g} Hz is given twice; give each once")
+            raise InputError(f"--fgr-hz {text!r}: cut-off {v:g} Hz is given twice; give each once")
         seen.add(v)
     return values
 
 
 def _number(item: str, text: str) -> float:
-    """One cut-off or bound of ``--fgr text``: a finite number > 0 [Hz]."""
+    """One cut-off or bound of ``--fgr-hz text``: a finite number > 0 [Hz]."""
     try:
         v = float(item)
     except ValueError:
         raise InputError(
-            f"--fgr {text!r}: {item.strip()!r} is not a number; give start:stop:step in Hz "
+            f"--fgr-hz {text!r}: {item.strip()!r} is not a number; give start:stop:step in Hz "
             "(e.g. 0.5:20:0.5) or a comma list (e.g. 2,5,7)"
         ) from None
     if not (math.isfinite(v) and v > 0):
-        raise InputError(f"--fgr {text!r}: {item.strip()!r}: every cut-off must be a number > 0 Hz")
+        raise InputError(
+            f"--fgr-hz {text!r}: {item.strip()!r}: every cut-off must be a number > 0 Hz"
+        )
     return v
 
 
@@ -72,15 +74,15 @@ def _range(text: str) -> list[float]:
     parts = text.split(":")
     if len(parts) != 3:
         raise InputError(
-            f"--fgr {text!r}: give start:stop:step in Hz (e.g. 0.5:20:0.5) or a comma list "
+            f"--fgr-hz {text!r}: give start:stop:step in Hz (e.g. 0.5:20:0.5) or a comma list "
             "(e.g. 2,5,7)"
         )
     start, stop, step = (_number(p, text) for p in parts)
     if stop < start:
-        raise InputError(f"--fgr {text}: give start:stop:step with step > 0 and stop >= start")
+        raise InputError(f"--fgr-hz {text}: give start:stop:step with step > 0 and stop >= start")
     count = (stop - start) / step  # counted before anything is built
     if count >= MAX_CUTOFFS:
-        raise InputError(f"--fgr {text!r}: {count + 1:.4g} cut-offs; give at most {MAX_CUTOFFS}")
+        raise InputError(f"--fgr-hz {text!r}: {count + 1:.4g} cut-offs; give at most {MAX_CUTOFFS}")
     n = math.floor(count + 1e-9) + 1
     return [start + i * step for i in range(n)]
 
@@ -89,12 +91,13 @@ def _list(text: str) -> list[float]:
     items = text.split(",")
     if len(items) > MAX_CUTOFFS:
         raise InputError(
-            f"--fgr {text[:40]!r}...: {len(items)} cut-offs; give at most {MAX_CUTOFFS}"
+            f"--fgr-hz {text[:40]!r}...: {len(items)} cut-offs; give at most {MAX_CUTOFFS}"
         )
     for i, item in enumerate(items):
         if not item.strip():
             raise InputError(
-                f"--fgr {text!r}: item {i + 1} is empty; give cut-offs separated by single commas"
+                f"--fgr-hz {text!r}: item {i + 1} is empty; give cut-offs separated by "
+                "single commas"
             )
     return [_number(item, text) for item in items]
 

@@ -105,7 +105,7 @@ def _link_inertials(mech: Mechanism, links, link_mass: float) -> dict[str, str]:
     return out
 
 
-#: Compiler, options (gravity G_Z [m/s^2] along z_r, reference-design.md; no contacts) and
+#: Compiler, options (gravity G_Z [m/s^2] along z_r, docs/design.md; no contacts) and
 #: joint and equality defaults of the model.
 _SETTINGS = f"""  <compiler angle="radian" autolimits="true"/>
   <option gravity="0 0 {G_Z!r}" integrator="Euler" cone="elliptic">
