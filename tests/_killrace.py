@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -20,6 +21,8 @@ EXE = Path(sys.executable).with_name("loadersim")
 #: Longest wait for a run to reach its pause or to end [s]: a run takes 2-4 s alone,
 #: several times that on a loaded 2-core machine.
 TIMEOUT_S = 90.0
+#: A progress line of loadersim._core._progress (standard error not a terminal).
+PROGRESS_LINE = re.compile(r"[^:]+: (\d+ \S+ )?done in \d+\.\d s")
 #: How long the workers of a killed run may take to die [s] (PR_SET_PDEATHSIG acts at
 #: once; the margin is for a loaded machine).
 DIE_S = 5.0
@@ -75,8 +78,13 @@ class Run:
         return self.proc.wait(timeout=TIMEOUT_S)
 
     def message_lines(self) -> list[str]:
-        """Standard error without the test hook's line."""
-        return [ln for ln in self.stderr().splitlines() if not ln.startswith("loadersim-test:")]
+        """Standard error without the test hook's line and the progress lines (a run whose
+        standard error is not a terminal prints "<stage>: ... done in <t> s" per stage)."""
+        return [
+            ln
+            for ln in self.stderr().splitlines()
+            if not ln.startswith("loadersim-test:") and not PROGRESS_LINE.fullmatch(ln)
+        ]
 
 
 def processes() -> list[tuple[int, str, int, int]]:

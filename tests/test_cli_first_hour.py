@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import write_sine_log
 from loadersim import Mechanism
 from loadersim.cli import _group, main
-from loadersim.motion.cablog import CabLog, write_log
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -57,14 +57,7 @@ def refused(code, out, err, needle):
 def files(tmp_path_factory):
     """A log (4 s at 200 Hz, inside every limit) and its plan, made once."""
     d = tmp_path_factory.mktemp("inputs")
-    t = np.arange(800) / 200.0
-    om = np.zeros((t.size, 3))
-    om[:, 0] = 0.5 * np.sin(2 * np.pi * 1.3 * t)
-    om[:, 1] = 0.3 * np.sin(2 * np.pi * 2.1 * t)
-    acc = np.zeros_like(om)
-    acc[:, 2] = 9.81
-    log = d / "ride.csv"
-    write_log(CabLog(t=t, omega=om, acc=acc, source="test sines"), log)
+    log = write_sine_log(d / "ride.csv", 800)
     assert main(["plan", str(log), "-o", str(d / "plan")]) == 0
     return {"LOG": log, "PLAN": d / "plan" / "plan.csv"}
 

@@ -148,30 +148,33 @@ def demo(
     sweep f_gr = 0.5 ... 20 Hz (Figs. 6 and 7); plans at 7 Hz (the paper's choice) and
     at the highest cut-off within every limit; a closed-loop servo simulation of the
     7 Hz plan (PD with inverse-dynamics feed-forward, beside PD alone); one HTML report
-    of it all. About 20 s; everything goes to OUTPUT.
+    of it all. About 20 s of computing; everything goes to OUTPUT.
     """
+    from .._core._progress import Stage
     from ..output.report import write_report
 
     mech = load_design(design)
     with output_dir(output, "demo", inputs=[design]) as tmp:
-        wm, cov = _print_kinematics(mech)
-        fig = wm.plot(coverage=cov).figure
-        fig.savefig(tmp / "workspace.png", dpi=110)
-        mech.to_toml(tmp / "design.toml")
+        with Stage("workspace map"):
+            wm, cov = _print_kinematics(mech)
+            fig = wm.plot(coverage=cov).figure
+            fig.savefig(tmp / "workspace.png", dpi=110)
+            mech.to_toml(tmp / "design.toml")
         log = _write_ride(tmp)
         sw = _run_sweep(mech, log)
         plans, cutoffs, p7 = _write_plans(mech, log, sw, tmp)
         _write_simulation(mech, p7, tmp)
-        (tmp / "sweep").mkdir()
         comparison = comparison_rows(sw, plans[PAPER_F_GR])
-        sw.save(tmp / "sweep", comparison=comparison)
         print("\n== beside the paper")
         for what, text in comparison:
             print(f"  {what}: {text}")
-        write_report(
-            [tmp / "sweep", *(tmp / f"plan-{fg:g}hz" for fg in cutoffs), tmp / "simulation"],
-            tmp / "report.html",
-        )
+        with Stage("report"):
+            (tmp / "sweep").mkdir()
+            sw.save(tmp / "sweep", comparison=comparison)
+            write_report(
+                [tmp / "sweep", *(tmp / f"plan-{fg:g}hz" for fg in cutoffs), tmp / "simulation"],
+                tmp / "report.html",
+            )
     sys.stdout.flush()
     print(
         f"\nwritten to {output}/: report.html (open it in a browser), ride.csv, sweep/, "
@@ -184,6 +187,7 @@ def _write_ride(tmp: Path):
     """Generate the default ride, write it as ``tmp/ride.csv``, print its comparison."""
     import numpy as np
 
+    from .._core._progress import Stage
     from ..motion.cablog import write_log
     from ..motion.ride import default_scenario, generate
     from ..motion.spectra import compare_with_paper, format_comparison
@@ -192,8 +196,11 @@ def _write_ride(tmp: Path):
     sc = default_scenario()
     print(f"\n== the default ride: {sc.duration:g} s at {sc.fs:g} Hz, class {sc.terrain_class}")
     off = np.zeros(3, dtype=np.int64)
-    log = generate(sc.duration, sc.fs, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off)
-    write_log(log, tmp / "ride.csv")
+    with Stage("ride"):
+        log = generate(
+            sc.duration, sc.fs, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off
+        )
+        write_log(log, tmp / "ride.csv")
     print(format_comparison(compare_with_paper(log.stats())))
     print(
         lift_off_line(off, log.n)
@@ -221,6 +228,7 @@ def _write_plans(mech, log, sw, tmp: Path):
 
     Returns (saved plans by cut-off [Hz], the cut-offs, the 7 Hz Plan).
     """
+    from .._core._progress import Stage
     from ..planning.planner import plan
     from .planning import print_plan
 
@@ -233,10 +241,11 @@ def _write_plans(mech, log, sw, tmp: Path):
     for fg in cutoffs:
         name = f"plan-{fg:g}hz"
         print(f"\n== plan at f_gr = {fg:g} Hz -> {name}/")
-        d = tmp / name
-        d.mkdir()
-        p = plan(mech, log, f_gr=fg)
-        plans[fg] = p.save(d, baseline_power=sw.baseline["power_W"])
+        with Stage(f"plan at {fg:g} Hz"):
+            d = tmp / name
+            d.mkdir()
+            p = plan(mech, log, f_gr=fg)
+            plans[fg] = p.save(d, baseline_power=sw.baseline["power_W"])
         p7 = p if fg == PAPER_F_GR else p7
         print_plan(plans[fg])
     return plans, cutoffs, p7
@@ -244,12 +253,14 @@ def _write_plans(mech, log, sw, tmp: Path):
 
 def _write_simulation(mech, p7, tmp: Path) -> None:
     """Servo simulation of the 7 Hz plan ``p7`` with and without feed-forward -> tmp/simulation."""
+    from .._core._progress import Stage
     from ..control.controller import Controller
     from ..control.servo import compare_feedforward
     from .servo import print_simulation
 
     print("\n== servo simulation of the 7 Hz plan -> simulation/")
     ctl = Controller.from_bandwidth(mech, 5.0, 1.0, fs=1000.0)
-    with_ff, without_ff = compare_feedforward(mech, p7, ctl)
-    sim = with_ff.save(tmp / "simulation", without_ff, title="Servo simulation of plan-7hz")
+    with Stage("servo simulation"):
+        with_ff, without_ff = compare_feedforward(mech, p7, ctl)
+        sim = with_ff.save(tmp / "simulation", without_ff, title="Servo simulation of plan-7hz")
     print_simulation(sim)

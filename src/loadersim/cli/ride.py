@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -165,14 +164,15 @@ def generate(
 
 
 def _stream_ride(target: Path, ride: tuple, params, n_total: int, force: bool):
-    """Generate the ride chunk by chunk into the log ``target``, with a progress bar.
+    """Generate the ride chunk by chunk into the log ``target``, showing the progress
+    (:class:`loadersim._core._progress.Stage`: a bar on a terminal, else one line).
 
     ``ride`` is (duration [s], rate [Hz], terrain class, speed [m/s], seed).
     Returns (source text, rows written, lift-off counts of shape (3,)).
     """
     import numpy as np
-    from tqdm import tqdm
 
+    from .._core._progress import Stage
     from ..motion.cablog import LogWriter
     from ..motion.ride import generate_chunks, ride_source
 
@@ -181,19 +181,11 @@ def _stream_ride(target: Path, ride: tuple, params, n_total: int, force: bool):
     chunks = generate_chunks(*ride, params, lift_off=lift_off)
     with (
         LogWriter(target, source=source, overwrite=force) as w,
-        tqdm(
-            total=n_total,
-            unit="sample",
-            unit_scale=True,
-            file=sys.stderr,
-            disable=None,
-            desc="generate",
-            leave=False,
-        ) as bar,
+        Stage("generate", total=n_total, unit="sample", unit_scale=True) as stage,
     ):
         for t, omega, acc in chunks:
             w.write(t, omega, acc)
-            bar.update(t.size)
+            stage.update(t.size)
     return source, w.rows, lift_off
 
 

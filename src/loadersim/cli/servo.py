@@ -177,6 +177,7 @@ def simulate_command(
     json: JsonOption = False,
 ):
     """Simulate the servo loop following PLAN_CSV; write summary.json, simulation.csv, plots."""
+    from .._core._progress import Stage
     from ..control.controller import ActuatorModel, Controller, SensorModel
     from ..control.servo import compare_feedforward
 
@@ -193,7 +194,8 @@ def simulate_command(
     kw = {"actuator": act, "sensor": sen, "substeps": substeps, "duration_s": duration_s}
     # The output is checked (and locked) before the simulation runs.
     with output_dir(output, "simulate", inputs=[plan_csv, design]) as tmp:
-        with_ff, without_ff = compare_feedforward(mech, plan, ctl, **kw)
+        with Stage("simulate, with and without feed-forward"):
+            with_ff, without_ff = compare_feedforward(mech, plan, ctl, **kw)
         main, other = (with_ff, without_ff) if feedforward else (without_ff, with_ff)
         summary = main.save(
             tmp, other, title=f"Servo simulation of {plan_csv.name}", source=str(plan_csv)

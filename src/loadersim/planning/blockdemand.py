@@ -14,6 +14,7 @@ from scipy import signal
 
 from .._core._checks import check_cutoff
 from ..errors import InputError
+from .filters import washout_design
 
 __all__ = ["Demand"]
 
@@ -28,6 +29,9 @@ class Demand:
 
     def __init__(self, job, opts) -> None:
         self.job, self._store, self._edge = job, None, 0
+        # The washout's corner against the log's rate, before the first pass: a bad one
+        # is refused before any work (and any progress line).
+        washout_design(job.fs, opts.washout_hz if opts.washout else None, opts.washout_damping)
         if opts.f_gr is None:
             return
         check_cutoff(opts.f_gr, job.fs, opts.order)

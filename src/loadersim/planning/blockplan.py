@@ -58,6 +58,7 @@ import numpy as np
 from .._core._checks import check_record_length
 from .._core._csv import RowWriter
 from .._core._json import dumps
+from .._core._progress import tracked
 from .._core._scratch import ScratchColumns
 from ..errors import InputError, WorkspaceError
 from ..mechanism.kinematics import pose_from_angles
@@ -130,7 +131,8 @@ def plan_to_directory(
     plots : bool
         Draw the four figures.
     progress : bool
-        Show progress bars (on a terminal).
+        Show the progress of each pass on standard error: a bar on a terminal, else
+        one line when done (:mod:`loadersim._core._progress`).
     method : {"compiled", "reference"}, default "compiled"
         The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
     **options
@@ -235,13 +237,10 @@ class _Job:
     def ranges(self, desc: str | None = None, *, total: int | None = None, backward=False):
         """(start, stop) of each block of ``total`` rows (default: the log's), from the
         first or from the last, with a progress bar named ``desc``."""
-        from tqdm import tqdm
-
         total = self.n if total is None else total
         bounds = [(a, min(a + self.block, total)) for a in range(0, total, self.block)]
         bounds = bounds[::-1] if backward else bounds
-        disable = None if (self.progress and desc) else True
-        yield from tqdm(bounds, desc=desc, disable=disable, leave=False, unit="block")
+        yield from tracked(bounds, desc, unit="block", enabled=bool(self.progress and desc))
 
     def columns(self, width: int, name: str) -> ScratchColumns:
         return ScratchColumns(self.scratch, name, width)

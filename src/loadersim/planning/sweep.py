@@ -16,6 +16,7 @@ from functools import partial
 import numpy as np
 
 from .._core._checks import check_cutoff
+from .._core._progress import tracked
 from ..errors import InputError, WorkspaceError
 from ..mechanism.geometry import Mechanism
 from .method import check_method
@@ -265,7 +266,8 @@ def sweep(
     f_grs : sequence of float [Hz]
         Cut-offs, each in (0, Nyquist).
     progress : bool
-        Show a progress bar (tqdm, on standard error, when it is a terminal).
+        Show the progress on standard error: a bar on a terminal, else one line when
+        done (:mod:`loadersim._core._progress`).
     workers : int, optional
         Processes planning cut-offs in parallel (default: one per available core, up
         to 8); the result does not depend on it.
@@ -278,8 +280,6 @@ def sweep(
     -------
     SweepResult
     """
-    from tqdm import tqdm
-
     if "f_gr" in options:
         raise InputError("give the cut-offs as f_grs, not f_gr")
     check_method(method)
@@ -305,8 +305,7 @@ def sweep(
     _STATE = (mech, t, w, options, source, power_stats(baseline.N), method)
     n_workers = worker_count(workers, k)
 
-    disable = None if progress else True
-    bar = partial(tqdm, total=k, desc="sweep f_gr", unit="cut-off", disable=disable)
+    bar = partial(tracked, desc="sweep f_gr", unit="cut-off", total=k, enabled=progress)
 
     try:
         if n_workers > 1:
