@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from loadersim.cli import main
+from loadersim.cli._output import output_dir
 from loadersim.motion.cablog import CabLog, write_log
 
 REQUIRED = (
@@ -76,9 +77,12 @@ def test_sweep_and_report(capsys, tmp_path, log_path):
 
 def test_demo_runs_the_whole_job(capsys, tmp_path):
     out = tmp_path / "demo"
+    with output_dir(out, "demo") as tmp:  # as an earlier demo left it (issue 12, point 10)
+        (tmp / "stale.txt").write_text("from the last run")
     code, text, err = run(capsys, "demo", "--output", out)
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
+    assert "stale.txt" not in names  # its own directory is replaced
     assert {"report.html", "ride.csv", "sweep", "plan-7hz", "simulation", "workspace.png"} <= names
     assert "beside the paper" in text and "highest cut-off within every limit" in text
     # The ride's figures beside the paper's, and what the machine did on it.

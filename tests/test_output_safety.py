@@ -567,3 +567,71 @@ def test_harness_sweep_killed_while_its_workers_run(capsys, arenas, log_path):
     assert a.leftovers() == []
     a.check_complete()
     a.check_user_files()
+
+
+# ---------------------------------------------------------------- issue 12, point 10
+
+#: Every command that writes one file: its arguments (without -o) and an output name.
+SINGLE_FILE = {
+    "generate": (["generate", "--duration-s", "1"], "ride.csv"),
+    "inspect": (["inspect", "LOG"], "spectra.png"),
+    "workspace": (["workspace", "--n", "41"], "ws.png"),
+    "statics": (["statics", "--n", "31"], "statics.png"),
+    "report": (["report", "PLANNED"], "report.html"),
+}
+#: What each command's file starts with: a log's comment line, PNG's magic, HTML.
+FILE_START = {".csv": b"#", ".png": b"\x89PNG", ".html": b"<!DOCTYPE html"}
+
+
+@pytest.mark.parametrize("cmd", SINGLE_FILE)
+def test_issue12_point10_every_file_is_replaced_only_with_force(
+    capsys, tmp_path, planned, log_path, cmd
+):
+    """issue 12, point 10 (README "Outputs"): a file that exists is refused without
+    --force, naming -o and --force, and left as it was; with --force it is replaced."""
+    argv, name = SINGLE_FILE[cmd]
+    argv = [{"LOG": log_path, "PLANNED": planned}.get(a, a) for a in argv]
+    out = tmp_path / name
+    out.write_bytes(b"precious")
+    code, _, err = run(capsys, *argv, "-o", out)
+    one_line_error(code, err, f"-o {out}: the file exists", "--force")
+    assert out.read_bytes() == b"precious" and list(tmp_path.iterdir()) == [out]
+    code, _, err = run(capsys, *argv, "-o", out, "--force")
+    assert code == 0, err
+    assert out.read_bytes().startswith(FILE_START[out.suffix]) and list(tmp_path.iterdir()) == [out]
+
+
+#: Every command that writes a result directory: its arguments (without -o) and a file
+#: it writes there. The demo's own directory is replaced in test_cli_planning.py
+#: (test_demo_runs_the_whole_job), the one run of the demo in the suite.
+RESULT_DIRECTORY = {
+    "plan": (["plan", "LOG", "--fgr-hz", "5"], "plan.csv"),
+    "sweep": (["sweep", "LOG", "--fgr-hz", "5"], "sweep.csv"),
+    "simulate": (["simulate", "PLAN"], "simulation.csv"),
+    "demo": (["demo"], None),
+}
+
+
+@pytest.mark.parametrize("cmd", RESULT_DIRECTORY)
+def test_issue12_point10_every_directory_refuses_yours_and_replaces_its_own(
+    capsys, tmp_path, planned, log_path, cmd
+):
+    """issue 12, point 10: a directory with a file of the user's is refused (before any
+    computing) and kept; a directory the command wrote is replaced, stale files gone."""
+    argv, written = RESULT_DIRECTORY[cmd]
+    argv = [{"LOG": log_path, "PLAN": planned / "plan.csv"}.get(a, a) for a in argv]
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    code, _, err = run(capsys, *argv, "-o", mine)
+    one_line_error(code, err, f"-o {mine}", "not written by loadersim")
+    assert tree(mine) == {".": None, "notes.txt": b"keep me"}
+    if written is None:
+        return
+    own = tmp_path / "own"
+    with output_dir(own, cmd) as tmp:  # as an earlier run of the command left it
+        (tmp / "stale.txt").write_text("from the last run")
+    code, _, err = run(capsys, *argv, "-o", own)
+    assert code == 0, err
+    names = {p.name for p in own.iterdir()}
+    assert written in names and "stale.txt" not in names
