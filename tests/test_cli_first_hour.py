@@ -118,6 +118,11 @@ BAD_VALUES = {
     "lag zero": (["simulate", "PLAN", "--lag-hz", "0"], "--lag-hz 0: give"),
     "duration negative": (["simulate", "PLAN", "--duration-s", "-1"], "--duration-s -1: give"),
     "sub-steps zero": (["simulate", "PLAN", "--substeps", "0"], "--substeps 0: give a whole"),
+    "control rate beyond memory": (["simulate", "PLAN", "--rate-hz", "1e9"], "<= 100000 [Hz]"),
+    "run shorter than a period": (
+        ["simulate", "PLAN", "--duration-s", "1e-4"],
+        "--duration-s 0.0001: shorter than one control period (1 ms at --rate-hz 1000)",
+    ),
     "unstable gains": (["simulate", "PLAN", "--damping", "0"], "add damping (--damping)"),
 }
 

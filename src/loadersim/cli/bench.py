@@ -23,7 +23,7 @@ def bench(
         typer.Option(
             "--quick",
             help="Small problem sizes, a smoke run: a few seconds per suite, but about a "
-            "minute for planning (it starts eight fresh processes); about 1.5 min for all.",
+            "minute for planning (it starts eight fresh processes); over a minute for all.",
         ),
     ] = False,
     json: JsonOption = False,

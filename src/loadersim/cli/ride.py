@@ -67,57 +67,63 @@ def _default():
 TERRAIN_CLASSES = tuple("ABCDEFGH")
 
 
+# The options of ``generate`` (its signature below names them); the defaults are the
+# default scenario's, filled in when the command runs.
+LogOutputOption = Annotated[
+    Path,
+    typer.Option("-o", "--output", help="Log file to write (.csv or .parquet).", dir_okay=False),
+]
+RideDurationOption = Annotated[
+    float | None,
+    typer.Option(
+        "--duration-s", click_type=positive("s"), help="Length of the ride [s]; default 180."
+    ),
+]
+SampleRateOption = Annotated[
+    float | None,
+    typer.Option(
+        "--rate-hz",
+        click_type=Number(
+            unit="Hz",
+            min=20.0,
+            max=MAX_RATE_HZ,
+            hint="the model's modes reach about 12 Hz; above 100 kHz its rear-axle "
+            "delay line outgrows memory",
+        ),
+        help="Sample rate [Hz]; default 200.",
+    ),
+]
+TerrainOption = Annotated[
+    str | None,
+    typer.Option(
+        "--terrain-class",
+        click_type=Choice(TERRAIN_CLASSES, upper=True),
+        help="ISO 8608 road class, A (smoothest) to H (roughest); default E (very "
+        "poor: unpaved, rutted site tracks).",
+    ),
+]
+SpeedOption = Annotated[
+    float | None,
+    typer.Option(
+        "--speed-m-s",
+        click_type=Number(unit="m/s", min=0.1, max=15.0, hint="loader speeds"),
+        help="Travel speed [m/s]; default 4.2.",
+    ),
+]
+RideSeedOption = Annotated[
+    int | None,
+    typer.Option("--seed", click_type=Whole(min=0), help="Random seed; default 2014."),
+]
+
+
 @app.command(short_help="Synthetic wheel-loader ride -> a log file.")
 def generate(
-    output: Annotated[
-        Path,
-        typer.Option(
-            "-o", "--output", help="Log file to write (.csv or .parquet).", dir_okay=False
-        ),
-    ] = Path("ride.csv"),
-    duration_s: Annotated[
-        float | None,
-        typer.Option(
-            "--duration-s",
-            click_type=positive("s"),
-            help="Length of the ride [s]; default 180.",
-        ),
-    ] = None,
-    rate_hz: Annotated[
-        float | None,
-        typer.Option(
-            "--rate-hz",
-            click_type=Number(
-                unit="Hz",
-                min=20.0,
-                max=MAX_RATE_HZ,
-                hint="the model's modes reach about 12 Hz; above 100 kHz its rear-axle "
-                "delay line outgrows memory",
-            ),
-            help="Sample rate [Hz]; default 200.",
-        ),
-    ] = None,
-    terrain_class: Annotated[
-        str | None,
-        typer.Option(
-            "--terrain-class",
-            click_type=Choice(TERRAIN_CLASSES, upper=True),
-            help="ISO 8608 road class, A (smoothest) to H (roughest); default E (very "
-            "poor: unpaved, rutted site tracks).",
-        ),
-    ] = None,
-    speed_m_s: Annotated[
-        float | None,
-        typer.Option(
-            "--speed-m-s",
-            click_type=Number(unit="m/s", min=0.1, max=15.0, hint="loader speeds"),
-            help="Travel speed [m/s]; default 4.2.",
-        ),
-    ] = None,
-    seed: Annotated[
-        int | None,
-        typer.Option("--seed", click_type=Whole(min=0), help="Random seed; default 2014."),
-    ] = None,
+    output: LogOutputOption = Path("ride.csv"),
+    duration_s: RideDurationOption = None,
+    rate_hz: SampleRateOption = None,
+    terrain_class: TerrainOption = None,
+    speed_m_s: SpeedOption = None,
+    seed: RideSeedOption = None,
     force: ForceOption = False,
     json: JsonOption = False,
 ):

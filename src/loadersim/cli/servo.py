@@ -88,91 +88,96 @@ def print_simulation(summary: dict) -> None:
     row("end-stop time [s]", m["end_stop_time_s"], fmt="12.4f")
 
 
+#: Highest ``--rate-hz`` [Hz]: every control period is recorded (about 30 numbers), so
+#: a minute at 100 kHz already holds 1.4 GB; real servo loops run at 0.1-10 kHz.
+MAX_CONTROL_HZ = 1e5
 #: A frequency of ``simulate`` [Hz]: finite, > 0.
 _HZ = positive("Hz")
 
 
+def _at_least_zero(flag: str, unit: str, text: str):
+    """The option ``flag``: a finite number >= 0 in ``unit``, described by ``text``."""
+    return typer.Option(flag, click_type=Number(unit=unit, min=0), help=text)
+
+
+# The options of ``simulate`` (its signature below names them).
+PlanCsvArgument = Annotated[Path, typer.Argument(help="The planner's plan.csv (columns by name).")]
+SimOutputOption = Annotated[
+    Path, typer.Option("-o", "--output", help="Directory for summary.json, CSV, plots.")
+]
+BandwidthOption = Annotated[
+    float,
+    typer.Option(
+        "--bandwidth-hz", click_type=_HZ, help="Closed-loop bandwidth of each actuator [Hz]."
+    ),
+]
+DampingOption = Annotated[
+    float, typer.Option("--damping", click_type=Number(min=0), help="Damping ratio zeta.")
+]
+IntegralOption = Annotated[
+    float, _at_least_zero("--integral-hz", "Hz", "Integral corner [Hz]; 0: PD.")
+]
+ControlRateOption = Annotated[
+    float,
+    typer.Option(
+        "--rate-hz",
+        click_type=Number(
+            unit="Hz", min=0, min_open=True, max=MAX_CONTROL_HZ, hint="servo loops run at kHz"
+        ),
+        help="Control rate [Hz].",
+    ),
+]
+SubstepsOption = Annotated[
+    int,
+    typer.Option("--substeps", click_type=Whole(min=1), help="RK4 sub-steps per control period."),
+]
+FeedforwardOption = Annotated[
+    bool, typer.Option("--feedforward/--no-feedforward", help="Inverse-dynamics feed-forward.")
+]
+LagOption = Annotated[
+    float | None,
+    typer.Option("--lag-hz", click_type=_HZ, help="Bandwidth of the actuator force lag [Hz]."),
+]
+SaturateOption = Annotated[
+    bool, typer.Option("--saturate/--no-saturate", help="Clip forces at the design's limit.")
+]
+NoiseOption = Annotated[
+    float, _at_least_zero("--noise-mm", "mm", "Length-sensor noise, standard deviation [mm].")
+]
+RateNoiseOption = Annotated[
+    float, _at_least_zero("--noise-mm-s", "mm/s", "Rate-sensor noise, standard deviation [mm/s].")
+]
+ResolutionOption = Annotated[
+    float, _at_least_zero("--resolution-um", "um", "Length-sensor resolution [um]; 0: none.")
+]
+NoiseSeedOption = Annotated[
+    int, typer.Option("--seed", click_type=Whole(min=0), help="Seed of the sensor noise.")
+]
+SimDurationOption = Annotated[
+    float | None,
+    typer.Option(
+        "--duration-s", click_type=positive("s"), help="Simulated time [s]; default: the plan's."
+    ),
+]
+
+
 @app.command("simulate", short_help="Closed-loop servo simulation of a plan.")
 def simulate_command(
-    plan_csv: Annotated[Path, typer.Argument(help="The planner's plan.csv (columns by name).")],
-    output: Annotated[
-        Path, typer.Option("-o", "--output", help="Directory for summary.json, CSV, plots.")
-    ] = Path("simulation"),
-    bandwidth_hz: Annotated[
-        float,
-        typer.Option(
-            "--bandwidth-hz",
-            click_type=_HZ,
-            help="Closed-loop bandwidth of each actuator [Hz].",
-        ),
-    ] = 5.0,
-    damping: Annotated[
-        float,
-        typer.Option("--damping", click_type=Number(min=0), help="Damping ratio zeta."),
-    ] = 1.0,
-    integral_hz: Annotated[
-        float,
-        typer.Option(
-            "--integral-hz",
-            click_type=Number(unit="Hz", min=0),
-            help="Integral corner [Hz]; 0: PD.",
-        ),
-    ] = 0.0,
-    rate_hz: Annotated[
-        float, typer.Option("--rate-hz", click_type=_HZ, help="Control rate [Hz].")
-    ] = 1000.0,
-    substeps: Annotated[
-        int,
-        typer.Option(
-            "--substeps", click_type=Whole(min=1), help="RK4 sub-steps per control period."
-        ),
-    ] = 4,
-    feedforward: Annotated[
-        bool,
-        typer.Option("--feedforward/--no-feedforward", help="Inverse-dynamics feed-forward."),
-    ] = True,
-    lag_hz: Annotated[
-        float | None,
-        typer.Option("--lag-hz", click_type=_HZ, help="Bandwidth of the actuator force lag [Hz]."),
-    ] = None,
-    saturate: Annotated[
-        bool, typer.Option("--saturate/--no-saturate", help="Clip forces at the design's limit.")
-    ] = True,
-    noise_mm: Annotated[
-        float,
-        typer.Option(
-            "--noise-mm",
-            click_type=Number(unit="mm", min=0),
-            help="Length-sensor noise, standard deviation [mm].",
-        ),
-    ] = 0.0,
-    noise_mm_s: Annotated[
-        float,
-        typer.Option(
-            "--noise-mm-s",
-            click_type=Number(unit="mm/s", min=0),
-            help="Rate-sensor noise, standard deviation [mm/s].",
-        ),
-    ] = 0.0,
-    resolution_um: Annotated[
-        float,
-        typer.Option(
-            "--resolution-um",
-            click_type=Number(unit="um", min=0),
-            help="Length-sensor resolution [um]; 0: none.",
-        ),
-    ] = 0.0,
-    seed: Annotated[
-        int, typer.Option("--seed", click_type=Whole(min=0), help="Seed of the sensor noise.")
-    ] = 0,
-    duration_s: Annotated[
-        float | None,
-        typer.Option(
-            "--duration-s",
-            click_type=positive("s"),
-            help="Simulated time [s]; default: the plan's.",
-        ),
-    ] = None,
+    plan_csv: PlanCsvArgument,
+    output: SimOutputOption = Path("simulation"),
+    bandwidth_hz: BandwidthOption = 5.0,
+    damping: DampingOption = 1.0,
+    integral_hz: IntegralOption = 0.0,
+    rate_hz: ControlRateOption = 1000.0,
+    substeps: SubstepsOption = 4,
+    feedforward: FeedforwardOption = True,
+    lag_hz: LagOption = None,
+    saturate: SaturateOption = True,
+    noise_mm: NoiseOption = 0.0,
+    noise_mm_s: RateNoiseOption = 0.0,
+    resolution_um: ResolutionOption = 0.0,
+    seed: NoiseSeedOption = 0,
+    duration_s: SimDurationOption = None,
     design: DesignOption = None,
     json: JsonOption = False,
 ):
@@ -181,6 +186,11 @@ def simulate_command(
     from ..control.controller import ActuatorModel, Controller, SensorModel
     from ..control.servo import compare_feedforward
 
+    if duration_s is not None and duration_s * rate_hz < 1:
+        raise InputError(
+            f"--duration-s {duration_s:g}: shorter than one control period "
+            f"({1e3 / rate_hz:g} ms at --rate-hz {rate_hz:g}); give at least {1 / rate_hz:g} s"
+        )
     mech = load_design(design)
     plan = read_plan_csv(plan_csv)
     ctl = Controller.from_bandwidth(

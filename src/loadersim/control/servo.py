@@ -287,7 +287,8 @@ def _control_steps(traj, ctl: Controller, duration_s) -> int:
     n_ctrl = math.floor(dur * ctl.fs + 1e-9)
     if n_ctrl < 1:
         raise InputError(
-            f"the run of {dur:g} s is shorter than one control period ({ctl.period:g} s)"
+            f"the run of {dur:g} s is shorter than one control period ({ctl.period:g} s); "
+            "give a longer duration_s or a higher control rate fs"
         )
     return n_ctrl
 
