@@ -144,6 +144,18 @@ def check_cutoff(f_gr: float, fs: float, order: int) -> None:
         )
 
 
+def check_number(v, what: str, *, positive: bool = False, error=InputError) -> float:
+    """A finite number >= 0 (> 0 with ``positive``) as a float, else ``error`` naming ``what``."""
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise error(f"{what} must be a number, got {v!r}") from None
+    if not math.isfinite(x) or x < 0 or (positive and x == 0):
+        bound = "positive" if positive else "non-negative"
+        raise error(f"{what} must be a finite {bound} number, got {v!r}")
+    return x
+
+
 def check_seed(seed, name: str = "seed") -> None:
     """Refuse a random seed NumPy's generators do not take (a negative or fractional one)."""
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:

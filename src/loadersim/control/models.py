@@ -6,12 +6,11 @@ quantization of the sensors (the settings of :func:`loadersim.control.servo.simu
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .._core._checks import check_seed
+from .._core._checks import check_number, check_seed
 from ..errors import InputError
 from ..mechanism.dynamics import Friction
 from ..mechanism.geometry import Mechanism
@@ -33,15 +32,8 @@ def pair(v, what: str, *, positive: bool = False) -> np.ndarray:
 
 
 def positive(v, what: str, *, allow_none: bool = False) -> float | None:
-    if v is None and allow_none:
-        return None
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be a number, got {v!r}") from None
-    if not math.isfinite(x) or x <= 0:
-        raise InputError(f"{what} must be a finite positive number, got {v!r}")
-    return x
+    """A finite positive number (or None with ``allow_none``), else an InputError."""
+    return None if v is None and allow_none else check_number(v, what, positive=True)
 
 
 @dataclass(frozen=True)

@@ -7,12 +7,11 @@ them from here, so the design does not import the dynamics.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._core._checks import check_array
+from .._core._checks import check_array, check_number
 from ..errors import DesignError
 
 __all__ = [
@@ -36,14 +35,7 @@ GRAVITY = np.array([0.0, 0.0, G_Z])
 
 
 def _number(v, what: str, *, positive: bool = False) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise DesignError(f"{what} must be a number, got {v!r}") from None
-    if not math.isfinite(x) or x < 0 or (positive and x == 0):
-        bound = "positive" if positive else "non-negative"
-        raise DesignError(f"{what} must be a finite {bound} number, got {v!r}")
-    return x
+    return check_number(v, what, positive=positive, error=DesignError)
 
 
 @dataclass(frozen=True)
