@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from csv import DictReader
 
 import numpy as np
 import pytest
@@ -74,6 +75,50 @@ def test_sweep_and_report(capsys, tmp_path, log_path):
     assert "src='http" not in page and 'src="http' not in page
 
 
+def sweep_rows(text: str) -> list[list[str]]:
+    """The rows of the printed sweep table (between its header and the recommendation)."""
+    lines = text.splitlines()
+    first = next(i for i, line in enumerate(lines) if line.lstrip().startswith("f_gr [Hz]"))
+    last = next(i for i, line in enumerate(lines) if line.startswith("highest cut-off"))
+    header = lines[first]
+    assert "corr wx" in header and "RMS wx [rad/s]" in header and "RMS wy [rad/s]" in header
+    return [line.split() for line in lines[first + 1 : last]]
+
+
+def test_sweep_table_has_every_row_and_the_fidelity(capsys, tmp_path, log_path):
+    """Issue 12, points 11 and 12: every cut-off of the sweep is printed (40 here, 7 Hz
+    among them), with the fidelity per axis, the same numbers as sweep.csv and
+    summary.json (to the 4 decimals printed), and the plan at 7 Hz prints its own."""
+    out = tmp_path / "sw"
+    code, text, err = run(capsys, "sweep", log_path, "--fgr", "0.5:20:0.5", "-o", out)
+    assert code == 0, err
+    rows = sweep_rows(text)
+    f_gr = [float(r[0]) for r in rows]
+    assert f_gr == [0.5 * k for k in range(1, 41)] and 7.0 in f_gr
+    lines = (out / "sweep.csv").read_text().splitlines()
+    csv = list(DictReader(x for x in lines if not x.startswith("#")))
+    s = json.loads((out / "summary.json").read_text())["sweep"]
+    for k, r in enumerate(rows):
+        printed = [float(x) for x in r[8:12]]
+        names = ("fidelity_corr_omega_x", "fidelity_corr_omega_y")
+        names += ("rms_error_omega_x", "rms_error_omega_y")
+        from_csv = [float(csv[k][c]) for c in names]
+        from_json = s["fidelity_correlation"][k] + s["rms_error_rad_s"][k]
+        np.testing.assert_allclose(printed, from_csv, atol=5e-5)  # printed to 4 decimals
+        np.testing.assert_array_equal(from_csv, from_json)  # CSV at full precision
+    # A 7 Hz cut-off loses most of the log's 11 and 13 Hz ripple, 20 Hz keeps it: the
+    # error is larger at 7 Hz (in steady state 0.0735, 0.0442 against 0.0649, 0.0269
+    # rad/s, from the washout's and the filter's responses; tests/test_planning.py).
+    low, high = rows[f_gr.index(7.0)], rows[f_gr.index(20.0)]
+    assert float(low[10]) > float(high[10]) and float(low[11]) > float(high[11])
+    assert float(low[8]) < float(high[8]) and float(low[9]) < float(high[9])
+    # The plan at 7 Hz (the block planner) prints the same fidelity as the sweep's row.
+    code, text, err = run(capsys, "plan", log_path, "--fgr", "7", "-o", tmp_path / "p")
+    assert code == 0, err
+    line = next(x for x in text.splitlines() if "RMS error of omega against the log's" in x)
+    assert f"{low[10]}, {low[11]} rad/s (correlation {low[8]}, {low[9]})" in line
+
+
 def test_demo_runs_the_whole_job(capsys, tmp_path):
     out = tmp_path / "demo"
     code, text, err = run(capsys, "demo", "--out", out)
@@ -81,6 +126,13 @@ def test_demo_runs_the_whole_job(capsys, tmp_path):
     names = {p.name for p in out.iterdir()}
     assert {"report.html", "ride.csv", "sweep", "plan-7hz", "simulation", "workspace.png"} <= names
     assert "beside the paper" in text and "highest cut-off within every limit" in text
+    # Issue 12, point 11: the sweep's table prints every cut-off, 7 Hz (the plan the demo
+    # runs next) among them; its fidelity columns are the 7 Hz plan's own figures.
+    rows = sweep_rows(text)
+    f_gr = [float(r[0]) for r in rows]
+    assert f_gr == [0.5 * k for k in range(1, 41)]
+    r7 = rows[f_gr.index(7.0)]
+    assert f"RMS error of omega against the log's {r7[10]}, {r7[11]} rad/s" in text
     # The ride's figures beside the paper's, and what the machine did on it.
     assert "max |omega_x|" in text and "wheels off the ground" in text
 

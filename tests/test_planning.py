@@ -244,6 +244,131 @@ def test_sweep_results_do_not_depend_on_the_workers(mech):
     np.testing.assert_array_equal(a.pearson, b.pearson)
 
 
+def _multisine_log(rng, fs: float = 200.0, n: int = 4000) -> CabLog:
+    """Roll and pitch rates of five sines each (0.7 ... 17 Hz, seeded random phases,
+    amplitude falling as 1/sqrt(f)): 10 and 6 deg of range, inside every limit."""
+    t = np.arange(n) / fs
+    om = np.zeros((n, 3))
+    for j, amp in enumerate((0.25, 0.15)):
+        for f in (0.7, 1.9, 4.3, 9.1, 17.0):
+            om[:, j] += amp / np.sqrt(f) * np.sin(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi))
+    return CabLog(t=t, omega=om, acc=np.zeros_like(om), source="multisine")
+
+
+def _fidelity_from_columns(p) -> tuple[np.ndarray, np.ndarray]:
+    """(correlation, RMS error) per axis recomputed from the plan's CSV columns with
+    numpy.corrcoef and a direct RMS: the independent recomputation."""
+    c = p.columns()
+    corr, rms = [], []
+    for w in ("omega_x", "omega_y"):
+        corr.append(np.corrcoef(c[f"{w}_raw"], c[w])[0, 1])
+        rms.append(np.sqrt(np.mean((c[w] - c[f"{w}_raw"]) ** 2)))
+    return np.array(corr), np.array(rms)
+
+
+def test_fidelity_is_the_platform_rates_against_the_raw_log(mech, rng):
+    """Issue 12, point 12: the fidelity of a plan (its summary's RMS error of omega) and of
+    the sweep's row at the same cut-off are one computation, and both equal numpy's
+    corrcoef and a direct RMS of (omega_i - omega_i_raw) on the plan's columns. rtol
+    1e-12: the sums run in another order over 4000 samples (rounding ~1e-15)."""
+    log = _multisine_log(rng)
+    fgs = [1.0, 3.0, 7.0]
+    sw = sweep(mech, log, fgs, workers=1)
+    for k, fg in enumerate(fgs):
+        p = plan(mech, log, f_gr=fg)
+        fid = p.metrics()["fidelity"]
+        corr, rms = _fidelity_from_columns(p)
+        np.testing.assert_allclose(fid["correlation"], corr, rtol=1e-12)
+        np.testing.assert_allclose(fid["rms_error"], rms, rtol=1e-12)
+        # The sweep's row is the plan's own figure, bit for bit (same plan, same function).
+        np.testing.assert_array_equal(sw.fidelity_correlation[k], fid["correlation"])
+        np.testing.assert_array_equal(sw.rms_error[k], fid["rms_error"])
+    d = sw.as_dict()
+    assert d["fidelity_correlation"] == sw.fidelity_correlation.tolist()
+    assert d["rms_error_rad_s"] == sw.rms_error.tolist()
+    # Fig. 6 draws the fidelity beside the Pearson coefficients: its second panel holds
+    # the correlations, its third the RMS errors, per axis.
+    fig = sw.plot("fig6")
+    assert len(fig.axes) == 3
+    np.testing.assert_array_equal(fig.axes[1].lines[1].get_ydata(), sw.fidelity_correlation[:, 1])
+    np.testing.assert_array_equal(fig.axes[2].lines[0].get_ydata(), sw.rms_error[:, 0])
+
+
+def test_fidelity_of_sines_is_the_washout_and_filter_response(mech):
+    """The fidelity of a plan of sines, against the analytic steady state.
+
+    The platform's rate is T(f) = H_w(f) G(f) times the log's, per sine: the washout on
+    the rate H_w(s) = s^2 / (s^2 + 2 zeta w s + w^2) (w = 2 pi 0.1 Hz, zeta = 1) and the
+    zero-phase Butterworth G(f) = 1 / (1 + (f / f_gr)^8) (order 4, doubled). So
+    RMS error^2 = sum a_k^2 |T_k - 1|^2 / 2 and corr = sum a_k^2 Re T_k /
+    sqrt(sum a_k^2 sum a_k^2 |T_k|^2). The washout starts at rest: its start-up
+    transient (time constant 1 / w = 1.6 s) weighs as 1 / duration and adds, measured,
+    0.4 % to the RMS error and 1.1 % to 1 - corr over 120 s (2.4 % and 6 % over 20 s):
+    hence rtol 1 % and 2 %. (omega_y is planned through pitch_dot = omega_y / cos roll;
+    with 4 deg of roll that is linear to 0.3 %, and inside those tolerances.)
+    """
+    fs, duration = 200.0, 120.0
+    t = np.arange(round(duration * fs)) / fs
+    sines = (((1.3, 0.6), (11.0, 0.05)), ((2.1, 0.4), (13.0, 0.05)))  # (f [Hz], a [rad/s])
+    om = np.zeros((t.size, 3))
+    for j, axis in enumerate(sines):
+        for f, a in axis:
+            om[:, j] += a * np.sin(2 * np.pi * f * t)
+    log = CabLog(t=t, omega=om, acc=np.zeros_like(om), source="sines")
+    w = 2 * np.pi * 0.1
+    for f_gr in (3.0, 7.0, 20.0):
+        fid = plan(mech, log, f_gr=f_gr).metrics()["fidelity"]
+        for j, axis in enumerate(sines):
+            f, a = np.array(axis).T
+            s = 2j * np.pi * f
+            T = s * s / (s * s + 2 * w * s + w * w) / (1 + (f / f_gr) ** 8)
+            rms = np.sqrt(np.sum(a**2 * np.abs(T - 1) ** 2) / 2)
+            corr = np.sum(a**2 * T.real) / np.sqrt(np.sum(a**2) * np.sum(a**2 * np.abs(T) ** 2))
+            assert fid["rms_error"][j] == pytest.approx(rms, rel=0.01)
+            assert 1 - fid["correlation"][j] == pytest.approx(1 - corr, rel=0.02)
+
+
+def test_fidelity_is_exact_without_filter_and_washout(mech, rng):
+    """With no filter and no washout, inside the limits, the platform performs the log's
+    rates: omega_x = roll_dot = the raw omega_x, omega_y = (omega_y / cos roll) cos roll,
+    so the correlation is 1 and the RMS error 0 to rounding (1e-12 of the log's RMS)."""
+    log = _multisine_log(rng)
+    p = plan(mech, log, f_gr=None, washout=False)
+    assert not p.violations
+    fid = p.metrics()["fidelity"]
+    np.testing.assert_allclose(fid["correlation"], 1.0, atol=1e-12)
+    assert np.all(np.array(fid["rms_error"]) <= 1e-12 * np.array(fid["rms_demand"]))
+    # As the cut-off rises toward the Nyquist frequency (100 Hz) the fidelity rises to
+    # that limit, monotonically. What 90 Hz leaves is the zero-phase filter's start and
+    # end transients (up to 5e-4 rad/s in the first and last samples, measured; 5e-13
+    # away from them): below 1e-4 of the log's RMS over the 4000 samples.
+    fgs = [1.0, 3.0, 10.0, 30.0, 90.0]
+    sw = sweep(mech, log, fgs, workers=1, washout=False)
+    assert not any(sw.errors)
+    assert np.all(np.diff(sw.fidelity_correlation, axis=0) > 0)
+    assert np.all(np.diff(sw.rms_error, axis=0) < 0)
+    np.testing.assert_allclose(sw.fidelity_correlation[-1], 1.0, atol=1e-6)
+    assert np.all(sw.rms_error[-1] < 1e-4 * np.array(fid["rms_demand"]))
+
+
+def test_lower_cutoffs_give_lower_fidelity_on_the_ride(mech):
+    """On the default ride (20 s of it), with the default options (washout 0.1 Hz), a
+    lower cut-off removes more of the log's own motion: the correlation falls and the
+    RMS error rises per axis, while the Pearson coefficients (rates linked through the
+    Jacobian) stay above 0.99 at every cut-off (the paper's flat Fig. 6)."""
+    from loadersim.motion.ride import default_scenario, generate
+
+    sc = default_scenario()
+    ride = generate(20.0, sc.fs, sc.terrain_class, sc.speed, sc.seed, sc.params)
+    sw = sweep(mech, ride, [0.5, 1.0, 2.0, 4.0, 7.0, 15.0], workers=1)
+    assert not any(sw.errors)
+    assert np.all(np.diff(sw.fidelity_correlation, axis=0) > 0)
+    assert np.all(np.diff(sw.rms_error, axis=0) < 0)
+    # Measured: 0.07, 0.09 at 0.5 Hz; 0.992, 0.991 at 15 Hz (the washout keeps the rest).
+    assert np.all(sw.fidelity_correlation[0] < 0.2) and np.all(sw.fidelity_correlation[-1] > 0.98)
+    assert np.all(np.abs(sw.pearson[:, [0, 1], [1, 0]]) > 0.99)
+
+
 def test_parse_cutoffs():
     assert parse_cutoffs("0.5:2:0.5") == [0.5, 1.0, 1.5, 2.0]
     assert parse_cutoffs("0.5:20:0.5")[-1] == 20.0 and len(parse_cutoffs("0.5:20:0.5")) == 40

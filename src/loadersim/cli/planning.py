@@ -111,10 +111,12 @@ def print_plan(summary: dict) -> None:
         f"{_num(p['p_pitch_sd1'], '+.4f')}; the paper's p1 = corr(omega_x, sd1) = "
         f"{_num(p['p1_paper'], '+.4f')}, p4 = corr(omega_y, sd4) = {_num(p['p4_paper'], '+.4f')}"
     )
+    fid = m["fidelity"]  # the platform's (omega_x, omega_y) against the log's raw ones
     print(
         f"roll range {pk['roll_range_deg']:.2f} deg, pitch range {pk['pitch_range_deg']:.2f} deg; "
-        f"RMS error of omega {m['fidelity']['rms_error'][0]:.4f}, "
-        f"{m['fidelity']['rms_error'][1]:.4f} rad/s"
+        f"RMS error of omega against the log's {fid['rms_error'][0]:.4f}, "
+        f"{fid['rms_error'][1]:.4f} rad/s (correlation {_num(fid['correlation'][0], '.4f')}, "
+        f"{_num(fid['correlation'][1], '.4f')})"
     )
     if m["violations"]:
         print(f"{len(m['violations'])} violation(s) of the design's limits:")
@@ -253,20 +255,30 @@ def sweep_command(
 
 
 def print_sweep(sw) -> None:
-    import numpy as np
+    """The sweep's table, one row per cut-off (every one: sweep.csv has the same rows).
 
+    Beside the paper's columns, the fidelity of the platform's rates to the log's
+    own, per axis: ``corr wx`` = corr(omega_x_raw, omega_x) and ``RMS wx`` =
+    RMS(omega_x - omega_x_raw) (the same for y), :func:`loadersim.planning.metrics.fidelity`.
+    """
+    print(
+        "fidelity to the log, per axis: corr and RMS error of the platform's omega_x, "
+        "omega_y (after filter, washout and limits) against the log's raw ones"
+    )
     print(
         f"{'f_gr [Hz]':>9s} {'p(wx,sd4)':>10s} {'p(wy,sd1)':>10s} {'eta1':>7s} {'eta4':>7s} "
-        f"{'|sd|max [m/s]':>14s} {'|F|max [kN]':>12s} {'ok':>3s}"
+        f"{'|sd|max [m/s]':>14s} {'|F|max [kN]':>12s} {'ok':>3s} {'corr wx':>8s} "
+        f"{'corr wy':>8s} {'RMS wx [rad/s]':>15s} {'RMS wy [rad/s]':>15s}"
     )
-    k = sw.f_gr.size
-    rows = range(k) if k <= 24 else np.unique(np.linspace(0, k - 1, 24).round().astype(int))
-    for i in rows:
+    for i in range(sw.f_gr.size):
+        corr, rms = sw.fidelity_correlation[i], sw.rms_error[i]
         print(
             f"{sw.f_gr[i]:9.2f} {_num(sw.pearson[i, 0, 1], '10.4f')} "
             f"{_num(sw.pearson[i, 1, 0], '10.4f')} {_num(sw.eta[i, 0], '7.3f')} "
             f"{_num(sw.eta[i, 1], '7.3f')} {sw.peak_speed[i].max():14.3f} "
-            f"{sw.peak_force[i].max() / 1e3:12.2f} {'yes' if sw.within_limits[i] else 'NO':>3s}"
+            f"{sw.peak_force[i].max() / 1e3:12.2f} {'yes' if sw.within_limits[i] else 'NO':>3s} "
+            f"{_num(corr[0], '8.4f')} {_num(corr[1], '8.4f')} {_num(rms[0], '15.4f')} "
+            f"{_num(rms[1], '15.4f')}"
         )
     rec = sw.recommended_f_gr
     print(

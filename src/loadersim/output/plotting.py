@@ -173,70 +173,100 @@ def plot_plan(plan, kind: str = "actuators", *, workspace=None, coverage=None):
 def plot_sweep(sw, kind: str = "fig6"):
     """A figure of a :class:`~loadersim.planning.sweep.SweepResult`; returns the Figure.
 
-    kind: "fig6" (Pearson coefficients vs f_gr, the paper's Fig. 6), "fig7" (power
-    coefficients vs f_gr, Fig. 7) or "limits" (peak speed, force and power vs f_gr
-    against the design's limits).
+    kind: "fig6" (Pearson coefficients vs f_gr, the paper's Fig. 6, above the fidelity
+    of the platform's rates to the log's: their correlation and RMS error per axis),
+    "fig7" (power coefficients vs f_gr, Fig. 7) or "limits" (peak speed, force and
+    power vs f_gr against the design's limits).
     """
-    plt = _pyplot()
-    f = sw.f_gr
-    if kind == "fig6":
-        fig, ax = plt.subplots(figsize=(8, 5), layout="constrained")
-        P = sw.pearson
-        ax.plot(f, P[:, 0, 1], "o-", ms=3, label="corr(omega_x, sd4): roll rate, lateral actuator")
-        ax.plot(f, P[:, 1, 0], "s-", ms=3, label="corr(omega_y, sd1): pitch rate, rear actuator")
-        ax.plot(f, P[:, 0, 0], ":", color="0.5", label="corr(omega_x, sd1): the paper's p1 pairing")
-        ax.plot(
-            f, P[:, 1, 1], "--", color="0.5", label="corr(omega_y, sd4): the paper's p4 pairing"
+    draw = {"fig6": _sweep_fig6, "fig7": _sweep_fig7, "limits": _sweep_limits}.get(kind)
+    if draw is None:
+        raise ValueError(f"unknown sweep plot {kind!r}: fig6, fig7 or limits")
+    return draw(_pyplot(), sw, sw.f_gr)
+
+
+#: The two axes of a sweep's fidelity panels: (index, name, marker).
+_AXES = ((0, "omega_x (roll rate)", "o-"), (1, "omega_y (pitch rate)", "s-"))
+
+
+def _sweep_fig6(plt, sw, f):
+    """Fig. 6 (Pearson coefficients) above the fidelity panels, sharing f_gr."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 11), sharex=True, layout="constrained")
+    ax = axes[0]
+    P = sw.pearson
+    ax.plot(f, P[:, 0, 1], "o-", ms=3, label="corr(omega_x, sd4): roll rate, lateral actuator")
+    ax.plot(f, P[:, 1, 0], "s-", ms=3, label="corr(omega_y, sd1): pitch rate, rear actuator")
+    ax.plot(f, P[:, 0, 0], ":", color="0.5", label="corr(omega_x, sd1): the paper's p1 pairing")
+    ax.plot(f, P[:, 1, 1], "--", color="0.5", label="corr(omega_y, sd4): the paper's p4 pairing")
+    ax.set_ylabel("Pearson coefficient")
+    ax.set_ylim(-1.05, 1.05)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(
+        "Pearson coefficients vs cut-off (cf. the paper's Fig. 6): platform rates against "
+        "actuator rates,\nlinear through the Jacobian whatever the filter",
+        fontsize=10,
+    )
+    # The RMS of the log's own rates: the error of a platform that does not move.
+    still = (sw.baseline.get("fidelity") or {}).get("rms_demand", [np.nan, np.nan])
+    for j, name, marker in _AXES:
+        axes[1].plot(f, sw.fidelity_correlation[:, j], marker, ms=3, label=name)
+        line = axes[2].plot(f, sw.rms_error[:, j], marker, ms=3, label=name)[0]
+        axes[2].axhline(
+            still[j], color=line.get_color(), ls=":", lw=0.8, label=f"RMS of the log's {name}"
         )
-        ax.set_xlabel("cut-off frequency f_gr [Hz]")
-        ax.set_ylabel("Pearson coefficient")
-        ax.set_ylim(-1.05, 1.05)
+    axes[1].set_ylabel("corr(platform, log)")
+    axes[1].set_title(
+        "Fidelity: correlation of the platform's rates (after filter, washout, limits) "
+        "with the log's raw rates",
+        fontsize=10,
+    )
+    axes[2].set_ylabel("RMS(platform - log) [rad/s]")
+    axes[2].set_ylim(bottom=0.0)
+    axes[2].set_title("Fidelity: RMS error of the platform's rates against the log's", fontsize=10)
+    for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="center right")
-        ax.set_title("Pearson coefficients vs cut-off (cf. the paper's Fig. 6)")
-        return fig
-    if kind == "fig7":
-        fig, ax = plt.subplots(figsize=(8, 5), layout="constrained")
+    for ax in axes[1:]:
+        ax.legend(fontsize=8, loc="best")
+    axes[-1].set_xlabel("cut-off frequency f_gr [Hz]")
+    return fig
+
+
+def _sweep_fig7(plt, sw, f):
+    fig, ax = plt.subplots(figsize=(8, 5), layout="constrained")
+    for j, (act, c) in enumerate(((1, "tab:blue"), (4, "tab:orange"))):
+        ax.plot(f, sw.eta[:, j], "o-", ms=3, color=c, label=f"eta_{act} (median |N|, the paper's)")
+        ax.plot(f, sw.eta_rms[:, j], ":", color=c, label=f"eta_{act} (RMS N)")
+    ax.axhline(1.0, color="0.5", lw=0.8)
+    ax.set_xlabel("cut-off frequency f_gr [Hz]")
+    ax.set_ylabel("power coefficient eta = N(f_gr) / N(no filter)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title("Power coefficients vs cut-off (cf. the paper's Fig. 7)")
+    return fig
+
+
+def _sweep_limits(plt, sw, f):
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.5), layout="constrained")
+    mech = sw.mech
+    rows = (
+        ("peak |rate| [m/s]", sw.peak_speed, mech.speed_max),
+        ("peak |force| [kN]", sw.peak_force / 1e3, mech.force_max / 1e3),
+        ("peak |power| [kW]", sw.peak_power / 1e3, None),
+    )
+    for ax, (label, x, lim) in zip(axes, rows, strict=True):
         for j, (act, c) in enumerate(((1, "tab:blue"), (4, "tab:orange"))):
-            ax.plot(
-                f, sw.eta[:, j], "o-", ms=3, color=c, label=f"eta_{act} (median |N|, the paper's)"
-            )
-            ax.plot(f, sw.eta_rms[:, j], ":", color=c, label=f"eta_{act} (RMS N)")
-        ax.axhline(1.0, color="0.5", lw=0.8)
-        ax.set_xlabel("cut-off frequency f_gr [Hz]")
-        ax.set_ylabel("power coefficient eta = N(f_gr) / N(no filter)")
+            ax.plot(f, x[:, j], "o-", ms=3, color=c, label=f"actuator {act}")
+            if lim is not None:
+                ax.axhline(lim[j], color=c, ls="--", lw=0.8)
+        ax.set_xlabel("f_gr [Hz]")
+        ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="lower right")
-        ax.set_title("Power coefficients vs cut-off (cf. the paper's Fig. 7)")
-        return fig
-    if kind == "limits":
-        fig, axes = plt.subplots(1, 3, figsize=(14, 4.5), layout="constrained")
-        mech = sw.mech
-        rows = (
-            ("peak |rate| [m/s]", sw.peak_speed, mech.speed_max),
-            ("peak |force| [kN]", sw.peak_force / 1e3, mech.force_max / 1e3),
-            ("peak |power| [kW]", sw.peak_power / 1e3, None),
-        )
-        for ax, (label, x, lim) in zip(axes, rows, strict=True):
-            for j, (act, c) in enumerate(((1, "tab:blue"), (4, "tab:orange"))):
-                ax.plot(f, x[:, j], "o-", ms=3, color=c, label=f"actuator {act}")
-                if lim is not None:
-                    ax.axhline(lim[j], color=c, ls="--", lw=0.8)
-            ax.set_xlabel("f_gr [Hz]")
-            ax.set_ylabel(label)
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=8)
-        rec = sw.recommended_f_gr
-        fig.suptitle(
-            "Peaks vs cut-off; dashed: limits; "
-            + (
-                f"highest cut-off within every limit: {rec:g} Hz"
-                if rec
-                else "no cut-off within limits"
-            )
-        )
-        return fig
-    raise ValueError(f"unknown sweep plot {kind!r}: fig6, fig7 or limits")
+        ax.legend(fontsize=8)
+    rec = sw.recommended_f_gr
+    fig.suptitle(
+        "Peaks vs cut-off; dashed: limits; "
+        + (f"highest cut-off within every limit: {rec:g} Hz" if rec else "no cut-off within limits")
+    )
+    return fig
 
 
 def close(fig) -> None:

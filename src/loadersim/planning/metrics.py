@@ -5,6 +5,14 @@ about y_p (pitch) and actuator 4 mainly rolls it, so the physically dominant pai
 are (omega_x, s4_dot) and (omega_y, s1_dot). The paper's nomenclature names
 p1 = corr(omega_x, s1_dot) and p4 = corr(omega_y, s4_dot). Both are reported, with
 the full 2x2 matrix.
+
+The Pearson coefficients relate the platform's rates to the actuators' rates, which
+the Jacobian links linearly whatever the filter: they stay near 1 at every cut-off.
+What a cut-off costs in motion is the **fidelity** (:func:`fidelity`): the platform's
+(omega_x, omega_y), after filter, washout and limits, against the log's raw ones. It
+is the one computation behind the plan's "RMS error of omega" and the sweep's
+fidelity columns and figure (the block planner gathers the same sums in one pass and
+finishes them with :func:`fidelity_summary`).
 """
 
 from __future__ import annotations
@@ -149,23 +157,40 @@ def _demand_spectra(demand: np.ndarray, fs: float, max_lag_s: float) -> list:
     return spectra
 
 
-def fidelity(demand, actual, fs: float, max_lag_s: float = 0.5) -> dict:
-    """How much of the demanded angular velocity the platform performs.
+def fidelity(raw, platform, fs: float, max_lag_s: float = 0.5) -> dict:
+    """How faithfully the platform performs the log's own angular velocity, per axis.
+
+    With e_i = platform_i - raw_i for i in (x, y):
+    ``rms_error`` = sqrt(mean(e_i^2)), ``correlation`` = corr(raw_i, platform_i)
+    (Pearson), ``rms_demand`` = sqrt(mean(raw_i^2)) (the error of a platform that
+    stays still), ``relative_rms_error`` = rms_error / rms_demand, and ``delay_s`` the
+    lag of platform_i behind raw_i at the peak of their cross-correlation (within
+    +-``max_lag_s``, refined by a parabola; negative: the platform leads, as the
+    washout's phase lead makes it).
 
     Parameters
     ----------
-    demand, actual : array-like, shape (n, 2) [rad/s]
-        (omega_x, omega_y) demanded by the log (unfiltered) and performed.
+    raw : array-like, shape (n, 2) [rad/s]
+        (omega_x, omega_y) of the log, unfiltered (``Plan.omega_raw``).
+    platform : array-like, shape (n, 2) [rad/s]
+        (omega_x, omega_y) the platform performs, after the low-pass filter, the
+        washout, the scale factor and the limiter (``Plan.omega[:, :2]``).
+    fs : float [Hz]
+        Sampling rate.
+    max_lag_s : float [s]
+        Largest lag the delay is looked for at.
 
     Returns
     -------
-    dict with lists (x, y): ``rms_error`` [rad/s], ``rms_demand`` [rad/s],
-    ``relative_rms_error``, ``correlation``, ``delay_s`` (actual behind demand).
+    dict
+        Lists (x, y): ``rms_error`` [rad/s], ``rms_demand`` [rad/s],
+        ``relative_rms_error``, ``correlation``, ``delay_s`` [s]. A constant signal
+        gives a NaN correlation.
     """
-    demand = np.asarray(demand, dtype=float)
-    spectra = _demand_spectra(demand, fs, max_lag_s)
-    d = _rows(demand)
-    a = _rows(actual)
+    raw = np.asarray(raw, dtype=float)
+    spectra = _demand_spectra(raw, fs, max_lag_s)
+    d = _rows(raw)
+    a = _rows(platform)
     err = a - d
     corr = [float(pearson_matrix(d[i][:, None], a[i][:, None])[0, 0]) for i in range(2)]
     return fidelity_summary(

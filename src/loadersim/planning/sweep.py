@@ -1,10 +1,12 @@
 """Cut-off studies: the metrics of a plan as functions of the filter cut-off f_gr (Figs. 6-7).
 
 For each f_gr the log is planned with the same options, and the Pearson
-coefficients (Fig. 6), the power coefficients eta_i = median|N_i| / median|N_i|
-without the filter (Fig. 7, with the mean and RMS ratios beside them) and the
-peak actuator speeds, forces and powers are kept; the sweep names the highest
-cut-off that keeps every actuator within the design's limits.
+coefficients (Fig. 6), the fidelity of the platform's rates to the log's (the
+correlation and RMS error per axis, :func:`loadersim.planning.metrics.fidelity`,
+beside Fig. 6), the power coefficients eta_i = median|N_i| / median|N_i| without the
+filter (Fig. 7, with the mean and RMS ratios beside them) and the peak actuator
+speeds, forces and powers are kept; the sweep names the highest cut-off that keeps
+every actuator within the design's limits.
 """
 
 from __future__ import annotations
@@ -115,7 +117,10 @@ class SweepResult:
     within_limits : ndarray of bool, shape (k,)
         No violation of the strokes, speeds and forces.
     rms_error : ndarray, shape (k, 2) [rad/s]
-        RMS of (performed - demanded) (omega_x, omega_y).
+        Fidelity: RMS of (omega_i - omega_i_raw), i in (x, y), the platform's angular
+        rates (after filter, washout and limits) against the log's raw ones.
+    fidelity_correlation : ndarray, shape (k, 2)
+        Fidelity: corr(omega_i_raw, omega_i), i in (x, y), of the same rates.
     errors : list of str
         For each cut-off, why it could not be planned ("" if it could).
     baseline : dict
@@ -137,6 +142,7 @@ class SweepResult:
     peak_power: np.ndarray
     within_limits: np.ndarray
     rms_error: np.ndarray
+    fidelity_correlation: np.ndarray
     errors: list
     baseline: dict
     metrics: list
@@ -164,6 +170,10 @@ class SweepResult:
             "peak_power_W": self.peak_power.tolist(),
             "within_limits": self.within_limits.tolist(),
             "rms_error_rad_s": self.rms_error.tolist(),
+            "fidelity_correlation": self.fidelity_correlation.tolist(),
+            "fidelity_layout": "rms_error_rad_s[k][i] = RMS(omega_i - omega_i_raw) [rad/s] and "
+            "fidelity_correlation[k][i] = corr(omega_i_raw, omega_i), i in (x, y): the "
+            "platform's rates (after filter, washout and limits) against the log's raw ones",
             "errors": self.errors,
             "limits": {
                 "speed_m_s": self.mech.speed_max.tolist(),
@@ -192,11 +202,18 @@ class SweepResult:
             cols[f"peak_sd{a}"] = self.peak_speed[:, j]
             cols[f"peak_F{a}"] = self.peak_force[:, j]
             cols[f"peak_N{a}"] = self.peak_power[:, j]
+        for i, w in enumerate(("omega_x", "omega_y")):
+            cols[f"fidelity_corr_{w}"] = self.fidelity_correlation[:, i]
+            cols[f"rms_error_{w}"] = self.rms_error[:, i]
         cols["within_limits"] = self.within_limits.astype(float)
         with open(d / "sweep.csv", "wb") as f:
             write_columns(f, cols, comment="loadersim sweep v1")
         figures = [
-            ("fig6.png", "Pearson coefficients vs cut-off f_gr (cf. the paper's Fig. 6)"),
+            (
+                "fig6.png",
+                "Pearson coefficients vs cut-off f_gr (cf. the paper's Fig. 6), and the "
+                "fidelity of the platform's rates to the log's: correlation and RMS error",
+            ),
             ("fig7.png", "Power coefficients vs cut-off f_gr (cf. the paper's Fig. 7)"),
             ("limits.png", "Peak actuator speed, force and power vs f_gr, with the limits"),
         ]
@@ -219,7 +236,7 @@ class SweepResult:
         return summary
 
     def plot(self, kind: str = "fig6"):
-        """ "fig6" (Pearson vs f_gr), "fig7" (power coefficients vs f_gr) or "limits"."""
+        """ "fig6" (Pearson and fidelity vs f_gr), "fig7" (power coefficients) or "limits"."""
         from ..output.plotting import plot_sweep
 
         return plot_sweep(self, kind)
@@ -328,7 +345,7 @@ def _curves(metrics: list) -> dict:
     """The SweepResult arrays of the cut-offs' ``metrics`` (NaN, False where one failed)."""
     k = len(metrics)
     pear = np.full((k, 2, 2), np.nan)
-    eta, eta_mean, eta_rms, ps, pf, pp, rms = (np.full((k, 2), np.nan) for _ in range(7))
+    eta, eta_mean, eta_rms, ps, pf, pp, rms, corr = (np.full((k, 2), np.nan) for _ in range(8))
     within = np.zeros(k, dtype=bool)
     for i, m in enumerate(metrics):
         if m is None:
@@ -340,6 +357,7 @@ def _curves(metrics: list) -> dict:
         pf[i] = m["peaks"]["force_N"]
         pp[i] = m["peaks"]["power_W"]
         rms[i] = m["fidelity"]["rms_error"]
+        corr[i] = m["fidelity"]["correlation"]
         within[i] = m["within_limits"]
     return {
         "pearson": pear,
@@ -351,4 +369,5 @@ def _curves(metrics: list) -> dict:
         "peak_power": pp,
         "within_limits": within,
         "rms_error": rms,
+        "fidelity_correlation": corr,
     }
