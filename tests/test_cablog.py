@@ -120,19 +120,30 @@ def test_units_and_column_mapping(tmp_path):
     assert len(log.notes) == 3
 
 
-def test_resample_on_request(tmp_path, rng):
+def test_jitter_is_resampled_and_gaps_on_request(tmp_path, rng):
+    """Issue 12, point 1: jitter (here 20 % of a step) is resampled without asking; a
+    gap only with resample=True."""
     n = 400
     t = np.arange(n) / FS + rng.uniform(-0.2, 0.2, n) / FS  # 20 % jitter
     t[0] = 0.0
     rows = [[ti, math.sin(ti), 0, 0, 0, 0, 9.8] for ti in t]
     p = write_csv(tmp_path / "jit.csv", COLUMNS, rows)
-    with pytest.raises(LogError, match=r"not uniform.*--resample"):
-        read_log(p)
-    log = read_log(p, resample=True)
-    assert "resampled" in log.notes[0]
-    np.testing.assert_allclose(np.diff(log.t), 1 / FS, rtol=0.01)  # the median step
+    log = read_log(p)
+    assert "resampled" in log.notes[0] and log.resampled["method"] == "linear interpolation"
+    # The grid step: the span over its whole number of median steps, here n - 1 of them.
+    np.testing.assert_allclose(np.diff(log.t), (t[-1] - t[0]) / (n - 1), rtol=1e-12)
+    assert log.resampled["gaps"] == 0 and log.resampled["max_abs_dt_error_s"] > 0.1 / FS
     # Linear interpolation of a sine sampled at 200 Hz: error <= h^2/8 max|f''| ~ 3e-6.
     np.testing.assert_allclose(log.omega[:, 0], np.sin(log.t), atol=1e-5)
+    gapped = write_csv(tmp_path / "gap.csv", COLUMNS, [r for k, r in enumerate(rows) if k != 9])
+    with pytest.raises(LogError, match=r"gap of .* pass resample=True"):
+        read_log(gapped)
+    log = read_log(gapped, resample=True)
+    assert log.resampled["gaps"] == 1 and log.n == n  # the lost sample is on the grid again
+    np.testing.assert_allclose(log.omega[:, 0], np.sin(log.t), atol=1e-4)  # (2h)^2/8 < 1e-4
+    too_long = write_csv(tmp_path / "long.csv", COLUMNS, rows[:100] + rows[112:])  # 13 steps
+    with pytest.raises(LogError, match=r"line 103: gap of .* too long to bridge"):
+        read_log(too_long, resample=True)
 
 
 BAD = {
@@ -140,43 +151,41 @@ BAD = {
         lambda p: write_csv(
             p, [c for c in COLUMNS if c != "a_y"], [r[:5] + r[6:] for r in good_rows()]
         ),
-        r"missing column 'a_y'.*--column a_y=NAME",
+        r"missing column 'a_y' \(a log has all three accelerations or none\).*"
+        r"columns=\{'a_y': NAME\}",
     ),
     "time backwards": (
         lambda p: write_csv(p, COLUMNS, good_rows(over={(10, "t"): 0.01})),
-        r"column 't', line 13 \(data row 10\): time goes backwards",
+        r"column 't', line 13: time goes backwards",
     ),
     "time repeated": (
         lambda p: write_csv(p, COLUMNS, good_rows(over={(10, "t"): 9 / FS})),
-        r"line 13 \(data row 10\): time repeats",
+        r"line 13: time repeats",
     ),
     "gap": (
         lambda p: write_csv(p, COLUMNS, [r for k, r in enumerate(good_rows()) if k != 20]),
-        r"line 23 \(data row 20\): gap of 0.01 s after t = 0.095",
+        r"line 23: gap of 0.01 s after t = 0.095",
     ),
     "nan": (
         lambda p: write_csv(p, COLUMNS, good_rows(over={(7, "omega_y"): "nan"})),
-        r"column 'omega_y', line 10 \(data row 7\): value nan",
+        r"column 'omega_y', line 10: value nan",
     ),
     "not a number": (
         lambda p: write_csv(p, COLUMNS, good_rows(over={(3, "a_x"): "abc"})),
-        r"column 'a_x', line 6 \(data row 3\): 'abc' is not a number",
+        r"column 'a_x', line 6: 'abc' is not a number",
     ),
     "ragged row": (
         lambda p: write_csv(p, COLUMNS, [*good_rows()[:4], [0.02, 1.0], *good_rows()[5:]]),
-        r"line 7 \(data row 4\) has 2 fields, the header has 7",
-    ),
-    "jitter": (
-        lambda p: write_csv(p, COLUMNS, good_rows(over={(5, "t"): 5.2 / FS})),
-        r"line 8 \(data row 5\): time step .* not uniform",
+        r"line 7 has 2 fields, the header has 7",
     ),
     "deg/s as rad/s": (
         lambda p: write_csv(p, COLUMNS, good_rows(over={(30, "omega_x"): 57.3})),
-        r"column 'omega_x', line 33 \(data row 30\): 57.3 rad/s .* looks like deg/s",
+        r"column 'omega_x', line 33: 57.3 rad/s .* looks like deg/s; pass omega_unit='deg/s'$",
     ),
     "ms as s": (
         lambda p: write_csv(p, COLUMNS, [[k * 5.0, *r[1:]] for k, r in enumerate(good_rows())]),
-        r"median time step 5 s .* time_unit='ms'",
+        r"median time step 5 s \(0.2 Hz\) is below 16 Hz; if the times are in ms, pass "
+        r"time_unit='ms'$",
     ),
     "empty": (lambda p: p.write_text(""), r"the file is empty"),
     "binary": (

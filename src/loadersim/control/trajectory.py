@@ -9,13 +9,15 @@ import numpy as np
 from .._core._checks import check_array
 from ..errors import InputError, WorkspaceError
 from ..mechanism.geometry import Mechanism
+from ..motion import timebase
 from .models import positive
 
 __all__ = ["Trajectory", "check_plan"]
 
 
-#: Relative tolerance of a uniform time base: |dt_k - dt| <= this * dt.
-UNIFORM_RTOL = 1e-6
+#: Relative tolerance of a uniform time base, |dt_k - dt| <= this * dt: the readers'
+#: and the planner's rule (:mod:`loadersim.motion.timebase`), so a plan always passes.
+UNIFORM_RTOL = timebase.UNIFORM_RTOL
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,10 @@
 The home of the log's public names since before issue 11, kept so that existing
 imports work: the record and its writer live in :mod:`loadersim.motion.logs` (which
 also describes the file format), the reader in :mod:`loadersim.motion.logread` and
-the rules a log meets in :mod:`loadersim.motion.logchecks`; the reader's other public
-names (``sniff``, ``LogChecks``, ``check_record``, the unit tables, ...) are found
-in those two modules through this one too.
+the rules a log meets in :mod:`loadersim.motion.logchecks` (with the reading options
+of :mod:`loadersim.motion.logoptions`); the reader's other public names (``sniff``,
+``LogChecks``, ``check_record``, the unit tables, ...) are found in those two modules
+through this one too.
 """
 
 from __future__ import annotations

@@ -239,7 +239,17 @@ def comfort(log) -> ComfortResult:
 
     The accelerometer reads specific force; the weightings' high pass (0.4 Hz)
     removes gravity's constant part, the tilt part below 0.4 Hz with it.
+
+    Raises
+    ------
+    InputError
+        For a gyro-only log (``acc`` None): the values need the accelerations.
     """
+    if getattr(log, "acc", None) is None:
+        raise InputError(
+            f"{getattr(log, 'source', '') or 'the log'}: the ISO 2631-1 comfort values need "
+            "accelerations (a_x, a_y, a_z) and the log has none"
+        )
     fs = log.fs
     out = {}
     crest = {}

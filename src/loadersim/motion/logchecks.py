@@ -1,105 +1,70 @@
 """The rules a cab-motion log meets, checked block by block (:class:`LogChecks`).
 
-The reading options (:func:`log_read_options`: column names and units of a file),
-the checks of values, times and sampling, and the resampling of a non-uniform
-record onto a uniform grid (:func:`check_record`). :func:`loadersim.motion.logread.read_log`
-runs them on a whole record, :mod:`loadersim.motion.logstream` on the blocks of a
-long file; both give the same messages.
+The checks of values, times, sampling and units, and the resampling of a record
+whose time base is not uniform onto a uniform grid (:func:`check_record`), by the
+one rule of :mod:`loadersim.motion.timebase`. The reading options (column names
+and units of a file) are :mod:`loadersim.motion.logoptions`'s.
+:func:`loadersim.motion.logread.read_log` runs the checks on a whole record,
+:mod:`loadersim.motion.logstream` on the blocks of a long file; both give the same
+messages. Every message names a place in the file as an editor shows it: the
+1-based line of a CSV file (comment and header lines counted), the 1-based row of
+a Parquet file.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .._core._scratch import READ_ROWS, medians
-from ..errors import InputError, LogError
+from ..errors import LogError
+from .logoptions import (
+    ACC_COLUMNS,
+    ACC_UNITS,
+    OMEGA_UNITS,
+    REQUIRED_COLUMNS,
+    TIME_UNITS,
+    ReadOptions,
+    log_read_options,
+)
 from .logs import COLUMNS
+from .timebase import (
+    GAP_FACTOR,
+    MAX_BRIDGE,
+    MIN_RATE,
+    UNIFORM_RTOL,
+    is_uniform,
+    keeps_origin,
+    step_count,
+)
 
 __all__ = [
+    "ACC_UNITS",
+    "GAP_FACTOR",
+    "MAX_BRIDGE",
+    "MIN_RATE",
+    "OMEGA_UNITS",
     "REQUIRED_COLUMNS",
+    "TIME_UNITS",
     "LogChecks",
     "check_file",
     "check_record",
     "log_read_options",
 ]
 
-REQUIRED_COLUMNS = ("t", "omega_x", "omega_y", "a_x", "a_y", "a_z")
-
-#: Unit factors to SI, by option value.
-TIME_UNITS = {"s": 1.0, "ms": 1e-3}
-OMEGA_UNITS = {"rad/s": 1.0, "deg/s": math.pi / 180.0}
-ACC_UNITS = {"m/s2": 1.0, "m/s^2": 1.0, "g": 9.80665}
-
 #: Above this |omega| [rad/s] a rad/s column is taken for deg/s given as rad/s: the
 #: paper's largest rate is 4.5 rad/s, a cab that turns at 30 rad/s (1700 deg/s) is
 #: not riding, it is tumbling.
 OMEGA_SUSPECT = 30.0
-#: Jitter of the time step (relative to the median step) beyond which the sampling
-#: is not uniform: 1 % (a logger's clock is better than 1e-4; timestamps rounded to
-#: 0.1 ms at 1 kHz are 10 % steps and must be resampled on purpose).
-JITTER_TOL = 0.01
-#: A step longer than this many median steps is a gap (dropped samples).
-GAP_FACTOR = 1.5
-#: With ``resample=True``, gaps up to this many median steps are bridged by
-#: interpolation; longer ones stay an error (no invented motion).
-MAX_BRIDGE = 10.0
-#: Lowest sample rate accepted [Hz]: the paper's content reaches 8 Hz.
-MIN_RATE = 16.0
-
-
-def _unit(value: str, table: dict, what: str) -> float:
-    try:
-        return table[value]
-    except KeyError:
-        raise InputError(f"{what} must be one of {', '.join(table)}, got {value!r}") from None
-
-
-@dataclass(frozen=True)
-class _ReadOptions:
-    """How to read a log: the column names and units of the file, and the checks."""
-
-    mapping: dict
-    time_unit: str = "s"
-    omega_unit: str = "rad/s"
-    acc_unit: str = "m/s2"
-    resample: bool = False
-    check_units: bool = True
-
-    @property
-    def ts(self) -> float:
-        return TIME_UNITS[self.time_unit]
-
-    @property
-    def ws(self) -> float:
-        return OMEGA_UNITS[self.omega_unit]
-
-    @property
-    def acs(self) -> float:
-        return ACC_UNITS[self.acc_unit]
-
-
-def log_read_options(
-    columns=None,
-    time_unit="s",
-    omega_unit="rad/s",
-    acc_unit="m/s2",
-    resample=False,
-    check_units=True,
-) -> _ReadOptions:
-    """Check the reading options of :func:`read_log` (unit names, column mapping)."""
-    _unit(time_unit, TIME_UNITS, "time_unit")
-    _unit(omega_unit, OMEGA_UNITS, "omega_unit")
-    _unit(acc_unit, ACC_UNITS, "acc_unit")
-    mapping = dict(zip(COLUMNS, COLUMNS, strict=True))
-    for k, v in (columns or {}).items():
-        if k not in mapping:
-            raise InputError(f"column mapping: unknown name {k!r}; use one of {', '.join(COLUMNS)}")
-        mapping[k] = v
-    return _ReadOptions(mapping, time_unit, omega_unit, acc_unit, bool(resample), check_units)
+#: Standard gravity [m/s^2] (the factor of ``acc_unit="g"``).
+G = ACC_UNITS["g"]
+#: An accelerometer reads specific force: its mean over a ride is gravity, 1 g, in
+#: whatever orientation (or about 0 where an export removed gravity). A mean of
+#: |(a_x, a_y, a_z)| within this range of g, in the numbers of the file, is gravity
+#: in the other unit than the one given: 1 in a log said to be in m/s^2, 9.8 in one
+#: said to be in g.
+GRAVITY_LIKE = (0.8, 1.25)
 
 
 def check_file(path: Path) -> None:
@@ -115,36 +80,56 @@ class LogChecks:
     :func:`check_record`. Each rule records the first row that breaks it, and the
     errors are raised in a fixed order once a pass is through, so a file gives the
     same message however it is split.
+
+    ``ro`` is resolved against the file's ``header`` here
+    (:meth:`loadersim.motion.logoptions.ReadOptions.resolved`); ``line0`` is the file
+    line of the first data row of a CSV file (``row_word="line"``), 0 for Parquet.
     """
 
-    def __init__(self, path: Path, ro: _ReadOptions, header, *, line0: int, row_word: str):
-        self.path, self.ro, self.header = path, ro, list(header)
+    def __init__(self, path: Path, ro: ReadOptions, header, *, line0: int, row_word: str):
+        self.path, self.header = path, list(header)
+        self.ro = ro = ro.resolved(self.header, path)
         self.line0, self.row_word = line0, row_word
         self.has_z = ro.mapping["omega_z"] in self.header
+        self.has_acc = all(ro.mapping[c] in self.header for c in ACC_COLUMNS)
         self.n = 0
         self._bad: dict[str, tuple[int, float]] = {}  # column -> first non-finite (row, value)
         self._back = None  # (row, t before, t) of the first time that does not go forward
-        self._t_last = None
-        self.resampled = False
-        self.notes: list[str] = []
-        self._peaks()
+        self._t_first = self._t_last = None
+        self._acc_sum = np.zeros(3)  # sums of the accelerations, file units
+        self.resampled: dict | None = None
+        self.notes: list[str] = list(ro.notes)
+        self._peak = np.full(3, -np.inf)  # largest |omega| [rad/s] of each column ...
+        self._peak_at = np.zeros(3, dtype=np.int64)  # ... and its first row
+        self._peak_val = np.zeros(3)
 
     def where(self, k: int) -> str:
-        if self.resampled:
-            return f"sample {k}"
+        """Data row ``k`` (from 0) as an editor shows it: the file's line, or row from 1."""
         if self.row_word == "line":
-            return f"line {self.line0 + k} (data row {k})"
-        return f"row {k}"
+            return f"line {self.line0 + k}"
+        return f"row {k + 1}"
 
     def require(self) -> None:
-        """Refuse a log whose header lacks one of the required columns."""
-        m = self.ro.mapping
-        for c in REQUIRED_COLUMNS:
+        """Refuse a log whose header lacks a required column, or part of the accelerations.
+
+        Time and the roll and pitch rates are required; ``omega_z`` and the three
+        accelerations (all or none: a gyro-only log) are optional, but a column the
+        caller mapped must be there.
+        """
+        ro, m = self.ro, self.ro.mapping
+        some_acc = [c for c in ACC_COLUMNS if m[c] in self.header]
+        needed = [*REQUIRED_COLUMNS, *ro.explicit, *(ACC_COLUMNS if some_acc else ())]
+        for c in dict.fromkeys(needed):
             if m[c] not in self.header:
                 hint = f" (mapped from {c!r})" if m[c] != c else ""
+                part = (
+                    " (a log has all three accelerations or none)"
+                    if c in ACC_COLUMNS and c not in ro.explicit
+                    else ""
+                )
                 raise LogError(
-                    f"{self.path}: missing column {m[c]!r}{hint}; the file has "
-                    f"{', '.join(map(repr, self.header))}; map names with --column {c}=NAME"
+                    f"{self.path}: missing column {m[c]!r}{hint}{part}; the file has "
+                    f"{', '.join(map(repr, self.header))}; map names with {ro.map_hint(c)}"
                 )
 
     def feed(self, raw: dict, stores) -> None:
@@ -172,6 +157,7 @@ class LogChecks:
                 row = n0 + j + (1 if self._t_last is None else 0)
                 self._back = (row, float(both[j]), float(both[j + 1]))
         if t.size:
+            self._t_first = t[:1] if self._t_first is None else self._t_first
             self._t_last = t[-1:]
         omega = np.zeros((t.size, 3))
         for i, c in enumerate(("omega_x", "omega_y", "omega_z")):
@@ -180,8 +166,11 @@ class LogChecks:
         self.track(omega, n0)
         stores[0].append(t)
         stores[1].append(omega)
-        if stores[2] is not None:
-            stores[2].append(np.stack([raw[m[c]] for c in ("a_x", "a_y", "a_z")], axis=-1))
+        if self.has_acc:
+            acc = np.stack([raw[m[c]] for c in ACC_COLUMNS], axis=-1)
+            self._acc_sum += acc.sum(axis=0)
+            if stores[2] is not None:
+                stores[2].append(acc)
         self.n += t.size
 
     def end_values(self) -> None:
@@ -209,71 +198,104 @@ class LogChecks:
                 f"({float(t1 / ts)!r} after {float(t0 / ts)!r}); give strictly increasing times"
             )
 
-    def check_steps(self, h: float, step_blocks) -> bool:
-        """Check the sampling against the median step ``h`` [s]: rate, gaps, jitter.
+    def _too_slow(self, h: float) -> LogError:
+        """The error of a grid step ``h`` [s] slower than MIN_RATE, with the unit to try."""
+        ro, ts, unit = self.ro, self.ro.ts, self.ro.time_unit
+        finer = [u for u, f in TIME_UNITS.items() if f < ts and 1.0 / (h / ts * f) >= MIN_RATE]
+        advice = (
+            f"if the times are in {finer[0]}, {ro.hint('time_unit', finer[0])}"
+            if finer
+            else f"give a log sampled at {MIN_RATE:g} Hz or more"
+        )
+        return LogError(
+            f"{self.path}: column {ro.mapping['t']!r}: median time step {h / ts:g} {unit} "
+            f"({1.0 / h:.3g} Hz) is below {MIN_RATE:g} Hz; {advice}"
+        )
+
+    def check_steps(self, h_median: float, step_blocks) -> float | None:
+        """Check the sampling by the rule of :mod:`loadersim.motion.timebase`.
 
         ``step_blocks`` iterates over (row of the first step, t) blocks whose
         consecutive differences are the steps (each block overlaps the last by one).
+        Returns None if the time base is uniform as is, else the grid step [s] to
+        resample onto (:meth:`resampling` then says how).
         """
         ro, m, ts, unit = self.ro, self.ro.mapping, self.ro.ts, self.ro.time_unit
-        if 1.0 / h < MIN_RATE:
-            raise LogError(
-                f"{self.path}: column {m['t']!r}: median time step {h / ts:g} {unit} "
-                f"({1.0 / h:.3g} Hz) is below {MIN_RATE:g} Hz; if the times are in ms, pass "
-                "time_unit='ms' (--time-unit ms)"
-            )
-        first = {"gap": None, "bridge": None, "jitter": None}
-        lo, hi = np.inf, -np.inf
+        if 1.0 / h_median < MIN_RATE:
+            raise self._too_slow(h_median)
+        first, long, gaps = None, None, [0, 0.0]  # first gap, first too long, (count, longest)
+        lo, hi, steps = np.inf, -np.inf, 0
+        jit = [np.inf, -np.inf]  # shortest and longest step that is not a gap
         for k0, t in step_blocks:
             dtv = np.diff(t)
             lo, hi = min(lo, float(dtv.min())), max(hi, float(dtv.max()))
-            for name, bad in (
-                ("gap", dtv > GAP_FACTOR * h),
-                ("bridge", dtv > MAX_BRIDGE * h),
-                ("jitter", np.abs(dtv - h) > JITTER_TOL * h),
-            ):
-                j = np.flatnonzero(bad) if first[name] is None else ()
-                if len(j):
-                    first[name] = (k0 + int(j[0]), float(dtv[j[0]]), float(t[j[0]]))
-        if first["gap"] is not None and (not ro.resample or hi > MAX_BRIDGE * h):
-            k, dt, tk = first["bridge" if ro.resample else "gap"]
+            steps += step_count(dtv, h_median)
+            gap = dtv > GAP_FACTOR * h_median
+            if not gap.all():
+                jit = [min(jit[0], float(dtv[~gap].min())), max(jit[1], float(dtv[~gap].max()))]
+            if gap.any():
+                j = np.flatnonzero(gap)
+                gaps = [gaps[0] + j.size, max(gaps[1], float(dtv[j].max()))]
+                first = first or (k0 + int(j[0]), float(dtv[j[0]]), float(t[j[0]]))
+                jl = np.flatnonzero(dtv > MAX_BRIDGE * h_median)
+                if long is None and jl.size:
+                    long = (k0 + int(jl[0]), float(dtv[jl[0]]), float(t[jl[0]]))
+        h = (float(self._t_last[0]) - float(self._t_first[0])) / steps
+        if first is not None and (not ro.resample or long is not None):
+            k, dt, tk = long or first
             raise LogError(
                 f"{self.path}: column {m['t']!r}, {self.where(k + 1)}: gap of {dt / ts:g} "
-                f"{unit} after t = {float(tk / ts)!r} (median step {h / ts:g} {unit}); "
+                f"{unit} after t = {float(tk / ts)!r} (step {h / ts:g} {unit}); "
                 + (
-                    "too long to bridge; split the log at the gap"
+                    f"too long to bridge (more than {MAX_BRIDGE:g} steps); split the log at the gap"
                     if ro.resample
-                    else "give a log without gaps, or pass resample=True (--resample) to "
-                    "interpolate short ones"
+                    else f"give a log without gaps, or {ro.hint('resample', True)} to "
+                    f"interpolate gaps of up to {MAX_BRIDGE:g} steps"
                 )
             )
-        if first["jitter"] is not None and not ro.resample:
-            k, dt, _ = first["jitter"]
-            raise LogError(
-                f"{self.path}: column {m['t']!r}, {self.where(k + 1)}: time step {dt / ts:g} "
-                f"{unit} differs from the median {h / ts:g} {unit} by more than "
-                f"{JITTER_TOL:.0%}: sampling not uniform; pass resample=True (--resample) to "
-                "resample onto a uniform grid"
-            )
-        self._steps = (lo, hi)
-        return first["jitter"] is not None
+        if is_uniform(lo, hi, h):
+            return None
+        self._steps = (steps, lo, hi, max(jit[1] - h, h - jit[0], 0.0), *gaps)
+        return h
 
-    def resampling(self, t0: float, t1: float, h: float) -> int:
-        """Start resampling onto t0 + h k; returns the number of samples, notes it."""
-        m = math.floor((t1 - t0) / h + 1e-9) + 1
+    def resampling(self, t0: float, t1: float, h: float) -> tuple[int, bool]:
+        """Start resampling onto t0 + h k: the number of samples, and whether the times
+        keep their origin (else they count from the first sample). Records it all."""
+        steps, lo, hi, jitter, gaps, longest = self._steps
+        m = steps + 1  # t1 = t0 + h steps, up to rounding
+        keep = keeps_origin(t0, t1, h)
+        why = []
+        if jitter > UNIFORM_RTOL * h:
+            why.append(f"steps jitter by up to {jitter:.3g} s ({100 * jitter / h:.3g} % of a step)")
+        if gaps:
+            why.append(f"{gaps} gap(s) bridged, the longest {longest:.6g} s")
+        self.resampled = {
+            "method": "linear interpolation",
+            "reason": "; ".join(why),
+            "fs_hz": 1.0 / h,
+            "step_s": h,
+            "samples_in": self.n,
+            "samples_out": m,
+            "min_dt_s": lo,
+            "max_dt_s": hi,
+            "max_abs_dt_error_s": max(hi - h, h - lo),
+            "max_jitter_s": jitter,
+            "gaps": gaps,
+            "longest_gap_s": longest if gaps else None,
+            "time_origin_s": None if keep else t0,
+        }
         self.notes.append(
-            f"resampled onto a uniform grid: step {h:.6g} s ({1 / h:.6g} Hz), {m} samples "
-            f"from {self.n} (steps varied from {self._steps[0]:.6g} to {self._steps[1]:.6g} s), "
-            "linear interpolation"
+            f"resampled onto a uniform grid by linear interpolation: {1 / h:.6g} Hz (step "
+            f"{h:.6g} s), {m} samples from {self.n}; {'; '.join(why)}; max |dt - 1/fs| = "
+            f"{max(hi - h, h - lo):.3g} s"
+            + (
+                ""
+                if keep
+                else f"; times counted from the first sample (t0 = {t0!r} s), as floats "
+                "that large cannot hold a uniform step"
+            )
         )
-        self.resampled = True
-        self._peaks()
-        return m
-
-    def _peaks(self) -> None:
-        self._peak = np.full(3, -np.inf)  # largest |omega| [rad/s] of each column ...
-        self._peak_at = np.zeros(3, dtype=np.int64)  # ... and its first row
-        self._peak_val = np.zeros(3)
+        return m, keep
 
     def track(self, omega_raw, n0: int) -> None:
         """Follow the largest |omega| in rad/s of each column (for the unit check)."""
@@ -291,12 +313,15 @@ class LogChecks:
         self._peak_val = np.where(up, w[[0, 1, 2], k], self._peak_val)
 
     def end_units(self) -> None:
-        """Refuse rates that are deg/s given as rad/s; note the unit conversions."""
+        """Refuse rates that are deg/s given as rad/s and accelerations in the other unit
+        than given; note the unit conversions."""
         ro = self.ro
         if ro.ws != 1.0:
             self.notes.append(f"angular velocity converted from {ro.omega_unit} to rad/s")
-        if ro.acs != 1.0:
+        if ro.acs != 1.0 and self.has_acc:
             self.notes.append(f"acceleration converted from {ro.acc_unit} to m/s^2 (g = 9.80665)")
+        if not self.has_acc:
+            self.notes.append("no accelerations (a gyro-only log): t and the rates are read")
         if not ro.check_units:
             return
         i = int(np.argmax(self._peak))
@@ -306,7 +331,24 @@ class LogChecks:
             raise LogError(
                 f"{self.path}: column {ro.mapping[c]!r}, {self.where(k)}: "
                 f"{self._peak_val[i]:.4g} rad/s is above {OMEGA_SUSPECT:g} rad/s and looks "
-                "like deg/s; pass omega_unit='deg/s' (--omega-unit deg/s)"
+                f"like deg/s; {ro.hint('omega_unit', 'deg/s')}"
+            )
+        if self.has_acc:
+            self._check_gravity()
+
+    def _check_gravity(self) -> None:
+        """Refuse accelerations whose mean is gravity in the other unit than given."""
+        ro = self.ro
+        mean = self._acc_sum / self.n
+        size = float(np.linalg.norm(mean))
+        in_g = ro.acs == G
+        lo, hi = (G * x for x in GRAVITY_LIKE) if in_g else GRAVITY_LIKE
+        if lo <= size <= hi:
+            names = ", ".join(ro.mapping[c] for c in ACC_COLUMNS)
+            raise LogError(
+                f"{self.path}: columns {names}: the mean specific force is {size:.4g} "
+                f"{ro.acc_unit} (gravity: 1 g = {G} m/s^2), which looks like "
+                f"{'m/s^2' if in_g else 'g'}; {ro.hint('acc_unit', 'm/s2' if in_g else 'g')}"
             )
 
 
@@ -343,13 +385,17 @@ def check_record(chk: LogChecks, raw_blocks, stores, new_columns):
     -------
     tuple
         The (t [s], omega, acc) stores of the record, omega and acc in the file's units
-        (resampled if the sampling was not uniform and ``resample`` was asked for).
+        (acc None if not kept or not in the file), resampled if the time base is not
+        uniform as is (:mod:`loadersim.motion.timebase`).
     """
     for raw in raw_blocks:
         chk.feed(raw, stores)
+    if not chk.has_acc and stores[2] is not None:
+        stores[2].close()
+        stores = (*stores[:2], None)
     chk.end_values()
-    h = _median_step(stores[0])
-    if chk.check_steps(h, _step_blocks(stores[0])):
+    h = chk.check_steps(_median_step(stores[0]), _step_blocks(stores[0]))
+    if h is not None:
         stores = _resampled(chk, stores, h, new_columns)
     chk.end_units()
     return stores
@@ -358,31 +404,34 @@ def check_record(chk: LogChecks, raw_blocks, stores, new_columns):
 def _resampled(chk: LogChecks, stores, h: float, new_columns, rows: int = READ_ROWS):
     """The record linearly interpolated onto t0 + h k (``np.interp``, window by window:
     every output sample sees the two input samples around it, so it equals the one-shot
-    interpolation bit for bit)."""
+    interpolation bit for bit).
+
+    The interpolation runs on times counted from t0 (exact differences of nearby
+    floats), so epoch times lose nothing to their size; the output keeps the origin
+    where its floats can hold the step (:func:`loadersim.motion.timebase.keeps_origin`).
+    """
     t_in = stores[0]
     n = t_in.n
     t0, t1 = float(t_in.read(0, 1)[0, 0]), float(t_in.read(n - 1, n)[0, 0])
-    m = chk.resampling(t0, t1, h)
+    m, keep = chk.resampling(t0, t1, h)
     widths = [1] + [s.width for s in stores[1:] if s is not None]
     out = [new_columns(w, f"resampled{i}") for i, w in enumerate(widths)]
     inputs = [s for s in stores if s is not None]
     buf = [np.empty((0, w)) for w in widths]
     pos = 0
     for a in range(0, m, rows):
-        tu = t0 + h * np.arange(a, min(a + rows, m))
+        tu = h * np.arange(a, min(a + rows, m))
         while pos < n and (buf[0].shape[0] == 0 or buf[0][-1, 0] < tu[-1]):
-            buf = [
-                np.concatenate([b, s.read(pos, pos + rows)])
-                for b, s in zip(buf, inputs, strict=True)
-            ]
+            new = [s.read(pos, pos + rows) for s in inputs]
+            new[0] = new[0] - t0
+            buf = [np.concatenate([b, x]) for b, x in zip(buf, new, strict=True)]
             pos += rows
         lo = max(0, int(np.searchsorted(buf[0][:, 0], tu[0], side="right")) - 1)
         buf = [b[lo:] for b in buf]
         xp = buf[0][:, 0]
         vals = [np.stack([np.interp(tu, xp, c) for c in b.T], axis=-1) for b in buf[1:]]
-        for o, v in zip(out, [tu, *vals], strict=True):
+        for o, v in zip(out, [tu + t0 if keep else tu, *vals], strict=True):
             o.append(v)
-        chk.track(vals[0], a)
     for s in inputs:
         s.close()
     return (*out, None) if stores[2] is None else tuple(out)

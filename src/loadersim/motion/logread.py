@@ -15,7 +15,7 @@ import numpy as np
 from .._core._csv import have_arrow as _have_arrow
 from .._core._scratch import MemoryColumns
 from ..errors import LogError
-from .logchecks import REQUIRED_COLUMNS, LogChecks, check_file, check_record, log_read_options
+from .logchecks import LogChecks, check_file, check_record, log_read_options
 from .logs import COLUMNS, CabLog
 
 __all__ = [
@@ -72,11 +72,11 @@ def diagnose_csv(path: Path, skip: int, ncol: int, usecols: list[int], header: l
         for i, row in enumerate(csv.reader(f)):
             line = skip + 2 + i
             if not row or (len(row) == 1 and not row[0].strip()):
-                raise LogError(f"{path}: line {line} (data row {i}) is empty; remove it")
+                raise LogError(f"{path}: line {line} is empty; remove it")
             if len(row) != ncol:
                 raise LogError(
-                    f"{path}: line {line} (data row {i}) has {len(row)} fields, the header "
-                    f"has {ncol}; fix or remove that row"
+                    f"{path}: line {line} has {len(row)} fields, the header has {ncol}; fix "
+                    "or remove that row"
                 )
             for j in usecols:
                 cell = row[j].strip()
@@ -84,21 +84,15 @@ def diagnose_csv(path: Path, skip: int, ncol: int, usecols: list[int], header: l
                     float(cell)
                 except ValueError:
                     raise LogError(
-                        f"{path}: column {header[j]!r}, line {line} (data row {i}): "
-                        f"{cell!r} is not a number; give numbers only"
+                        f"{path}: column {header[j]!r}, line {line}: {cell!r} is not a "
+                        "number; give numbers only"
                     ) from None
     raise LogError(f"{path}: cannot parse the data rows as numbers")
 
 
-def _read_csv(path: Path, names: list[str], required: tuple[str, ...] = ()):
-    """Columns ``names`` found in a CSV log; also its comment-line count and header.
-
-    Without a ``required`` column in the header nothing is parsed (the caller names
-    the missing column: a one-byte file lacks ``t``, its rows are not the problem).
-    """
-    skip, header = sniff(path)
-    if any(n not in header for n in required):
-        return {}, skip, header
+def _read_csv(path: Path, names: list[str], skip: int, header: list[str]):
+    """Columns ``names`` found in a CSV log whose header (after ``skip`` comment lines)
+    is ``header``."""
     idx = {}
     for n in names:
         if n in header:
@@ -135,7 +129,7 @@ def _read_csv(path: Path, names: list[str], required: tuple[str, ...] = ()):
         raise
     except Exception:  # the fast parsers' messages vary; find the bad cell ourselves
         diagnose_csv(path, skip, ncol, usecols, header)
-    return cols, skip, header
+    return cols
 
 
 def open_parquet(path: Path):
@@ -153,13 +147,12 @@ def open_parquet(path: Path):
     return pf, pf.schema_arrow.names
 
 
-def _read_parquet(path: Path, names: list[str]):
-    """Columns ``names`` found in a Parquet log, and its column names."""
-    pf, header = open_parquet(path)
+def _read_parquet(path: Path, pf, names: list[str], header):
+    """Columns ``names`` found in a Parquet log (``pf``, its column names ``header``)."""
     want = [n for n in names if n in header]
     cols, problems = parquet_columns(pf.read(columns=want), want)
     raise_parquet_problem(path, problems, want)
-    return cols, header
+    return cols
 
 
 def csv_columns(tbl, idx: dict, header, offset: int = 0):
@@ -183,8 +176,7 @@ def raise_empty_cell(path: Path, empty: dict, idx: dict, header, skip: int) -> N
         if n in empty:
             k = empty[n]
             raise LogError(
-                f"{path}: column {header[j]!r}, line {skip + 2 + k} (data row {k}): "
-                "empty cell; give a number"
+                f"{path}: column {header[j]!r}, line {skip + 2 + k}: empty cell; give a number"
             )
 
 
@@ -217,7 +209,7 @@ def raise_parquet_problem(path: Path, problems: dict, want) -> None:
                 raise LogError(
                     f"{path}: column {n!r} has type {what}, not numbers; give a numeric column"
                 )
-            raise LogError(f"{path}: column {n!r}, row {what}: missing value; give a number")
+            raise LogError(f"{path}: column {n!r}, row {what + 1}: missing value; give a number")
 
 
 def read_log(
@@ -229,6 +221,7 @@ def read_log(
     acc_unit: str = "m/s2",
     resample: bool = False,
     check_units: bool = True,
+    option_names: str = "python",
 ) -> CabLog:
     """Read and validate a cab-motion log (CSV, or Parquet by its suffix).
 
@@ -238,57 +231,80 @@ def read_log(
         The log file.
     columns : dict, optional
         Map from the canonical names (``t, omega_x, omega_y, omega_z, a_x, a_y,
-        a_z``) to the names in the file, for those that differ.
-    time_unit : {"s", "ms"}
+        a_z``) to the names in the file, for those that differ. A canonical name not
+        mapped and not in the file is looked for under the names IMU exports use
+        (:data:`loadersim.motion.logoptions.ALIASES`: ``time``, ``wx``, ``gyro_x``,
+        ``angular_velocity.x``, ``ax``, ``accel_x``, ``linear_acceleration.x``, ...);
+        what was recognised is said in ``notes``.
+    time_unit : {"s", "ms", "us", "ns"}
     omega_unit : {"rad/s", "deg/s"}
-    acc_unit : {"m/s2", "g"}
+    acc_unit : {"m/s2", "m/s^2", "g"}
         Units of the file's columns; converted to SI (g = 9.80665 m/s^2).
     resample : bool
-        If the time step is not uniform (jitter above 1 %, or short gaps up to
-        10 steps), interpolate linearly onto a uniform grid at the median step and
-        say so in ``notes``. Without it, non-uniform sampling is an error.
+        Bridge gaps of up to 10 steps by interpolation. A time base that is not
+        uniform to 1e-6 of its step is resampled in any case (linear interpolation
+        onto the median rate, :mod:`loadersim.motion.timebase`), and said so in
+        ``notes`` and ``resampled``; gaps without ``resample`` are an error.
     check_units : bool
-        Refuse rates above 30 rad/s, which are deg/s given as rad/s.
+        Refuse rates above 30 rad/s (deg/s given as rad/s) and accelerations whose
+        mean is gravity in the other unit than ``acc_unit``.
+    option_names : {"python", "cli"}
+        How messages name the options: ``time_unit='ms'``, or ``--time-unit ms``
+        (the command line's).
 
     Returns
     -------
     CabLog
+        ``acc`` is None for a log without accelerometer columns (gyro-only).
 
     Raises
     ------
     LogError
-        One line naming the file, the column and row, the value, and what to change.
+        One line naming the file, the column and line, the value, and what to change.
     """
     path = Path(path)
-    ro = log_read_options(columns, time_unit, omega_unit, acc_unit, resample, check_units)
+    ro = log_read_options(
+        columns, time_unit, omega_unit, acc_unit, resample, check_units, option_names
+    )
     check_file(path)
     raw, chk = _raw_columns(path, ro)
-    chk.require()
     stores = (MemoryColumns(1), MemoryColumns(3), MemoryColumns(3))
     t, omega, acc = check_record(chk, [raw], stores, lambda width, _: MemoryColumns(width))
-    return _cab_log(path, ro, chk, t.array()[:, 0], omega.array(), acc.array())
+    return _cab_log(path, chk, t.array()[:, 0], omega.array(), acc)
 
 
 def _raw_columns(path: Path, ro):
-    """The file's columns (file names and units) and the :class:`LogChecks` to run on them."""
-    mapping = ro.mapping
-    names = [mapping[c] for c in COLUMNS]
+    """The file's columns (file names and units) and the :class:`LogChecks` run on them.
+
+    A CSV file missing a required column is refused before its rows are parsed (a
+    one-byte file lacks ``t``, its rows are not the problem); a Parquet file's column
+    problems come first, as the block-wise reader finds them.
+    """
     if path.suffix.lower() == ".parquet":
-        raw, header = _read_parquet(path, names)
-        chk = LogChecks(path, ro, header, line0=0, row_word="row")  # rows counted from 0
+        pf, header = open_parquet(path)
+        chk = LogChecks(path, ro, header, line0=0, row_word="row")
+        raw = _read_parquet(path, pf, [chk.ro.mapping[c] for c in COLUMNS], header)
+        chk.require()
     else:
-        raw, skip, header = _read_csv(path, names, tuple(mapping[c] for c in REQUIRED_COLUMNS))
+        skip, header = sniff(path)
         chk = LogChecks(path, ro, header, line0=skip + 2, row_word="line")
+        chk.require()
+        raw = _read_csv(path, [chk.ro.mapping[c] for c in COLUMNS], skip, header)
     return raw, chk
 
 
-def _cab_log(path: Path, ro, chk: LogChecks, t, omega, acc) -> CabLog:
+def _cab_log(path: Path, chk: LogChecks, t, omega, acc) -> CabLog:
     """The checked record in SI units (rates and accelerations scaled from the file's)."""
+    ro = chk.ro
+    if acc is not None:
+        acc = acc.array()
+        acc = acc * ro.acs if ro.acs != 1.0 else acc
     return CabLog(
         t=t,
         omega=omega * ro.ws if ro.ws != 1.0 else omega,
-        acc=acc * ro.acs if ro.acs != 1.0 else acc,
+        acc=acc,
         source=str(path),
         has_omega_z=chk.has_z,
         notes=tuple(chk.notes),
+        resampled=chk.resampled,
     )

@@ -15,7 +15,8 @@ File format (CSV; Parquet with the same column names when pyarrow is installed):
 Lines starting with ``#`` before the header are comments. Floats are written with
 the shortest representation that reads back to the same double, so a log written
 and read back gives the same arrays to the last bit. ``omega_z`` is optional on
-reading (zero when absent). Other column names and units (ms, deg/s, g) are
+reading (zero when absent), and so are the three accelerations together (a gyro-only
+log: ``acc`` is None). Other column names and units (ms, us, ns, deg/s, g) are
 mapped by :func:`read_log`'s options; everything inside is SI.
 """
 
@@ -33,7 +34,7 @@ from .._core._csv import have_arrow as _have_arrow
 from ..errors import InputError
 from ..output._files import make_parent, open_temp, output_target, remove_created
 
-__all__ = ["COLUMNS", "CabLog", "LogWriter", "write_log"]
+__all__ = ["COLUMNS", "CabLog", "LogWriter", "reading_record", "write_log"]
 
 #: Canonical column names, in file order.
 COLUMNS = ("t", "omega_x", "omega_y", "omega_z", "a_x", "a_y", "a_z")
@@ -49,35 +50,47 @@ class CabLog:
         Sample times, uniform steps.
     omega : ndarray, shape (n, 3) [rad/s]
         Angular velocity of the cab in cab axes (roll rate, pitch rate, yaw rate).
-    acc : ndarray, shape (n, 3) [m/s^2]
-        Specific force at the sensor point in cab axes (accelerometer reading).
+    acc : ndarray, shape (n, 3) [m/s^2], or None
+        Specific force at the sensor point in cab axes (accelerometer reading); None
+        for a gyro-only log (planning needs only ``t`` and ``omega``).
     source : str
         Where the record comes from (file name, or generator settings).
     has_omega_z : bool
         False when the log had no yaw rate (``omega[:, 2]`` is then zero).
     notes : tuple of str
-        What was done to the data on reading (unit conversion, resampling).
+        What was done to the data on reading (columns recognised, unit conversion,
+        resampling).
+    resampled : dict or None
+        How the record was resampled onto its uniform grid (method, reason, fs_hz,
+        max_abs_dt_error_s = max |dt - 1/fs| of the file's steps, gaps, ...), or None
+        if the file's time base was uniform as is (:mod:`loadersim.motion.timebase`).
     """
 
     t: np.ndarray
     omega: np.ndarray
-    acc: np.ndarray
+    acc: np.ndarray | None
     source: str = ""
     has_omega_z: bool = True
     notes: tuple[str, ...] = field(default=())
+    resampled: dict | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float)
         omega = np.asarray(self.omega, dtype=float)
-        acc = np.asarray(self.acc, dtype=float)
+        acc = None if self.acc is None else np.asarray(self.acc, dtype=float)
         if t.ndim != 1 or t.size < 2:
             raise InputError(f"CabLog.t must have shape (n,) with n >= 2, got {t.shape}")
         for name, a in (("omega", omega), ("acc", acc)):
-            if a.shape != (t.size, 3):
+            if a is not None and a.shape != (t.size, 3):
                 raise InputError(f"CabLog.{name} must have shape ({t.size}, 3), got {a.shape}")
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "omega", omega)
         object.__setattr__(self, "acc", acc)
+
+    @property
+    def has_acc(self) -> bool:
+        """Whether the log has accelerations (False: gyro-only)."""
+        return self.acc is not None
 
     @property
     def n(self) -> int:
@@ -255,6 +268,24 @@ def write_log(log: CabLog, path, *, overwrite: bool = False, fmt: str | None = N
     InputError
         If ``path`` exists and ``overwrite`` is False, or the suffix is unknown.
     """
+    if log.acc is None:
+        raise InputError(
+            f"{path}: the log has no accelerations (gyro-only); a cab-motion log file holds "
+            "all seven columns"
+        )
     with LogWriter(path, source=log.source, overwrite=overwrite, fmt=fmt) as w:
         w.write(log.t, log.omega, log.acc)
     return Path(path)
+
+
+def reading_record(log) -> dict:
+    """What reading did to a log, for a result's ``summary.json``.
+
+    ``{"resampled": the log's resampling record or None, "log_notes": [notes]}`` of
+    any object with those attributes (a :class:`CabLog`, a streamed log), empty ones
+    for others.
+    """
+    return {
+        "resampled": getattr(log, "resampled", None),
+        "log_notes": list(getattr(log, "notes", ())),
+    }

@@ -23,13 +23,7 @@ from .._core._scratch import ScratchColumns
 from ..errors import LogError
 
 # The reader's pieces: the same checks and messages as read_log.
-from .logchecks import (
-    REQUIRED_COLUMNS,
-    LogChecks,
-    check_file,
-    check_record,
-    log_read_options,
-)
+from .logchecks import LogChecks, check_file, check_record, log_read_options
 from .logread import (
     csv_columns,
     diagnose_csv,
@@ -61,6 +55,8 @@ class StreamedLog:
     has_omega_z : bool
     notes : tuple of str
         What was done to the data on reading.
+    resampled : dict or None
+        How the record was resampled (:attr:`loadersim.motion.logs.CabLog.resampled`).
     """
 
     def __init__(self, source: str, t_store, omega_store, omega_factor: float, chk) -> None:
@@ -69,6 +65,7 @@ class StreamedLog:
         self.n = t_store.n
         self.has_omega_z = chk.has_z
         self.notes = tuple(chk.notes)
+        self.resampled = chk.resampled
 
     def read(self, start: int, stop: int):
         """Rows ``start`` to ``stop``: t (m,) [s] and omega (m, 3) [rad/s]."""
@@ -98,7 +95,8 @@ def stream_log(path, scratch, *, progress: bool = False, **options) -> StreamedL
         Show a progress bar of the rows read (on a terminal).
     **options
         The reading options of :func:`loadersim.motion.logread.read_log`: ``columns``,
-        ``time_unit``, ``omega_unit``, ``acc_unit``, ``resample``, ``check_units``.
+        ``time_unit``, ``omega_unit``, ``acc_unit``, ``resample``, ``check_units``,
+        ``option_names``.
 
     Returns
     -------
@@ -112,16 +110,15 @@ def stream_log(path, scratch, *, progress: bool = False, **options) -> StreamedL
     path = Path(path)
     ro = log_read_options(**options)
     check_file(path)
-    names = [ro.mapping[c] for c in COLUMNS]
     if path.suffix.lower() == ".parquet":
-        header, blocks = _parquet_blocks(path, names)
+        pf, header = open_parquet(path)
         chk = LogChecks(path, ro, header, line0=0, row_word="row")
-        blocks = blocks(chk)
+        blocks = _parquet_blocks(path, pf, header, chk)
     else:
         skip, header = sniff(path)
         chk = LogChecks(path, ro, header, line0=skip + 2, row_word="line")
         chk.require()
-        blocks = _csv_blocks(path, names, skip, header)
+        blocks = _csv_blocks(path, [chk.ro.mapping[c] for c in COLUMNS], skip, header)
 
     def new_columns(width: int, name: str) -> ScratchColumns:
         return ScratchColumns(scratch, name, width)
@@ -207,29 +204,28 @@ def _numpy_blocks(path: Path, skip: int, idx: dict, usecols):
                 yield {n: np.ascontiguousarray(data[:, usecols.index(j)]) for n, j in idx.items()}
 
 
-def _parquet_blocks(path: Path, names):
-    """The header of a Parquet log, and a generator of its blocks for a checker.
+def _parquet_blocks(path: Path, pf, header, chk):
+    """The blocks of a Parquet log (``pf``, column names ``header``) for the checker ``chk``.
 
     The problems of a column (not numbers, missing values) are collected over the whole
     file and raised for the first such column, then a missing required column, as
     :func:`loadersim.motion.logread.read_log` does.
     """
-    pf, header = open_parquet(path)
-    want = [n for n in names if n in header]
-
-    def blocks(chk):
-        problems: dict = {}
-        complete = all(chk.ro.mapping[c] in header for c in REQUIRED_COLUMNS)
-        n0 = 0
-        for batch in pf.iter_batches(batch_size=BLOCK_ROWS, columns=want):
-            cols, found = parquet_columns(batch, want, n0)
-            for k, v in found.items():  # a column's first gap, unless it is not numbers
-                if k not in problems or (v[0] == "type" and problems[k][0] != "type"):
-                    problems[k] = v
-            n0 += batch.num_rows
-            if complete and not problems:
-                yield cols
-        raise_parquet_problem(path, problems, want)
+    want = [n for n in (chk.ro.mapping[c] for c in COLUMNS) if n in header]
+    problems: dict = {}
+    try:
         chk.require()
-
-    return header, blocks
+        complete = True
+    except LogError:
+        complete = False  # raised below, after the columns' own problems
+    n0 = 0
+    for batch in pf.iter_batches(batch_size=BLOCK_ROWS, columns=want):
+        cols, found = parquet_columns(batch, want, n0)
+        for k, v in found.items():  # a column's first gap, unless it is not numbers
+            if k not in problems or (v[0] == "type" and problems[k][0] != "type"):
+                problems[k] = v
+        n0 += batch.num_rows
+        if complete and not problems:
+            yield cols
+    raise_parquet_problem(path, problems, want)
+    chk.require()

@@ -102,12 +102,17 @@ def amplitude_spectrum(x, fs: float, *, segment: float = 8.0, names=None, unit="
     return Spectrum(freq=f, amplitude=np.sqrt(2.0 * p).T, names=names, unit=unit)
 
 
-def log_spectra(log, *, segment: float = 8.0) -> tuple[Spectrum, Spectrum]:
-    """Spectra of a :class:`~loadersim.motion.logs.CabLog`: (omega_x, omega_y), (a_x, a_y)."""
+def log_spectra(log, *, segment: float = 8.0) -> tuple[Spectrum, ...]:
+    """Spectra of a :class:`~loadersim.motion.logs.CabLog`: (omega_x, omega_y), (a_x, a_y).
+
+    A gyro-only log (``acc`` None) gives the first only.
+    """
     fs = log.fs
     s_w = amplitude_spectrum(
         log.omega[:, :2], fs, segment=segment, names=("omega_x", "omega_y"), unit="rad/s"
     )
+    if log.acc is None:
+        return (s_w,)
     s_a = amplitude_spectrum(
         log.acc[:, :2], fs, segment=segment, names=("a_x", "a_y"), unit="m/s^2"
     )
@@ -170,8 +175,9 @@ class CabStats(AsDictMixin):
     ----------
     max_abs_omega_x, max_abs_omega_y : float [rad/s]
         Largest |roll rate| and |pitch rate|.
-    max_abs_a_x, max_abs_a_y : float [m/s^2]
-        Largest |longitudinal| and |lateral| specific force at the sensor.
+    max_abs_a_x, max_abs_a_y : float [m/s^2] or None
+        Largest |longitudinal| and |lateral| specific force at the sensor (None for a
+        gyro-only log, as are ``rms_a_x``, ``rms_a_y``).
     roll_range_deg, pitch_range_deg : float [deg]
         Peak-to-peak roll and pitch angle (:func:`angles_from_rates`).
     content_hz : float [Hz]
@@ -184,15 +190,15 @@ class CabStats(AsDictMixin):
 
     max_abs_omega_x: float
     max_abs_omega_y: float
-    max_abs_a_x: float
-    max_abs_a_y: float
+    max_abs_a_x: float | None
+    max_abs_a_y: float | None
     roll_range_deg: float
     pitch_range_deg: float
     content_hz: float
     rms_omega_x: float
     rms_omega_y: float
-    rms_a_x: float
-    rms_a_y: float
+    rms_a_x: float | None
+    rms_a_y: float | None
     duration: float
     rate: float
 
@@ -232,29 +238,38 @@ def cab_stats(log) -> CabStats:
         "for its statistics (the angle ranges' zero-phase high-pass pads 9 at each end)",
     )
     ang = np.rad2deg(angles_from_rates(w[:, :2], fs))
+
+    def acc(f, i):  # None without accelerations: no number stands in for them
+        return None if a is None else float(f(a[:, i]))
+
     return CabStats(
         max_abs_omega_x=float(np.abs(w[:, 0]).max()),
         max_abs_omega_y=float(np.abs(w[:, 1]).max()),
-        max_abs_a_x=float(np.abs(a[:, 0]).max()),
-        max_abs_a_y=float(np.abs(a[:, 1]).max()),
+        max_abs_a_x=acc(lambda x: np.abs(x).max(), 0),
+        max_abs_a_y=acc(lambda x: np.abs(x).max(), 1),
         roll_range_deg=float(np.ptp(ang[:, 0])),
         pitch_range_deg=float(np.ptp(ang[:, 1])),
         content_hz=content_frequency(w[:, :2], fs),
         rms_omega_x=float(np.std(w[:, 0])),
         rms_omega_y=float(np.std(w[:, 1])),
-        rms_a_x=float(np.std(a[:, 0])),
-        rms_a_y=float(np.std(a[:, 1])),
+        rms_a_x=acc(np.std, 0),
+        rms_a_y=acc(np.std, 1),
         duration=log.duration,
         rate=fs,
     )
 
 
 def compare_with_paper(stats: CabStats) -> list[dict]:
-    """Rows ``{quantity, unit, paper, log, diff_pct}`` of the paper's figures vs ``stats``."""
+    """Rows ``{quantity, unit, paper, log, diff_pct}`` of the paper's figures vs ``stats``.
+
+    A figure the log cannot give (the accelerations of a gyro-only log) has no row.
+    """
     rows = []
     for key, paper in PAPER_STATS.items():
         label, unit = _LABELS[key]
         v = getattr(stats, key)
+        if v is None:
+            continue
         rows.append(
             {
                 "key": key,

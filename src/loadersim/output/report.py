@@ -130,6 +130,14 @@ def _key_rows(summary: dict) -> list[tuple[str, object]]:
     return rows
 
 
+def _resampled_line(r: dict) -> str:
+    """One sentence on how the input log was resampled (its ``resampled`` record)."""
+    return (
+        f"Resampled onto {r['fs_hz']:.6g} Hz by {r['method']} ({r['reason']}; "
+        f"max |dt - 1/fs| = {r['max_abs_dt_error_s']:.3g} s)"
+    )
+
+
 def render_report(directory) -> str:
     """The HTML report of one result directory, as a string."""
     d = Path(directory)
@@ -151,6 +159,8 @@ def render_report(directory) -> str:
     ]
     if summary.get("source"):
         parts.append(f"<p>Input: {html.escape(str(summary['source']))}</p>")
+    if summary.get("resampled"):
+        parts.append(f"<p>{html.escape(_resampled_line(summary['resampled']))}</p>")
     key = _key_rows(summary)
     if key:
         parts += ["<h2>Key figures</h2>", _table(key)]

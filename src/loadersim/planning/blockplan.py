@@ -182,6 +182,8 @@ class _ArrayLog:
     def __init__(self, log) -> None:
         omega = np.asarray(log.omega, dtype=float)
         self.source = str(getattr(log, "source", "") or "")
+        self.notes = tuple(getattr(log, "notes", ()))
+        self.resampled = getattr(log, "resampled", None)
         check_record_length(np.shape(omega)[0], MIN_PLAN_SAMPLES, self.source, "to plan")
         self._t, self._w = checked_rates(log.t, omega[:, :2])
         self.n = self._t.size
@@ -209,7 +211,8 @@ def _open_log(log, scratch, read_options: dict, progress: bool):
 
 
 def _check_steps(src, rows: int = 1 << 18) -> None:
-    """The planner's time-base rule (uniform to 1e-6) over a log read by rows."""
+    """The planner's time-base rule (:func:`loadersim.motion.timebase.is_uniform`) over a
+    log read by rows: the reader resampled what it did not pass as is."""
     lo, hi = np.inf, -np.inf
     for a in range(0, src.n - 1, rows):
         dt = np.diff(src.read(a, a + rows + 1)[0])
@@ -415,9 +418,7 @@ class _Output:
         self._f.close()
         job, st = self.job, self.stats
         st.scale = self.scale
-        p = self.sample.plan(
-            job.mech, self.opts, self.scale, st.violations.result(), job.src.source
-        )
+        p = self.sample.plan(job.mech, self.opts, self.scale, st.violations.result(), job.src)
         if self.plots:
             self._written += [name for name, _ in PLAN_FIGURES]
             p.save_figures(self.d)

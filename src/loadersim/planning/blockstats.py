@@ -13,6 +13,7 @@ import numpy as np
 from scipy import fft
 
 from .._core._scratch import medians
+from ..motion.logs import reading_record
 from ..output.plotting import decimation_step
 from .metrics import correlation, fidelity_summary, peak_lag, power_summary
 from .options import Violation, violation_order
@@ -168,10 +169,17 @@ class Decimated:
         for f in self.FIELDS:
             self.parts[f].append(getattr(p, f)[sl].copy())  # a view would keep the block
 
-    def plan(self, mech, opts, scale, violations, source) -> Plan:
+    def plan(self, mech, opts, scale, violations, src) -> Plan:
+        """The decimated Plan of the log ``src`` (its source and reading record kept)."""
         cols = {f: np.concatenate(v) for f, v in self.parts.items()}
         return Plan(
-            mech=mech, options=opts, scale=scale, violations=violations, source=source, **cols
+            mech=mech,
+            options=opts,
+            scale=scale,
+            violations=violations,
+            source=src.source,
+            reading=reading_record(src),
+            **cols,
         )
 
 

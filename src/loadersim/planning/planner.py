@@ -38,6 +38,8 @@ from ..mechanism.differential import motion_from_angle_rates, platform_motion
 from ..mechanism.dynamics import inverse_dynamics
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward, pose_from_angles
+from ..motion.logs import reading_record
+from ..motion.timebase import UNIFORM_RTOL, is_uniform
 from .filters import angle_rates, lowpass, washout
 from .limiter import limit_actuators, limiter_input, too_fast
 from .method import check_method
@@ -286,9 +288,15 @@ def checked_rates(t, omega_xy):
 
 
 def check_time_base(dt_min: float, dt_max: float, dt_mean: float) -> None:
-    """Refuse steps [s] that do not increase or vary by more than 1e-6 of their mean."""
-    if not (dt_min > 0 and dt_max - dt_min <= 1e-6 * dt_mean):
-        raise InputError("t must be a uniform, increasing time base (resample the log first)")
+    """Refuse steps [s] that are not all within 1e-6 of their mean (the rule of
+    :func:`loadersim.motion.timebase.is_uniform`, by which the readers decide what to
+    resample: a log they read always passes)."""
+    if not is_uniform(dt_min, dt_max, dt_mean):
+        raise InputError(
+            f"t must be a uniform, increasing time base (steps within {UNIFORM_RTOL:g} of "
+            f"their mean {dt_mean:.6g} s), got steps from {dt_min:.6g} to {dt_max:.6g} s; "
+            "read the log with read_log, which resamples it"
+        )
 
 
 def _with_source(p: Plan, source: str) -> Plan:
@@ -374,4 +382,6 @@ def plan(
     check_log_length(log)
     omega = np.asarray(log.omega, dtype=float)
     source = str(getattr(log, "source", "") or "")
-    return plan_from_rates(mech, log.t, omega[:, :2], opts, source=source, method=method)
+    p = plan_from_rates(mech, log.t, omega[:, :2], opts, source=source, method=method)
+    object.__setattr__(p, "reading", reading_record(log))  # the log's notes, resampling
+    return p

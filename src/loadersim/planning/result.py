@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..mechanism.geometry import Mechanism
+from ..motion.logs import reading_record
 from .options import PlanOptions
 
 __all__ = ["PLAN_FIGURES", "Plan"]
@@ -52,6 +53,11 @@ class Plan:
         What still exceeds the design's limits.
     clipped : (n, 2) bool or None
         With ``on_limit="clip"``, where each actuator's motion was limited.
+    source : str
+        The log's source.
+    reading : dict or None
+        What reading did to the log (:func:`loadersim.motion.logs.reading_record`:
+        its resampling record and notes), written into ``summary.json``.
     """
 
     mech: Mechanism
@@ -74,6 +80,7 @@ class Plan:
     violations: list = field(default_factory=list)
     clipped: np.ndarray | None = None
     source: str = ""
+    reading: dict | None = None
 
     @property
     def fs(self) -> float:
@@ -190,6 +197,7 @@ class Plan:
             "kind": "plan",
             "title": f"loadersim: {title}",
             "source": self.source,
+            **(self.reading or reading_record(None)),
             "design": self.mech.name,
             # The design's actuator friction, included in the forces and powers.
             "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),

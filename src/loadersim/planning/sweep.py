@@ -182,12 +182,17 @@ class SweepResult:
             "baseline_without_filter": self.baseline,
         }
 
-    def save(self, directory, *, comparison: list | None = None) -> dict:
-        """Write ``summary.json``, ``sweep.csv`` and the figures (Figs. 6, 7, limits)."""
+    def save(self, directory, *, comparison: list | None = None, log=None) -> dict:
+        """Write ``summary.json``, ``sweep.csv`` and the figures (Figs. 6, 7, limits).
+
+        ``log``: the swept log, whose resampling record and notes the summary keeps
+        (:func:`loadersim.motion.logs.reading_record`).
+        """
         from pathlib import Path
 
         from .._core._csv import write_columns
         from .._core._json import dumps
+        from ..motion.logs import reading_record
         from ..output.plotting import close
 
         d = Path(directory)
@@ -225,6 +230,7 @@ class SweepResult:
             "kind": "sweep",
             "title": "loadersim: cut-off study (Figs. 6 and 7)",
             "source": self.baseline.get("source", ""),
+            **reading_record(log),
             "design": self.mech.name,
             "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),
             "sweep": self.as_dict(),
