@@ -139,7 +139,7 @@ def test_inspect_converts_units(tmp_path, capsys):
         "ms",
         "--omega-unit",
         "deg/s",
-        "--acc-unit",
+        "--accel-unit",
         "g",
         "--column",
         "t=time",

@@ -11,11 +11,12 @@ import typer
 from ..errors import InputError
 from ._app import DesignOption, JsonOption, app, echo_json, load_design
 from ._log import (
-    AccUnitOption,
+    AccelUnitOption,
     ColumnOption,
     OmegaUnitOption,
     ResampleOption,
     TimeUnitOption,
+    print_notes,
     read,
     read_options,
 )
@@ -82,6 +83,7 @@ def print_plan(summary: dict) -> None:
     pk = m["peaks"]
     opts = m["options"]
     fg = opts["f_gr_hz"]
+    print_notes(summary.get("log_notes", ()))
     print(
         f"plan of {m['source'] or 'the log'}: {m['samples']} samples at {m['rate_hz']:g} Hz "
         f"({m['duration_s']:.1f} s); filter {opts['filter']}"
@@ -178,7 +180,7 @@ def plan_command(
     column: ColumnOption = None,
     time_unit: TimeUnitOption = "s",
     omega_unit: OmegaUnitOption = "rad/s",
-    acc_unit: AccUnitOption = "m/s2",
+    accel_unit: AccelUnitOption = "m/s2",
     resample: ResampleOption = False,
     design: DesignOption = None,
     json: JsonOption = False,
@@ -186,7 +188,7 @@ def plan_command(
     """Plan the platform's motion for a cab-motion LOG; write plan.csv, summary.json, plots."""
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
-    reading = read_options(column, time_unit, omega_unit, acc_unit, resample)
+    reading = read_options(column, time_unit, omega_unit, accel_unit, resample)
     f_gr = None if no_filter else fgr
     summary = run_plan(mech, log, output, f_gr, opts, read_options=reading, inputs=[log, design])
     if json:
@@ -210,7 +212,7 @@ def run_sweep(
 
     with output_dir(out, "sweep", inputs=inputs) as tmp:
         sw = sweep(mech, log, f_list, progress=progress, **opts)
-        summary = sw.save(tmp, comparison=comparison)
+        summary = sw.save(tmp, comparison=comparison, log=log)
     return sw, summary
 
 
@@ -234,7 +236,7 @@ def sweep_command(
     column: ColumnOption = None,
     time_unit: TimeUnitOption = "s",
     omega_unit: OmegaUnitOption = "rad/s",
-    acc_unit: AccUnitOption = "m/s2",
+    accel_unit: AccelUnitOption = "m/s2",
     resample: ResampleOption = False,
     design: DesignOption = None,
     json: JsonOption = False,
@@ -245,11 +247,12 @@ def sweep_command(
     f_list = parse_cutoffs(fgr)
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
-    lg = read(log, column, time_unit, omega_unit, acc_unit, resample)
+    lg = read(log, column, time_unit, omega_unit, accel_unit, resample)
     sw, summary = run_sweep(mech, lg, output, f_list, opts, inputs=[log, design])
     if json:
         echo_json(summary["sweep"])
         return
+    print_notes(lg.notes)
     print_sweep(sw)
     print(f"written to {output}/: summary.json, sweep.csv, fig6.png, fig7.png, limits.png")
 

@@ -13,11 +13,12 @@ from ..errors import InputError
 from ..output._files import write_atomic
 from ._app import JsonOption, app, echo_json, png_output
 from ._log import (
-    AccUnitOption,
+    AccelUnitOption,
     ColumnOption,
     OmegaUnitOption,
     ResampleOption,
     TimeUnitOption,
+    print_notes,
     read,
 )
 from ._output import output_file
@@ -200,7 +201,7 @@ def inspect(
     column: ColumnOption = None,
     time_unit: TimeUnitOption = "s",
     omega_unit: OmegaUnitOption = "rad/s",
-    acc_unit: AccUnitOption = "m/s2",
+    accel_unit: AccelUnitOption = "m/s2",
     resample: ResampleOption = False,
     fmax: Annotated[float, typer.Option("--fmax", help="Upper end of the plots [Hz].")] = 20.0,
     force: Annotated[bool, typer.Option("--force", help="Replace the PNG if it exists.")] = False,
@@ -215,10 +216,10 @@ def inspect(
     png = output if output is not None else Path(f"{log.stem}_spectra.png")
     png_output(png, "the spectra plot")
     target = output_file(png, force=force, inputs=[log])
-    cab = read(log, column, time_unit, omega_unit, acc_unit, resample)
+    cab = read(log, column, time_unit, omega_unit, accel_unit, resample)
     stats = cab.stats()
     rows = compare_with_paper(stats)
-    com = comfort(cab)
+    com = comfort(cab) if cab.has_acc else None
     fig = cab.plot(fmax=fmax)
     write_atomic(target, lambda p: fig.savefig(p, dpi=110, format="png"))
     if json:
@@ -226,20 +227,36 @@ def inspect(
             {
                 "log": str(log),
                 "notes": list(cab.notes),
+                "resampled": cab.resampled,
                 "stats": stats.as_dict(),
                 "paper": rows,
-                "iso2631": com.as_dict(),
+                "iso2631": None if com is None else com.as_dict(),
                 "png": str(png),
             }
         )
         return
     print(
         f"log: {log}  ({cab.n} samples, {cab.duration:.3f} s at {cab.fs:.6g} Hz"
-        f"{'' if cab.has_omega_z else ', no omega_z'})"
+        f"{'' if cab.has_omega_z else ', no omega_z'}{'' if cab.has_acc else ', no a_x, a_y, a_z'})"
     )
-    for note in cab.notes:
-        print(f"note: {note}")
+    print_notes(cab.notes)
     print(format_comparison(rows))
+    if com is None:
+        print(
+            f"rms (mean removed): omega_x {stats.rms_omega_x:.3f} rad/s, omega_y "
+            f"{stats.rms_omega_y:.3f} rad/s"
+        )
+        print(
+            "the accelerations' figures and the ISO 2631-1 comfort values need accelerations: "
+            "the log has no a_x, a_y, a_z (map them with --column a_x=NAME,a_y=NAME,a_z=NAME)"
+        )
+    else:
+        print_comfort(stats, com)
+    print(f"spectra written to {png}")
+
+
+def print_comfort(stats, com) -> None:
+    """The r.m.s. values and the ISO 2631-1 comfort values of ``inspect``."""
     print(
         f"rms (mean removed): omega_x {stats.rms_omega_x:.3f} rad/s, omega_y "
         f"{stats.rms_omega_y:.3f} rad/s, a_x {stats.rms_a_x:.3f} m/s^2, a_y "
@@ -254,4 +271,3 @@ def inspect(
     worst = max(com.crest.values())
     if worst > 9:
         print(f"note: crest factor {worst:.1f} > 9: ISO 2631-1 asks for VDV/MTVV beside r.m.s.")
-    print(f"spectra written to {png}")
