@@ -232,6 +232,20 @@ def test_issue10_point8_a_signal_inside_a_callback_is_not_lost(capsys):
     assert ref() is None and capsys.readouterr().err == ""
 
 
+def test_issue10_point8_the_retry_waits_until_it_is_out_of_the_hook(monkeypatch):
+    """A retry that lands while the unraisable hook still runs would be swallowed as
+    well (seen on a loaded machine): it waits for the repeating timer's next tick."""
+    import loadersim.cli as cli
+
+    monkeypatch.setattr(cli, "_missed", [signal.SIGTERM])
+    monkeypatch.setattr(cli, "_in_hook", [1])
+    monkeypatch.setattr(signal, "setitimer", lambda *a: None)  # no real timer here
+    assert cli._again(signal.SIGALRM, None) is None  # inside the hook: not yet
+    cli._in_hook[0] = 0
+    with pytest.raises(cli.Terminated):
+        cli._again(signal.SIGALRM, None)
+
+
 def test_issue10_point8_import_loadersim_is_lazy():
     """Issue 10, point 8: ``import loadersim`` loads no numerical module (so the CLI can
     install its signal handling first), and every name of ``__all__`` still works."""

@@ -76,9 +76,19 @@ def _on_signal(signum, frame) -> None:
 _missed: list[int] = []
 
 
+#: How deep in :func:`_unraisable` the interpreter is (a retry there would be lost too).
+_in_hook: list[int] = [0]
+
+
 def _again(signum, frame) -> None:
-    """SIGALRM after a swallowed Terminated: raise it again, now outside the callback."""
-    if _missed:
+    """SIGALRM after a swallowed Terminated: raise it again, now outside the callback.
+
+    The timer repeats until the retry lands outside :func:`_unraisable` (on a loaded
+    machine the first one can arrive while the hook still runs); then it stops, so the
+    cleanup that the Terminated starts runs undisturbed.
+    """
+    if _missed and not _in_hook[0]:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
         raise Terminated(_missed[-1])
 
 
@@ -99,14 +109,19 @@ def _unraisable(args) -> None:
     Python cannot let an exception out of a weakref callback or a ``__del__``: a
     signal that arrives in one (Matplotlib's figures run many) would be printed as
     "Exception ignored" and lost. Its Terminated is raised again a millisecond later
-    instead, by SIGALRM, outside the callback; anything else goes to Python's hook.
+    instead, by SIGALRM, outside the callback and this hook (:func:`_again`);
+    anything else goes to Python's hook.
     """
-    if isinstance(args.exc_value, Terminated) and hasattr(signal, "setitimer"):
-        _missed.append(args.exc_value.signum)
-        signal.signal(signal.SIGALRM, _again)
-        signal.setitimer(signal.ITIMER_REAL, 0.001)
-        return
-    sys.__unraisablehook__(args)
+    _in_hook[0] += 1
+    try:
+        if isinstance(args.exc_value, Terminated) and hasattr(signal, "setitimer"):
+            _missed.append(args.exc_value.signum)
+            signal.signal(signal.SIGALRM, _again)
+            signal.setitimer(signal.ITIMER_REAL, 0.001, 0.005)  # until _again raises
+            return
+        sys.__unraisablehook__(args)
+    finally:
+        _in_hook[0] -= 1
 
 
 @contextmanager
