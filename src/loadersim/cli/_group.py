@@ -46,6 +46,7 @@ RENAMED = {
     "--fgr": "--fgr-hz",
     "--fmax": "--fmax-hz",
     "--out": "--output",
+    "--acc-unit": "--accel-unit",
 }
 
 
