@@ -148,7 +148,7 @@ def demo(
     sweep f_gr = 0.5 ... 20 Hz (Figs. 6 and 7); plans at 7 Hz (the paper's choice) and
     at the highest cut-off within every limit; a closed-loop servo simulation of the
     7 Hz plan (PD with inverse-dynamics feed-forward, beside PD alone); one HTML report
-    of it all. About 20 s of computing; everything goes to OUTPUT.
+    of it all, in about half a minute; everything goes to OUTPUT.
     """
     from .._core._progress import Stage
     from ..output.report import write_report
