@@ -4,7 +4,7 @@ A log holds, on a uniform time grid, the cab's angular velocity ``omega`` [rad/s
 and the specific force ``acc`` [m/s^2] (what an accelerometer reads: acceleration
 minus gravity, so about +9.81 m/s^2 on ``a_z`` at rest) at the sensor point, the
 paper's Crossbow block at P1 (section 4). Axes: x forward, y left, z up
-(``reference-design.md``).
+(`docs/design.md`).
 
 File format (CSV; Parquet with the same column names when pyarrow is installed)::
 
