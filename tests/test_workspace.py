@@ -69,7 +69,7 @@ def test_singularity_measures_approach_zero_at_a_dead_point(mech):
 
 
 def test_plot(wm, tmp_path):
-    ax = wm.plot(coverage=coverage(wm.mech))
+    fig = wm.plot(coverage=coverage(wm.mech))
     path = tmp_path / "ws.png"
-    ax.figure.savefig(path)
+    fig.savefig(path)
     assert path.stat().st_size > 10_000

@@ -83,15 +83,20 @@ class RowWriter:
             self._pool = None
 
 
+def write_header(f, names, comment: str = "") -> None:
+    """The head of a CSV file: an optional ``# comment`` line, then the column names."""
+    if comment:
+        f.write(f"# {comment}\n".encode())
+    f.write((",".join(names) + "\n").encode())
+
+
 def write_columns(f, columns: dict[str, np.ndarray], *, comment: str = "", chunk: int = 200_000):
     """Write ``columns`` (equal-length 1-D arrays) to the binary file ``f`` as CSV.
 
-    One header line of names (after an optional ``# comment`` line), then one row
-    per sample, through :class:`RowWriter` (full precision, exact read-back).
+    One header line of names (after an optional ``# comment`` line, :func:`write_header`),
+    then one row per sample, through :class:`RowWriter` (full precision, exact read-back).
     """
-    if comment:
-        f.write(f"# {comment}\n".encode())
-    f.write((",".join(columns) + "\n").encode())
+    write_header(f, columns, comment)
     n = len(next(iter(columns.values())))
     rows = RowWriter(f)
     try:

@@ -59,13 +59,6 @@ def png_target(path: Path, what: str, *, force: bool, inputs=()) -> Path:
     return output_file(path, force=force, inputs=inputs)
 
 
-def write_png(target: Path, figure, dpi: int) -> None:
-    """Save the matplotlib ``figure`` as PNG at ``dpi`` to ``target``, atomically."""
-    from ..output._files import write_atomic
-
-    write_atomic(target, lambda p: figure.savefig(p, dpi=dpi, format="png"))
-
-
 def load_design(path: Path | None) -> Mechanism:
     """The design from ``--design``, or the reference design."""
     from ..mechanism.geometry import Mechanism

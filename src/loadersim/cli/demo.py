@@ -146,8 +146,7 @@ def demo(
     mech = load_design(design)
     with output_dir(out, "demo", option="--out", inputs=[design]) as tmp:
         wm, cov = _print_kinematics(mech)
-        fig = wm.plot(coverage=cov).figure
-        fig.savefig(tmp / "workspace.png", dpi=110)
+        wm.plot(coverage=cov).savefig(tmp / "workspace.png", dpi=110)
         mech.to_toml(tmp / "design.toml")
         log = _write_ride(tmp)
         sw = _run_sweep(mech, log)

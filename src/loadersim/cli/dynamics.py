@@ -19,7 +19,6 @@ from ._app import (
     echo_json,
     load_design,
     png_target,
-    write_png,
 )
 
 
@@ -43,8 +42,9 @@ def statics(
     mech = load_design(design)
     half = np.deg2rad(extent_deg)
     sm = statics_map(mech, roll_max=half, pitch_max=half, n=n)
-    axes = sm.plot()
-    write_png(target, axes[0].figure, dpi=110)
+    from ..output.results import write_png
+
+    write_png(target, sm.plot(), dpi=110)
     summ = sm.summary()
     if json:
         echo_json({**summ, "png": str(output)})

@@ -20,7 +20,6 @@ from ._app import (
     echo_json,
     load_design,
     png_target,
-    write_png,
 )
 
 
@@ -155,8 +154,9 @@ def workspace(
     mech = load_design(design)
     wm = workspace_map(mech, roll_max=np.deg2rad(extent_deg), pitch_max=np.deg2rad(extent_deg), n=n)
     cov = coverage(mech)
-    ax = wm.plot(coverage=cov)
-    write_png(target, ax.figure, dpi=120)
+    from ..output.results import write_png
+
+    write_png(target, wm.plot(coverage=cov), dpi=120)
     summ = wm.summary()
     if json:
         echo_json({**summ, "measured_box_margin": cov.margin, "png": str(output)})

@@ -1,14 +1,19 @@
-"""What a closed-loop run did: :class:`SimulationResult`, its metrics and its files."""
+"""What a closed-loop run did: :class:`SimulationResult`, its metrics, figures and files."""
 
 from __future__ import annotations
 
+import os
+import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward
+from ..output.servo_plots import SIMULATION_KINDS
 
 __all__ = ["SimulationResult"]
 
@@ -39,7 +44,13 @@ class SimulationResult:
         The plant.
     settings : dict
         Controller, actuator, sensor and integrator settings, as used.
+
+    Its figures are the kinds of ``PLOT_KINDS`` (:meth:`plot`); :meth:`save` writes its
+    files through :mod:`loadersim.output.results`.
     """
+
+    #: The figures :meth:`plot` draws; the first is the default.
+    PLOT_KINDS: ClassVar[tuple[str, ...]] = SIMULATION_KINDS
 
     t: np.ndarray
     s: np.ndarray
@@ -128,25 +139,11 @@ class SimulationResult:
         return out
 
     def to_csv(self, path) -> None:
-        """Write the run as CSV (SI units, full precision, one header row)."""
-        cols = {
-            "t": self.t,
-            "s_des1": self.s_des[:, 0], "s_des4": self.s_des[:, 1],
-            "s1": self.s[:, 0], "s4": self.s[:, 1],
-            "error1": self.error[:, 0], "error4": self.error[:, 1],
-            "sd_des1": self.sd_des[:, 0], "sd_des4": self.sd_des[:, 1],
-            "sd1": self.sd[:, 0], "sd4": self.sd[:, 1],
-            "roll_des": self.q_des[:, 0], "pitch_des": self.q_des[:, 1],
-            "roll": self.q[:, 0], "pitch": self.q[:, 1],
-            "F_cmd1": self.F_cmd[:, 0], "F_cmd4": self.F_cmd[:, 1],
-            "F1": self.F[:, 0], "F4": self.F[:, 1],
-            "F_stop1": self.F_stop[:, 0], "F_stop4": self.F_stop[:, 1],
-            "saturated1": self.saturated[:, 0].astype(float),
-            "saturated4": self.saturated[:, 1].astype(float),
-            "N1": self.power[:, 0], "N4": self.power[:, 1],
-        }  # fmt: skip
-        data = np.column_stack(list(cols.values()))
-        np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
+        """Write the run as CSV (SI units, full precision, one header row;
+        :func:`loadersim.output.results.write_simulation_csv`)."""
+        from ..output.results import write_simulation_csv
+
+        write_simulation_csv(self, path)
 
     def save(
         self,
@@ -155,32 +152,39 @@ class SimulationResult:
         title: str = "",
         source: str = "",
     ) -> dict:
-        """Write ``simulation.csv``, ``summary.json`` and the PNG figures into a directory."""
-        from pathlib import Path
+        """Write ``simulation.csv``, ``summary.json`` and the PNG figures into a directory
+        (:func:`loadersim.output.results.save_simulation`); returns the summary."""
+        from ..output.results import save_simulation
 
-        from .._core._json import dumps
+        return save_simulation(
+            self, directory, self.summary(compare, title, source), compare=compare
+        )
 
-        d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
-        self.to_csv(d / "simulation.csv")
-        figs = self.plot(d, compare=compare)
-        summary = self.summary(compare, title, source)
-        captions = {
-            "tracking": "Desired and actual actuator lengths and (roll, pitch)",
-            "error": "Tracking error s_des - s" + (" beside the comparison run" if compare else ""),
-            "forces": "Commanded and applied actuator forces, with the force limit",
-            "power": "Actuator power N = F s_dot",
-        }
-        # [file, caption] pairs, as the HTML report (loadersim report) reads them.
-        summary["figures"] = [[p.name, captions[k]] for k, p in figs.items()]
-        (d / "summary.json").write_text(dumps(summary, indent=2) + "\n")
-        return summary
+    def plot(self, kind: str | None = None, *, ax=None, **options):
+        """One figure of the run (:func:`loadersim.output.servo_plots.plot_simulation`);
+        returns the Figure.
 
-    def plot(self, path=None, *, compare: SimulationResult | None = None):
-        """Figures of the run (see :func:`loadersim.output.servo_plots.plot_simulation`)."""
+        ``kind``: one of :attr:`PLOT_KINDS` ("tracking", "error", "forces", "power");
+        ``ax``: an Axes to draw "power" into; ``compare=``: a second run drawn in the
+        error figure. The former ``plot(path, compare=)``, which wrote every figure into
+        the directory ``path``, still does so with a DeprecationWarning; use
+        :func:`loadersim.output.results.save_figures`.
+        """
+        if isinstance(kind, os.PathLike):
+            from ..output.results import SIMULATION_DPI, save_figures
+
+            warnings.warn(
+                "SimulationResult.plot(path) is deprecated; use "
+                "loadersim.output.results.save_figures(result, path) (plot(kind) draws one)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            Path(kind).mkdir(parents=True, exist_ok=True)
+            written = save_figures(self, kind, dpi=SIMULATION_DPI, **options)
+            return {p.stem: p for p in written}
         from ..output.servo_plots import plot_simulation
 
-        return plot_simulation(self, path, compare=compare)
+        return plot_simulation(self, kind, ax=ax, **options)
 
 
 def _rms(x) -> np.ndarray:

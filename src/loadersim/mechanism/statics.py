@@ -10,9 +10,11 @@ the bearings A2, A3 do) and grow as the cab tilts.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from ..output.map_plots import STATICS_KINDS
 from .dynamics import inverse_dynamics
 from .geometry import Mechanism
 from .kinematics import pose_from_angles
@@ -54,6 +56,9 @@ class StaticsMap:
         Inside the workspace (assemblable, within the strokes).
     """
 
+    #: The figures :meth:`plot` draws; the first is the default.
+    PLOT_KINDS: ClassVar[tuple[str, ...]] = STATICS_KINDS
+
     mech: Mechanism
     roll: np.ndarray
     pitch: np.ndarray
@@ -79,11 +84,18 @@ class StaticsMap:
             out[f"force_max_{name}_N"] = float(self.mech.force_max[i])
         return out
 
-    def plot(self, axes=None):
-        """Two maps side by side, F1 and F4 in kN, with the measured ranges. Returns the Axes."""
-        from ..output.plotting import plot_statics
+    def plot(self, kind: str | None = None, *, ax=None, **options):
+        """The force maps in kN with the paper's measured ranges
+        (:func:`loadersim.output.map_plots.plot_statics`); returns the Figure.
 
-        return plot_statics(self, axes=axes, measured=(MEASURED_ROLL_RANGE, MEASURED_PITCH_RANGE))
+        ``kind``: "forces" (F1 and F4 side by side), "F1" or "F4" (:attr:`PLOT_KINDS`);
+        ``ax``: an Axes to draw "F1" or "F4" into; ``measured=``: other (roll, pitch)
+        ranges [rad, peak to peak] for the dashed box.
+        """
+        from ..output.map_plots import plot_statics
+
+        options.setdefault("measured", (MEASURED_ROLL_RANGE, MEASURED_PITCH_RANGE))
+        return plot_statics(self, kind, ax=ax, **options)
 
 
 def statics_map(

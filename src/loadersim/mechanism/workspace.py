@@ -16,10 +16,12 @@ the matrix Eq. 3.3 inverts, and the distances to the singular configurations:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from ..errors import InputError
+from ..output.map_plots import WORKSPACE_KINDS
 from .geometry import Mechanism
 from .kinematics import pose_from_angles
 
@@ -84,6 +86,9 @@ class WorkspaceMap:
         :func:`singularity_measures` (NaN where not assembled).
     """
 
+    #: The figure :meth:`plot` draws.
+    PLOT_KINDS: ClassVar[tuple[str, ...]] = WORKSPACE_KINDS
+
     mech: Mechanism
     roll: np.ndarray
     pitch: np.ndarray
@@ -118,14 +123,16 @@ class WorkspaceMap:
                 out[f"min_abs_{name}"] = float(vals.min()) if vals.size else np.nan
         return out
 
-    def plot(self, ax=None, *, coverage: Coverage | None = None):
-        """Draw the map: condition number inside the strokes, stroke limits, measured ranges.
+    def plot(self, kind: str | None = None, *, ax=None, **options):
+        """Draw the map (:func:`loadersim.output.map_plots.plot_workspace`): condition
+        number inside the strokes, stroke limits and, with ``coverage=`` (a
+        :class:`Coverage`), the measured ranges; returns the Figure.
 
-        Returns the matplotlib Axes.
+        ``kind``: "map" (the only one, :attr:`PLOT_KINDS`); ``ax``: an Axes to draw into.
         """
-        from ..output.plotting import plot_workspace
+        from ..output.map_plots import plot_workspace
 
-        return plot_workspace(self, ax=ax, coverage=coverage)
+        return plot_workspace(self, kind, ax=ax, **options)
 
 
 def angle_grid(roll_max: float, pitch_max: float, n: int, what: str = "workspace"):

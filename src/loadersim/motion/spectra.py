@@ -280,21 +280,8 @@ def format_comparison(rows: list[dict]) -> str:
 
 
 def plot_spectra(spectra: tuple[Spectrum, ...], *, fmax: float = 20.0, title: str = ""):
-    """Figure with one axes per spectrum (angular velocity, acceleration); returns it."""
-    from ..output.plotting import new_figure
+    """Figure with one axes per spectrum (angular velocity, acceleration); returns it
+    (drawn by :func:`loadersim.output.map_plots.plot_spectra`)."""
+    from ..output.map_plots import plot_spectra as draw
 
-    fig = new_figure(figsize=(8.0, 3.2 * len(spectra)), layout="constrained")
-    axes = fig.subplots(len(spectra), 1, squeeze=False)[:, 0]
-    for ax, s in zip(axes, spectra, strict=True):
-        keep = s.freq <= fmax
-        for name, amp in zip(s.names, s.amplitude, strict=True):
-            ax.plot(s.freq[keep], amp[keep], lw=1.0, label=name)
-        ax.axvline(8.0, color="0.5", ls="--", lw=0.8, label="8 Hz (paper)")
-        ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel(f"amplitude [{s.unit}]")
-        ax.set_xlim(0, fmax)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    if title:
-        axes[0].set_title(title, fontsize=9)
-    return fig
+    return draw(spectra, fmax=fmax, title=title)

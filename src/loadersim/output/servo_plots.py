@@ -1,82 +1,67 @@
-"""Figures of a closed-loop simulation (:class:`loadersim.control.servo.SimulationResult`).
+"""Figures of a closed-loop simulation (:class:`loadersim.control.simulation.SimulationResult`).
 
-matplotlib with the non-interactive Agg backend (files only). Long runs are
-decimated to at most 20 000 points per curve for plotting only.
+matplotlib with the non-interactive Agg backend (files only); the plot convention of
+:mod:`loadersim.output.figures`. Long runs are decimated to at most 20 000 points per
+curve for plotting only.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-__all__ = ["FIGURES", "plot_simulation"]
+from .figures import plot_kind, pyplot
 
-#: Names of the figures :func:`plot_simulation` writes (``<name>.png``).
-FIGURES = ("tracking", "error", "forces", "power")
+__all__ = ["FIGURES", "SIMULATION_KINDS", "plot_simulation"]
+
+#: The figures of a run (``SimulationResult.PLOT_KINDS``); the first is the default.
+SIMULATION_KINDS = ("tracking", "error", "forces", "power")
+#: The former name of :data:`SIMULATION_KINDS`.
+FIGURES = SIMULATION_KINDS
 _MAX_POINTS = 20_000
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _every(n: int) -> slice:
     return slice(None, None, max(1, n // _MAX_POINTS))
 
 
-def plot_simulation(result, path=None, *, compare=None) -> dict:
-    """Tracking, error, force and power figures of a run.
+def _label(r) -> str:
+    return "FF+PD" if r.settings.get("feedforward") else "PD"
+
+
+def plot_simulation(result, kind: str | None = None, *, ax=None, compare=None):
+    """One figure of a run; returns the Figure.
 
     Parameters
     ----------
     result : SimulationResult
-    path : str or Path, optional
-        Directory to write ``tracking.png``, ``error.png``, ``forces.png`` and
-        ``power.png`` into (figures closed after writing); None: return them open.
+    kind : {"tracking", "error", "forces", "power"}, default "tracking"
+        "tracking": desired and actual lengths [mm] and angles [deg]; "error": the
+        tracking errors [mm]; "forces": commanded and applied forces [kN] with the
+        limit; "power": the actuator powers [kW].
+    ax : matplotlib Axes, optional
+        For "power": draw into it.
     compare : SimulationResult, optional
-        A second run (e.g. without feed-forward) drawn in the error figure.
-
-    Returns
-    -------
-    dict of name -> Figure (path None) or name -> Path of the PNG.
+        A second run (e.g. without feed-forward), drawn in the "error" figure.
     """
-    plt = _pyplot()
-    r = result
-    sl = _every(r.t.size)
-    ff = "FF+PD" if r.settings.get("feedforward") else "PD"
-    figs = {
-        "tracking": _tracking_figure(plt, r, sl, ff),
-        "error": _error_figure(plt, r, sl, ff, compare),
-        "forces": _forces_figure(plt, r, sl),
-        "power": _power_figure(plt, r, sl),
-    }
-
-    if path is None:
-        return figs
-    out = Path(path)
-    out.mkdir(parents=True, exist_ok=True)
-    written = {}
-    for name, f in figs.items():
-        written[name] = out / f"{name}.png"
-        f.savefig(written[name], dpi=110)
-        plt.close(f)
-    return written
+    kind, ax = plot_kind(type(result).__name__, SIMULATION_KINDS, ("power",), kind, ax)
+    sl = _every(result.t.size)
+    if kind == "tracking":
+        return _tracking_figure(result, sl)
+    if kind == "error":
+        return _error_figure(result, sl, compare)
+    if kind == "forces":
+        return _forces_figure(result, sl)
+    return _power_figure(result, sl, ax)
 
 
-def _tracking_figure(plt, r, sl: slice, ff: str):
+def _tracking_figure(r, sl: slice):
     """Desired and actual lengths s1, s4 [mm] and angles roll, pitch [deg] over t [s]."""
     t = r.t[sl]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, constrained_layout=True)
+    fig, axes = pyplot().subplots(2, 2, figsize=(11, 6.5), sharex=True, constrained_layout=True)
     for j, name in enumerate(("1", "4")):
         ax = axes[0, j]
         ax.plot(t, 1e3 * r.s_des[sl, j], "k--", lw=1, label="desired")
-        ax.plot(t, 1e3 * r.s[sl, j], lw=1, label=f"actual ({ff})")
+        ax.plot(t, 1e3 * r.s[sl, j], lw=1, label=f"actual ({_label(r)})")
         ax.set_ylabel(f"s{name} [mm]")
         ax.legend(loc="best", fontsize=8)
     for j, name in enumerate(("roll", "pitch")):
@@ -89,17 +74,18 @@ def _tracking_figure(plt, r, sl: slice, ff: str):
     return fig
 
 
-def _error_figure(plt, r, sl: slice, ff: str, compare):
+def _error_figure(r, sl: slice, compare):
     """Tracking errors e1, e4 = s_des - s [mm] over t [s], with ``compare``'s if given."""
     t = r.t[sl]
-    fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True, constrained_layout=True)
+    fig, axes = pyplot().subplots(2, 1, figsize=(11, 6), sharex=True, constrained_layout=True)
     for j, name in enumerate(("1", "4")):
         ax = axes[j]
-        ax.plot(t, 1e3 * r.error[sl, j], lw=1, label=ff)
+        ax.plot(t, 1e3 * r.error[sl, j], lw=1, label=_label(r))
         if compare is not None:
-            cf = "FF+PD" if compare.settings.get("feedforward") else "PD"
             cs = _every(compare.t.size)
-            ax.plot(compare.t[cs], 1e3 * compare.error[cs, j], lw=1, alpha=0.7, label=cf)
+            ax.plot(
+                compare.t[cs], 1e3 * compare.error[cs, j], lw=1, alpha=0.7, label=_label(compare)
+            )
         ax.set_ylabel(f"e{name} = s_des - s [mm]")
         ax.legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("t [s]")
@@ -107,10 +93,10 @@ def _error_figure(plt, r, sl: slice, ff: str, compare):
     return fig
 
 
-def _forces_figure(plt, r, sl: slice):
+def _forces_figure(r, sl: slice):
     """Commanded and applied forces F1, F4 [kN] over t [s], with the force limits."""
     t = r.t[sl]
-    fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True, constrained_layout=True)
+    fig, axes = pyplot().subplots(2, 1, figsize=(11, 6), sharex=True, constrained_layout=True)
     fmax = r.settings.get("force_max_N", [np.nan, np.nan])
     for j, name in enumerate(("1", "4")):
         ax = axes[j]
@@ -125,15 +111,19 @@ def _forces_figure(plt, r, sl: slice):
     return fig
 
 
-def _power_figure(plt, r, sl: slice):
+def _power_figure(r, sl: slice, ax):
     """Actuator powers N1, N4 = F s_dot [kW] over t [s]."""
     t = r.t[sl]
-    fig, ax = plt.subplots(figsize=(11, 4), constrained_layout=True)
+    if ax is None:
+        fig, ax = pyplot().subplots(figsize=(11, 4), constrained_layout=True)
+        fig.suptitle("Actuator power")
+    else:
+        fig = ax.figure
+        ax.set_title("Actuator power")
     p = r.power
     for j, name in enumerate(("1", "4")):
         ax.plot(t, 1e-3 * p[sl, j], lw=1, label=f"N{name} = F{name} sdot{name}")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("power [kW]")
     ax.legend(loc="best", fontsize=8)
-    fig.suptitle("Actuator power")
     return fig

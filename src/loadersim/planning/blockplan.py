@@ -25,7 +25,8 @@ How the whole-log mathematics is carried across the block boundaries:
 
 So every column of ``plan.csv`` equals the whole-log plan's bit for bit (the file is
 byte-identical), and the figures are drawn from the same samples: every k-th one, k =
-ceil(n / 20000), as :func:`loadersim.output.plotting.plot_plan` picks them (identical figures).
+ceil(n / 20000), as :func:`loadersim.output.plotting.plot_plan` picks them (identical figures,
+drawn by the same :meth:`Plan.save_figures`).
 
 The summary's statistics are computed in one pass, as the plan is written:
 
@@ -56,11 +57,11 @@ from pathlib import Path
 import numpy as np
 
 from .._core._checks import check_record_length
-from .._core._csv import RowWriter
-from .._core._json import dumps
+from .._core._csv import RowWriter, write_header
 from .._core._scratch import ScratchColumns
 from ..errors import InputError, WorkspaceError
 from ..mechanism.kinematics import pose_from_angles
+from ..output.results import plan_csv_comment, write_summary
 
 # The whole-log planner's per-block mathematics, shared (see loadersim.planning.planner).
 from .blockdemand import Demand
@@ -402,8 +403,7 @@ class _Output:
     def add(self, start: int, p: Plan) -> None:
         cols = p.columns()
         if self._rows is None:
-            comment = f"loadersim plan v1; source: {self.job.src.source}"
-            self._f.write(f"# {comment}\n".encode() + (",".join(cols) + "\n").encode())
+            write_header(self._f, cols, plan_csv_comment(self.job.src.source))
             self._rows = RowWriter(self._f)
         self._rows.write(cols)
         self.stats.add(start, p)
@@ -434,7 +434,7 @@ class _Output:
         )
         summary = p.summary(metrics, self.plots)
         self._written.append("summary.json")
-        (self.d / "summary.json").write_text(dumps(summary, indent=2))
+        write_summary(self.d, summary)
         return summary
 
     def abort(self) -> None:

@@ -13,7 +13,7 @@ import numpy as np
 from scipy import fft
 
 from .._core._scratch import medians
-from ..output.plotting import decimation_step
+from ..output.figures import decimation_step
 from .metrics import correlation, fidelity_summary, peak_lag, power_summary
 from .options import Violation, violation_order
 from .result import Plan
@@ -139,7 +139,7 @@ def joined(a: Violation, b: Violation) -> Violation:
 
 
 class Decimated:
-    """Every k-th sample of a plan (k = :func:`loadersim.output.plotting.decimation_step` of n,
+    """Every k-th sample of a plan (k = :func:`loadersim.output.figures.decimation_step` of n,
     counted from the first), as the figures of the whole-log plan use them."""
 
     FIELDS = (

@@ -3,22 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from ..mechanism.geometry import Mechanism
+from ..output.plotting import PLAN_KINDS
+from ..output.results import PLAN_FIGURES
 from .options import PlanOptions
 
 __all__ = ["PLAN_FIGURES", "Plan"]
-
-
-#: The figures of a plan (``Plan.save``): file name and caption.
-PLAN_FIGURES = (
-    ("inputs.png", "Demanded angular velocity: log, filtered demand, platform"),
-    ("angles.png", "Platform roll and pitch"),
-    ("actuators.png", "Actuator lengths, rates, forces and powers, with the limits"),
-    ("path.png", "The plan's path through the workspace map"),
-)
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,7 +46,13 @@ class Plan:
         What still exceeds the design's limits.
     clipped : (n, 2) bool or None
         With ``on_limit="clip"``, where each actuator's motion was limited.
+
+    Its figures are the kinds of ``PLOT_KINDS`` (:meth:`plot`); :meth:`save` writes its
+    files through :mod:`loadersim.output.results`.
     """
+
+    #: The figures :meth:`plot` draws; the first is the default.
+    PLOT_KINDS: ClassVar[tuple[str, ...]] = PLAN_KINDS
 
     mech: Mechanism
     t: np.ndarray
@@ -124,23 +124,29 @@ class Plan:
 
         return plan_metrics(self, baseline, baseline_power=baseline_power)
 
-    def plot(self, kind: str = "actuators"):
-        """One figure of the plan: "inputs", "angles", "actuators" or "path". Returns the Figure."""
+    def plot(self, kind: str | None = None, *, ax=None, **options):
+        """One figure of the plan (:func:`loadersim.output.plotting.plot_plan`); returns the
+        Figure.
+
+        ``kind``: one of :attr:`PLOT_KINDS` ("actuators", "inputs", "angles", "path");
+        ``ax``: an Axes to draw "angles" or "path" into. "path" draws over the design's
+        workspace map, computed here (121 x 121) unless ``workspace=`` is given.
+        """
         from ..output.plotting import plot_plan
 
-        if kind != "path":
-            return plot_plan(self, kind)
-        from ..mechanism.workspace import coverage, workspace_map
+        if kind == "path" and options.get("workspace") is None:
+            from ..mechanism.workspace import coverage, workspace_map
 
-        wm = workspace_map(self.mech, n=121)
-        return plot_plan(self, kind, workspace=wm, coverage=coverage(self.mech))
+            options["workspace"] = workspace_map(self.mech, n=121)
+            options.setdefault("coverage", coverage(self.mech))
+        return plot_plan(self, kind, ax=ax, **options)
 
     def to_csv(self, path) -> None:
-        """Write :meth:`columns` to ``path`` as CSV, every number at full precision."""
-        from .._core._csv import write_columns
+        """Write :meth:`columns` to ``path`` as CSV, every number at full precision
+        (:func:`loadersim.output.results.write_plan_csv`)."""
+        from ..output.results import write_plan_csv
 
-        with open(path, "wb") as f:
-            write_columns(f, self.columns(), comment=f"loadersim plan v1; source: {self.source}")
+        write_plan_csv(self, path)
 
     def save(
         self,
@@ -150,34 +156,23 @@ class Plan:
         baseline_power: dict | None = None,
         plots: bool = True,
     ) -> dict:
-        """Write ``plan.csv``, ``summary.json`` and the figures into ``directory``.
+        """Write ``plan.csv``, ``summary.json`` and the figures into ``directory``
+        (:func:`loadersim.output.results.save_plan`).
 
         Returns the summary; ``baseline`` (the plan without the filter), or its
         ``baseline_power`` (:func:`loadersim.planning.metrics.power_stats`, e.g. a sweep's
         ``baseline["power_W"]``), gives the power coefficients.
         """
-        from pathlib import Path
+        from ..output.results import save_plan
 
-        from .._core._json import dumps
-
-        d = Path(directory)
-        self.to_csv(d / "plan.csv")
-        if plots:
-            self.save_figures(d)
         summary = self.summary(self.metrics(baseline, baseline_power=baseline_power), plots)
-        (d / "summary.json").write_text(dumps(summary, indent=2))
-        return summary
+        return save_plan(self, directory, summary, plots=plots)
 
     def save_figures(self, directory) -> None:
         """Draw the figures of :data:`PLAN_FIGURES` into ``directory`` (PNG, 100 dpi)."""
-        from pathlib import Path
+        from ..output.results import save_plan_figures
 
-        from ..output.plotting import close
-
-        for name, _ in PLAN_FIGURES:
-            fig = self.plot(name.removesuffix(".png"))
-            fig.savefig(Path(directory) / name, dpi=100)
-            close(fig)
+        save_plan_figures(self, directory)
 
     def summary(self, metrics: dict, plots: bool = True) -> dict:
         """The content of ``summary.json`` with the plan's ``metrics``."""

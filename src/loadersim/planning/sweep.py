@@ -12,12 +12,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import partial
+from typing import ClassVar
 
 import numpy as np
 
 from .._core._checks import check_cutoff
 from ..errors import InputError, WorkspaceError
 from ..mechanism.geometry import Mechanism
+from ..output.plotting import SWEEP_KINDS
 from .method import check_method
 from .planner import PlanOptions, check_log_length, plan_from_rates
 from .pool import map_parallel, worker_count
@@ -124,7 +126,13 @@ class SweepResult:
         Full metrics of each cut-off's plan (None where it failed).
     options : PlanOptions
         The options of every plan (f_gr aside).
+
+    Its figures are the kinds of ``PLOT_KINDS`` (:meth:`plot`); :meth:`save` writes its
+    files through :mod:`loadersim.output.results`.
     """
+
+    #: The figures :meth:`plot` draws; the first is the default.
+    PLOT_KINDS: ClassVar[tuple[str, ...]] = SWEEP_KINDS
 
     mech: Mechanism
     f_gr: np.ndarray
@@ -172,38 +180,11 @@ class SweepResult:
             "baseline_without_filter": self.baseline,
         }
 
-    def save(self, directory, *, comparison: list | None = None) -> dict:
-        """Write ``summary.json``, ``sweep.csv`` and the figures (Figs. 6, 7, limits)."""
-        from pathlib import Path
+    def summary(self, comparison: list | None = None) -> dict:
+        """The content of ``summary.json``: the sweep (:meth:`as_dict`), its figures and
+        the ``comparison`` rows ([what, text], e.g. the paper's findings beside the run's)."""
+        from ..output.results import SWEEP_FIGURES
 
-        from .._core._csv import write_columns
-        from .._core._json import dumps
-        from ..output.plotting import close
-
-        d = Path(directory)
-        cols = {"f_gr": self.f_gr}
-        for i, w in enumerate(("omega_x", "omega_y")):
-            for j, a in enumerate(("sd1", "sd4")):
-                cols[f"pearson_{w}_{a}"] = self.pearson[:, i, j]
-        for j, a in enumerate(("1", "4")):
-            cols[f"eta{a}_median"] = self.eta[:, j]
-            cols[f"eta{a}_mean"] = self.eta_mean[:, j]
-            cols[f"eta{a}_rms"] = self.eta_rms[:, j]
-            cols[f"peak_sd{a}"] = self.peak_speed[:, j]
-            cols[f"peak_F{a}"] = self.peak_force[:, j]
-            cols[f"peak_N{a}"] = self.peak_power[:, j]
-        cols["within_limits"] = self.within_limits.astype(float)
-        with open(d / "sweep.csv", "wb") as f:
-            write_columns(f, cols, comment="loadersim sweep v1")
-        figures = [
-            ("fig6.png", "Pearson coefficients vs cut-off f_gr (cf. the paper's Fig. 6)"),
-            ("fig7.png", "Power coefficients vs cut-off f_gr (cf. the paper's Fig. 7)"),
-            ("limits.png", "Peak actuator speed, force and power vs f_gr, with the limits"),
-        ]
-        for name, _ in figures:
-            fig = self.plot(name.removesuffix(".png"))
-            fig.savefig(d / name, dpi=100)
-            close(fig)
         summary = {
             "kind": "sweep",
             "title": "loadersim: cut-off study (Figs. 6 and 7)",
@@ -211,18 +192,26 @@ class SweepResult:
             "design": self.mech.name,
             "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),
             "sweep": self.as_dict(),
-            "figures": [list(f) for f in figures],
+            "figures": [list(f) for f in SWEEP_FIGURES],
         }
         if comparison:
             summary["comparison"] = comparison
-        (d / "summary.json").write_text(dumps(summary, indent=2))
         return summary
 
-    def plot(self, kind: str = "fig6"):
-        """ "fig6" (Pearson vs f_gr), "fig7" (power coefficients vs f_gr) or "limits"."""
+    def save(self, directory, *, comparison: list | None = None) -> dict:
+        """Write ``summary.json``, ``sweep.csv`` and the figures (Figs. 6, 7, limits)
+        (:func:`loadersim.output.results.save_sweep`); returns the summary."""
+        from ..output.results import save_sweep
+
+        return save_sweep(self, directory, self.summary(comparison))
+
+    def plot(self, kind: str | None = None, *, ax=None, **options):
+        """One figure of the sweep (:func:`loadersim.output.plotting.plot_sweep`): "fig6"
+        (Pearson vs f_gr), "fig7" (power coefficients vs f_gr) or "limits"; ``ax``: an
+        Axes to draw "fig6" or "fig7" into. Returns the Figure."""
         from ..output.plotting import plot_sweep
 
-        return plot_sweep(self, kind)
+        return plot_sweep(self, kind, ax=ax, **options)
 
 
 #: What the sweep's workers share (set before they fork; read-only in them).

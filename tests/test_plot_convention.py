@@ -1,0 +1,181 @@
+"""Issue 11, item 5: one ``.plot()`` convention for every result object that draws.
+
+Every class of the package with ``PLOT_KINDS`` is found by walking the package (so a
+new one cannot be left out), built small, and drawn in each of its kinds (Agg):
+
+* ``plot(self, kind=None, *, ax=None, **options)`` returns a ``matplotlib.figure.Figure``;
+* no kind draws ``PLOT_KINDS[0]``;
+* ``ax=`` is drawn into (and its figure returned) for kinds of one axes, refused with a
+  LoadersimError naming the kind for the others;
+* an unknown kind is a LoadersimError that lists every kind.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import pkgutil
+import warnings
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+import loadersim
+from loadersim.errors import LoadersimError
+from loadersim.output.figures import pyplot
+
+plt = pyplot()  # Agg, as the package draws
+
+
+def _classes_with_plot_kinds() -> dict[str, type]:
+    found = {}
+    for info in pkgutil.walk_packages(loadersim.__path__, "loadersim."):
+        if info.name.startswith(("loadersim.cli", "loadersim.bench")):
+            continue
+        mod = importlib.import_module(info.name)
+        for name, obj in vars(mod).items():
+            if inspect.isclass(obj) and obj.__module__ == info.name and "PLOT_KINDS" in vars(obj):
+                found[f"{info.name}.{name}"] = obj
+    return found
+
+
+CLASSES = _classes_with_plot_kinds()
+
+
+def _log():
+    """4 s at 100 Hz of roll and pitch rates well inside the workspace."""
+    from loadersim.motion.cablog import CabLog
+
+    t = np.arange(400) / 100.0
+    om = np.zeros((t.size, 3))
+    om[:, 0] = 0.3 * np.sin(2 * np.pi * 0.7 * t)
+    om[:, 1] = 0.2 * np.sin(2 * np.pi * 1.1 * t)
+    return CabLog(t=t, omega=om, acc=np.zeros_like(om))
+
+
+def _plan(mech):
+    from loadersim.planning.planner import plan
+
+    return plan(mech, _log(), f_gr=7.0)
+
+
+def _sweep(mech):
+    from loadersim.planning.sweep import sweep
+
+    return sweep(mech, _log(), [3.0, 7.0], workers=1)
+
+
+def _simulation(mech):
+    from loadersim.control.controller import Controller
+    from loadersim.control.servo import simulate
+
+    return simulate(mech, _plan(mech), Controller.from_bandwidth(mech, 5.0, 1.0), duration_s=0.5)
+
+
+def _workspace(mech):
+    from loadersim.mechanism.workspace import workspace_map
+
+    return workspace_map(mech, n=21)
+
+
+def _statics(mech):
+    from loadersim.mechanism.statics import statics_map
+
+    return statics_map(mech, n=21)
+
+
+#: A small instance of each class with PLOT_KINDS, by its qualified name.
+FACTORIES = {
+    "loadersim.planning.result.Plan": _plan,
+    "loadersim.planning.sweep.SweepResult": _sweep,
+    "loadersim.control.simulation.SimulationResult": _simulation,
+    "loadersim.mechanism.workspace.WorkspaceMap": _workspace,
+    "loadersim.mechanism.statics.StaticsMap": _statics,
+}
+
+
+def test_every_class_with_plot_kinds_is_covered():
+    assert set(CLASSES) == set(FACTORIES)
+
+
+@pytest.fixture(scope="module")
+def results(mech):
+    return {name: make(mech) for name, make in FACTORIES.items()}
+
+
+@pytest.mark.parametrize("name", sorted(FACTORIES))
+def test_the_signature_and_the_kinds(name):
+    cls = CLASSES[name]
+    kinds = cls.PLOT_KINDS
+    assert isinstance(kinds, tuple) and kinds and all(isinstance(k, str) for k in kinds)
+    assert len(set(kinds)) == len(kinds)
+    params = list(inspect.signature(cls.plot).parameters.values())
+    assert [(p.name, p.kind) for p in params] == [
+        ("self", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+        ("kind", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+        ("ax", inspect.Parameter.KEYWORD_ONLY),
+        ("options", inspect.Parameter.VAR_KEYWORD),
+    ]
+    assert params[1].default is None and params[2].default is None
+
+
+def _count_axes(fig) -> int:
+    """Axes that draw data (colour bars left out)."""
+    return sum(1 for a in fig.axes if a.get_label() != "<colorbar>")
+
+
+@pytest.mark.parametrize("name", sorted(FACTORIES))
+def test_each_kind_draws_a_figure_and_ax_where_it_fits(results, name):
+    obj = results[name]
+    kinds = type(obj).PLOT_KINDS
+    default = obj.plot()
+    first = obj.plot(kinds[0])
+    assert isinstance(default, Figure)
+    # No kind is the first kind: the same axes with the same titles.
+    assert [a.get_title() for a in default.axes] == [a.get_title() for a in first.axes]
+    assert default.get_suptitle() == first.get_suptitle()
+    plt.close("all")
+    for kind in kinds:
+        fig = obj.plot(kind)
+        assert isinstance(fig, Figure), kind
+        n_axes = _count_axes(fig)
+        assert n_axes >= 1
+        plt.close(fig)
+        mine, ax = plt.subplots()
+        if n_axes == 1:
+            assert obj.plot(kind, ax=ax) is mine  # drawn into the caller's axes
+            assert ax.has_data(), kind
+        else:
+            with pytest.raises(LoadersimError, match=repr(kind)):
+                obj.plot(kind, ax=ax)
+        plt.close("all")
+
+
+@pytest.mark.parametrize("name", sorted(FACTORIES))
+def test_an_unknown_kind_lists_the_kinds(results, name):
+    obj = results[name]
+    with pytest.raises(LoadersimError) as info:
+        obj.plot("no-such-kind")
+    msg = str(info.value)
+    assert "'no-such-kind'" in msg
+    assert all(repr(k) in msg for k in type(obj).PLOT_KINDS)
+
+
+def test_old_call_forms_warn_and_still_work(results, tmp_path):
+    """WorkspaceMap.plot(ax) and SimulationResult.plot(path) are deprecated, not gone."""
+    from pathlib import Path
+
+    wm = results["loadersim.mechanism.workspace.WorkspaceMap"]
+    fig, ax = plt.subplots()
+    with pytest.warns(DeprecationWarning, match="plot"):
+        assert wm.plot(ax) is fig
+    sim = results["loadersim.control.simulation.SimulationResult"]
+    with pytest.warns(DeprecationWarning, match="save_figures"):
+        written = sim.plot(Path(tmp_path))
+    assert sorted(written) == sorted(type(sim).PLOT_KINDS)
+    assert all(p.stat().st_size > 0 for p in written.values())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim.plot("error", compare=sim)  # the new form warns nothing
+    plt.close("all")
