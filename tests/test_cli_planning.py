@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from loadersim._core._csv import read_columns
 from loadersim.cli import main
 from loadersim.motion.cablog import CabLog, write_log
 
@@ -83,6 +84,41 @@ def test_demo_runs_the_whole_job(capsys, tmp_path):
     assert "beside the paper" in text and "highest cut-off within every limit" in text
     # The ride's figures beside the paper's, and what the machine did on it.
     assert "max |omega_x|" in text and "wheels off the ground" in text
+    # Issue 12, point 15: compact by default: the time series are left out, and the last
+    # line says which and how to get them; the folder stays under 25 MB (121 MB before).
+    size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
+    assert size < 25e6, size
+    assert not list(out.rglob("plan.csv")) and not list(out.rglob("simulation.csv"))
+    last = text.rstrip().splitlines()[-1]
+    assert "plan-7hz/plan.csv" in last and "simulation/simulation.csv" in last
+    assert "--series" in last
+    assert json.loads((out / "simulation" / "summary.json").read_text())["files"] == {}
+    assert json.loads((out / "plan-7hz" / "summary.json").read_text())["files"] == {}
+    assert "<img" in (out / "report.html").read_text()  # the report needs no series
+
+
+def test_demo_series_writes_the_time_series(capsys, tmp_path, monkeypatch):
+    """Issue 12, point 15: `demo --series` adds each plan's plan.csv and simulation.csv,
+    the latter at the plan's sample times (one row per plan row). On a 10 s ride (the
+    default scenario shortened) to keep the suite fast."""
+    from dataclasses import replace
+
+    from loadersim.motion import ride
+
+    short = replace(ride.default_scenario(), duration=10.0)
+    monkeypatch.setattr(ride, "default_scenario", lambda: short)
+    out = tmp_path / "demo"
+    code, text, err = run(capsys, "demo", "--out", out, "--series")
+    assert code == 0, err
+    assert "left out" not in text
+    plans = sorted(out.glob("plan-*hz"))
+    assert plans and all((d / "plan.csv").is_file() for d in plans)
+    plan_rows = read_columns(out / "plan-7hz" / "plan.csv")["t"].size
+    sim = read_columns(out / "simulation" / "simulation.csv")
+    assert sim["t"].size == plan_rows == 2000  # 10 s at 200 Hz (the log's rows)
+    files = json.loads((out / "simulation" / "summary.json").read_text())["files"]
+    assert files["simulation.csv"]["rows"] == plan_rows
+    assert files["simulation.csv"]["every_servo_step"] is False
 
 
 @pytest.mark.parametrize(

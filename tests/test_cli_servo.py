@@ -51,8 +51,15 @@ def test_simulate_writes_the_directory(plan_csv, tmp_path, capsys):
     assert summary["source"] == str(plan_csv)
     for name in [f[0] for f in summary["figures"]] + ["simulation.csv", ".loadersim-output"]:
         assert (out / name).is_file()
+    # Issue 12, point 15: by default the servo steps at the plan's samples, one row per
+    # row of the plan (2 s at 500 Hz, both ends: 1001), every 2nd of the 1 kHz steps.
     sim = np.genfromtxt(out / "simulation.csv", delimiter=",", names=True)
-    assert sim.size == 2001  # 2 s at 1 kHz, both ends
+    assert sim.size == 1001
+    np.testing.assert_allclose(sim["t"], np.arange(1001) / 500.0, rtol=0, atol=1e-12)
+    files = summary["files"]["simulation.csv"]
+    assert files["rows"] == 1001 and files["every_servo_step"] is False
+    assert files["columns"] == list(sim.dtype.names)
+    assert "--full-rate writes every servo step" in printed
     # A second run may replace the directory it wrote before.
     assert main(["simulate", str(plan_csv), "-o", str(out), "--no-feedforward", "--json"]) == 0
     s2 = json.loads(capsys.readouterr().out)
@@ -64,6 +71,27 @@ def _fails(capsys, argv, match):
     err = capsys.readouterr().err
     assert err.startswith("loadersim: error: ") and match in err, err
     assert err.count("\n") == 1
+
+
+def test_full_rate_writes_every_servo_step(plan_csv, tmp_path, capsys):
+    """Issue 12, point 15: --full-rate keeps every control instant: 2 s at 1 kHz, both
+    ends, 2001 rows; their metrics are the default run's (the summary is computed from
+    every step either way)."""
+    full, default = tmp_path / "full", tmp_path / "default"
+    assert main(["simulate", str(plan_csv), "-o", str(full), "--full-rate"]) == 0
+    assert main(["simulate", str(plan_csv), "-o", str(default)]) == 0
+    capsys.readouterr()
+    sim = np.genfromtxt(full / "simulation.csv", delimiter=",", names=True)
+    assert sim.size == 2001
+    np.testing.assert_allclose(np.diff(sim["t"]), 1e-3, rtol=1e-9)
+    s_full, s_default = (json.loads((d / "summary.json").read_text()) for d in (full, default))
+    assert s_full["files"]["simulation.csv"]["rows"] == 2001
+    assert s_full["files"]["simulation.csv"]["every_servo_step"] is True
+    assert s_full["metrics"] == s_default["metrics"]
+    # The default file is the full one at the plan's samples, value for value.
+    part = np.genfromtxt(default / "simulation.csv", delimiter=",", names=True)
+    for name in sim.dtype.names:
+        np.testing.assert_array_equal(part[name], sim[name][::2])
 
 
 def test_unstable_gains_exit_2(plan_csv, tmp_path, capsys):

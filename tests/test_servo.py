@@ -240,6 +240,23 @@ def test_result_metrics_plot_and_save(mech, tmp_path):
     np.testing.assert_array_equal(data["s1"], ff.s[:, 0])  # full precision (%.17g)
 
 
+def test_rows_at_the_plan_samples(mech):
+    """Issue 12, point 15: simulation.csv's rows are the control instants nearest the
+    plan's samples: every 5th for a 200 Hz plan at 1 kHz (1000 / 200), and within half a
+    control period (0.5 ms, plus rounding) of each sample of a 300 Hz plan; one row per
+    plan sample either way."""
+    ctl = Controller.from_bandwidth(mech, 5.0, 1.0)
+    for fs in (200.0, 300.0):
+        p = sine_plan(mech, duration=1.0, fs=fs)
+        r = simulate(mech, p, ctl)
+        assert r.settings["plan_fs_hz"] == pytest.approx(fs, rel=1e-12)
+        rows = r.plan_sample_rows()
+        assert rows.size == p.t.size and np.all(np.diff(rows) > 0)
+        assert np.all(np.abs(r.t[rows] - p.t) <= 0.5e-3 + 1e-12)
+        if fs == 200.0:
+            np.testing.assert_array_equal(rows, np.arange(0, r.t.size, 5))
+
+
 # ---------------------------------------------------------------------- bad input
 
 

@@ -10,6 +10,10 @@
    feed-forward, 5 Hz bandwidth, 1 kHz control, force limits), beside PD alone;
 6. one HTML report of all of it, and where it is.
 
+The time series (each plan's ``plan.csv``, ``simulation/simulation.csv``) are written
+only with ``--series``; without it the demo's folder is about 11 MB (summaries,
+figures, the report, ``ride.csv``) instead of about 60 MB.
+
 Everything goes to one directory (``--out``, default ``loadersim-demo``), written
 through :func:`loadersim.cli._output.output_dir`: a directory the user had is never
 overwritten, and a failed run leaves the previous output as it was.
@@ -139,6 +143,14 @@ def demo(
         Path, typer.Option("--out", help="Directory for the demo's files.", file_okay=False)
     ] = Path("loadersim-demo"),
     design: DesignOption = None,
+    series: Annotated[
+        bool,
+        typer.Option(
+            "--series",
+            help="Also write the time series: each plan's plan.csv and "
+            "simulation/simulation.csv (at the plan's sample times), about 50 MB.",
+        ),
+    ] = False,
 ):
     """Run the main job on the default data: ride, sweep, plans and an HTML report."""
     from ..output.report import write_report
@@ -150,8 +162,8 @@ def demo(
         mech.to_toml(tmp / "design.toml")
         log = _write_ride(tmp)
         sw = _run_sweep(mech, log)
-        plans, cutoffs, p7 = _write_plans(mech, log, sw, tmp)
-        _write_simulation(mech, p7, tmp)
+        plans, cutoffs, p7 = _write_plans(mech, log, sw, tmp, series)
+        _write_simulation(mech, p7, tmp, series)
         (tmp / "sweep").mkdir()
         comparison = comparison_rows(sw, plans[PAPER_F_GR])
         sw.save(tmp / "sweep", comparison=comparison)
@@ -168,6 +180,9 @@ def demo(
         + ", ".join(f"plan-{fg:g}hz/" for fg in cutoffs)
         + ", simulation/, workspace.png, design.toml"
     )
+    if not series:
+        left = [f"plan-{fg:g}hz/plan.csv" for fg in cutoffs] + ["simulation/simulation.csv"]
+        print(f"left out: the time series {', '.join(left)}; `loadersim demo --series` writes them")
 
 
 def _write_ride(tmp: Path):
@@ -206,8 +221,9 @@ def _run_sweep(mech, log):
     return sw
 
 
-def _write_plans(mech, log, sw, tmp: Path):
-    """Plans at 7 Hz and at the sweep's recommended cut-off, each in ``tmp/plan-<f>hz``.
+def _write_plans(mech, log, sw, tmp: Path, series: bool):
+    """Plans at 7 Hz and at the sweep's recommended cut-off, each in ``tmp/plan-<f>hz``
+    (plan.csv only with ``series``).
 
     Returns (saved plans by cut-off [Hz], the cut-offs, the 7 Hz Plan).
     """
@@ -226,14 +242,15 @@ def _write_plans(mech, log, sw, tmp: Path):
         d = tmp / name
         d.mkdir()
         p = plan(mech, log, f_gr=fg)
-        plans[fg] = p.save(d, baseline_power=sw.baseline["power_W"])
+        plans[fg] = p.save(d, baseline_power=sw.baseline["power_W"], series=series)
         p7 = p if fg == PAPER_F_GR else p7
         print_plan(plans[fg])
     return plans, cutoffs, p7
 
 
-def _write_simulation(mech, p7, tmp: Path) -> None:
-    """Servo simulation of the 7 Hz plan ``p7`` with and without feed-forward -> tmp/simulation."""
+def _write_simulation(mech, p7, tmp: Path, series: bool) -> None:
+    """Servo simulation of the 7 Hz plan ``p7`` with and without feed-forward -> tmp/simulation
+    (simulation.csv, at the plan's sample times, only with ``series``)."""
     from ..control.controller import Controller
     from ..control.servo import compare_feedforward
     from .servo import print_simulation
@@ -241,5 +258,7 @@ def _write_simulation(mech, p7, tmp: Path) -> None:
     print("\n== servo simulation of the 7 Hz plan -> simulation/")
     ctl = Controller.from_bandwidth(mech, 5.0, 1.0, rate_hz=1000.0)
     with_ff, without_ff = compare_feedforward(mech, p7, ctl)
-    sim = with_ff.save(tmp / "simulation", without_ff, title="Servo simulation of plan-7hz")
+    sim = with_ff.save(
+        tmp / "simulation", without_ff, title="Servo simulation of plan-7hz", series=series
+    )
     print_simulation(sim)

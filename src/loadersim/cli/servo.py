@@ -3,7 +3,8 @@
 Reads a plan (the planner's ``plan.csv``: columns ``t, s1, s4, sd1, sd4, sdd1,
 sdd4`` by name, SI units, an optional first comment line starting with ``#``),
 simulates the closed loop with and without feed-forward at the same gains, and
-writes ``SIMDIR/summary.json``, ``simulation.csv`` and PNG figures.
+writes ``SIMDIR/summary.json``, ``simulation.csv`` (the servo steps at the plan's
+sample times; every step with ``--full-rate``) and PNG figures.
 """
 
 from __future__ import annotations
@@ -128,6 +129,14 @@ def simulate_command(
     duration_s: Annotated[
         float | None, typer.Option("--duration-s", help="Simulated time [s]; default: the plan.")
     ] = None,
+    full_rate: Annotated[
+        bool,
+        typer.Option(
+            "--full-rate",
+            help="Write every servo step to simulation.csv (default: the steps at the "
+            "plan's sample times).",
+        ),
+    ] = False,
     design: DesignOption = None,
     json: JsonOption = False,
 ):
@@ -158,7 +167,11 @@ def simulate_command(
         with_ff, without_ff = compare_feedforward(mech, plan, ctl, **kw)
         main, other = (with_ff, without_ff) if feedforward else (without_ff, with_ff)
         summary = main.save(
-            tmp, other, title=f"Servo simulation of {plan_csv.name}", source=str(plan_csv)
+            tmp,
+            other,
+            title=f"Servo simulation of {plan_csv.name}",
+            source=str(plan_csv),
+            full_rate=full_rate,
         )
     if json:
         echo_json(summary)
@@ -166,3 +179,14 @@ def simulate_command(
     print_simulation(summary)
     figs = ", ".join(f[0] for f in summary["figures"])
     print(f"written to {output}/: summary.json, simulation.csv, {figs}")
+    print(series_line(summary["files"]["simulation.csv"]))
+
+
+def series_line(info: dict) -> str:
+    """What ``simulation.csv`` holds (its ``summary.json`` entry ``info``), in one line."""
+    if info["every_servo_step"]:
+        return f"simulation.csv: {info['rows']} rows, every servo step"
+    return (
+        f"simulation.csv: {info['rows']} rows at the plan's sample times "
+        "(--full-rate writes every servo step)"
+    )

@@ -294,9 +294,11 @@ def _control_steps(traj, ctl: Controller, duration_s) -> int:
     return n_ctrl
 
 
-def _settings(compiled: bool, ctl, act, sen, mech, substeps, continuous) -> dict:
+def _settings(compiled: bool, ctl, act, sen, mech, substeps, continuous, traj) -> dict:
     """The settings of a run as used (``SimulationResult.settings``, summary.json)."""
     return {
+        # The plan's sample rate: simulation.csv keeps the control instants at its samples.
+        "plan_fs_hz": (traj.t.size - 1) / float(traj.t[-1] - traj.t[0]),
         # summary.json keeps its v1 spelling of the compiled loop, "fast".
         "method": "fast" if compiled else "reference",
         "control_rate_hz": ctl.rate_hz,
@@ -391,7 +393,7 @@ def simulate(
     loop = fast_loop if compiled else _reference_loop
     rec = loop(mech, ctl, act, noise, res, n_ctrl, substeps, continuous, y0)
     t = float(traj.t[0]) + np.arange(n_ctrl + 1) * ctl.period
-    settings = _settings(compiled, ctl, act, sen, mech, substeps, continuous)
+    settings = _settings(compiled, ctl, act, sen, mech, substeps, continuous, traj)
     return SimulationResult(
         t=t, s=rec["s"], sd=rec["sd"], s_des=rec["s_des"], sd_des=rec["sd_des"], q=rec["q"],
         qd=rec["qd"], F_cmd=rec["F_cmd"], F=rec["F"], F_stop=rec["F_stop"],

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 from dataclasses import dataclass, field
@@ -86,6 +87,25 @@ class SimulationResult:
         """Power the actuators deliver, N_i = F_i s_dot_i, shape (n, 2) [W]."""
         return self.F * self.sd
 
+    def plan_sample_rows(self) -> np.ndarray:
+        """The rows (control instants) at the plan's sample times, shape (m,) int.
+
+        The control instant nearest each of the plan's samples t_0 + j / fs within the
+        run (``settings["plan_fs_hz"]``): every k-th row when the control rate is k
+        times the plan's, as in the demo (1 kHz control, a 200 Hz plan: k = 5). Every
+        row when the plan's rate is not known or not below the control rate.
+        """
+        n = self.t.size
+        fs, rate = self.settings.get("plan_fs_hz"), self.settings.get("control_rate_hz")
+        if not fs or not rate or fs >= rate:
+            return np.arange(n)
+        ratio = rate / fs
+        k = round(ratio)
+        if abs(ratio - k) <= 1e-9 * ratio:  # a whole number of control steps per sample
+            return np.arange(0, n, k)
+        j = np.arange(math.floor((n - 1) / ratio + 1e-9) + 1)
+        return np.unique(np.minimum(np.rint(j * ratio).astype(np.int64), n - 1))
+
     def metrics(self) -> dict:
         """Tracking errors, forces, powers and time at the limits (SI; angles also in deg)."""
         T = self.settings.get("control_period_s", float(np.diff(self.t[:2])[0]))
@@ -138,12 +158,14 @@ class SimulationResult:
             ]
         return out
 
-    def to_csv(self, path) -> None:
+    def to_csv(self, path, *, full_rate: bool = False) -> dict:
         """Write the run as CSV (SI units, full precision, one header row;
-        :func:`loadersim.output.results.write_simulation_csv`)."""
+        :func:`loadersim.output.results.write_simulation_csv`): the rows at the plan's
+        samples (:meth:`plan_sample_rows`), every control instant with ``full_rate``.
+        Returns what was written (rows, every_servo_step, columns)."""
         from ..output.results import write_simulation_csv
 
-        write_simulation_csv(self, path)
+        return write_simulation_csv(self, path, full_rate=full_rate)
 
     def save(
         self,
@@ -151,13 +173,22 @@ class SimulationResult:
         compare: SimulationResult | None = None,
         title: str = "",
         source: str = "",
+        *,
+        full_rate: bool = False,
+        series: bool = True,
     ) -> dict:
         """Write ``simulation.csv``, ``summary.json`` and the PNG figures into a directory
-        (:func:`loadersim.output.results.save_simulation`); returns the summary."""
+        (:func:`loadersim.output.results.save_simulation`); returns the summary.
+
+        ``simulation.csv`` holds the rows at the plan's samples, every control instant
+        with ``full_rate``, and is left out with ``series=False``; ``summary.json`` says
+        which (``files``).
+        """
         from ..output.results import save_simulation
 
+        summary = self.summary(compare, title, source)
         return save_simulation(
-            self, directory, self.summary(compare, title, source), compare=compare
+            self, directory, summary, compare=compare, full_rate=full_rate, series=series
         )
 
     def plot(self, kind: str | None = None, *, ax=None, **options):

@@ -134,12 +134,13 @@ def save_plan_figures(plan, directory) -> list[Path]:
     return save_figures(plan, directory, _kinds(PLAN_FIGURES), dpi=PLAN_DPI)
 
 
-def save_plan(plan, directory, summary: dict, *, plots: bool = True) -> dict:
-    """Write ``plan.csv``, the figures of :data:`PLAN_FIGURES` (``plots``) and
+def save_plan(plan, directory, summary: dict, *, plots: bool = True, series: bool = True) -> dict:
+    """Write ``plan.csv`` (``series``), the figures of :data:`PLAN_FIGURES` (``plots``) and
     ``summary.json`` (``summary``, from ``plan.summary``) into ``directory``; returns
     ``summary``."""
     d = Path(directory)
-    write_plan_csv(plan, d / "plan.csv")
+    if series:
+        write_plan_csv(plan, d / "plan.csv")
     if plots:
         save_plan_figures(plan, d)
     write_summary(d, summary)
@@ -200,27 +201,42 @@ def simulation_columns(r) -> dict[str, np.ndarray]:
     }  # fmt: skip
 
 
-def write_simulation_csv(r, path) -> None:
-    """Write :func:`simulation_columns` of ``r`` to ``path`` (one header line)."""
+def write_simulation_csv(r, path, *, full_rate: bool = False) -> dict:
+    """Write :func:`simulation_columns` of ``r`` to ``path`` (one header line): the rows
+    at the plan's samples (``r.plan_sample_rows()``), every control instant with
+    ``full_rate``. Returns what was written, as ``summary.json`` records it."""
     cols = simulation_columns(r)
-    data = np.column_stack(list(cols.values()))
-    np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
+    rows = None if full_rate else r.plan_sample_rows()
+    if rows is not None and rows.size < r.t.size:
+        cols = {k: v[rows] for k, v in cols.items()}
+    with open(path, "wb") as f:
+        write_columns(f, cols)
+    n = int(cols["t"].size)
+    return {"rows": n, "every_servo_step": n == r.t.size, "columns": list(cols)}
 
 
-def save_simulation(r, directory, summary: dict, *, compare=None) -> dict:
-    """Write ``simulation.csv``, the figures of :data:`SIMULATION_FIGURES` (``compare``'s
-    errors beside ``r``'s) and ``summary.json`` into ``directory`` (created if missing).
+def save_simulation(
+    r, directory, summary: dict, *, compare=None, full_rate: bool = False, series: bool = True
+) -> dict:
+    """Write ``simulation.csv`` (unless not ``series``; every control instant with
+    ``full_rate``, see :func:`write_simulation_csv`), the figures of
+    :data:`SIMULATION_FIGURES` (``compare``'s errors beside ``r``'s) and ``summary.json``
+    into ``directory`` (created if missing).
 
-    ``summary`` (from ``r.summary``) gains the ``figures`` written; returns it.
+    ``summary`` (from ``r.summary``) gains the ``figures`` and ``files`` written;
+    returns it.
     """
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
-    write_simulation_csv(r, d / "simulation.csv")
+    files = {}
+    if series:
+        files["simulation.csv"] = write_simulation_csv(r, d / "simulation.csv", full_rate=full_rate)
     written = save_figures(r, d, _kinds(SIMULATION_FIGURES), dpi=SIMULATION_DPI, compare=compare)
     captions = dict(SIMULATION_FIGURES)
     if compare is not None:
         captions["error.png"] += " beside the comparison run"
     # [file, caption] pairs, as the HTML report (loadersim report) reads them.
     summary["figures"] = [[p.name, captions[p.name]] for p in written]
+    summary["files"] = files
     write_summary(d, summary, newline=True)
     return summary

@@ -155,9 +155,10 @@ class Plan:
         *,
         baseline_power: dict | None = None,
         plots: bool = True,
+        series: bool = True,
     ) -> dict:
-        """Write ``plan.csv``, ``summary.json`` and the figures into ``directory``
-        (:func:`loadersim.output.results.save_plan`).
+        """Write ``plan.csv`` (unless not ``series``), ``summary.json`` and the figures
+        (``plots``) into ``directory`` (:func:`loadersim.output.results.save_plan`).
 
         Returns the summary; ``baseline`` (the plan without the filter), or its
         ``baseline_power`` (:func:`loadersim.planning.metrics.power_stats`, e.g. a sweep's
@@ -165,8 +166,9 @@ class Plan:
         """
         from ..output.results import save_plan
 
-        summary = self.summary(self.metrics(baseline, baseline_power=baseline_power), plots)
-        return save_plan(self, directory, summary, plots=plots)
+        metrics = self.metrics(baseline, baseline_power=baseline_power)
+        summary = self.summary(metrics, plots, series=series)
+        return save_plan(self, directory, summary, plots=plots, series=series)
 
     def save_figures(self, directory) -> None:
         """Draw the figures of :data:`PLAN_FIGURES` into ``directory`` (PNG, 100 dpi)."""
@@ -174,8 +176,9 @@ class Plan:
 
         save_plan_figures(self, directory)
 
-    def summary(self, metrics: dict, plots: bool = True) -> dict:
-        """The content of ``summary.json`` with the plan's ``metrics``."""
+    def summary(self, metrics: dict, plots: bool = True, *, series: bool = True) -> dict:
+        """The content of ``summary.json`` with the plan's ``metrics`` (``plots``: the
+        figures are written; ``series``: plan.csv is)."""
         title = (
             f"Plan at f_gr = {self.options.f_gr:g} Hz"
             if self.options.f_gr is not None
@@ -190,5 +193,5 @@ class Plan:
             "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),
             "metrics": metrics,
             "figures": [list(f) for f in PLAN_FIGURES] if plots else [],
-            "files": {"plan.csv": list(self.columns())},
+            "files": {"plan.csv": list(self.columns())} if series else {},
         }
