@@ -62,7 +62,7 @@ def test_round_trip_without_pyarrow_is_exact(tmp_path, rng, monkeypatch):
     monkeypatch.setattr(logs, "_have_arrow", lambda: False)  # the writer ...
     monkeypatch.setattr(logread, "_have_arrow", lambda: False)  # ... and the reader
     log = random_log(rng, n=300)
-    back = read_log(write_log(log, tmp_path / "log.csv"))  # numpy %.17g and loadtxt
+    back = read_log(write_log(log, tmp_path / "log.csv"))  # compiled writer and loadtxt
     assert np.array_equal(back.omega, log.omega) and np.array_equal(back.acc, log.acc)
 
 

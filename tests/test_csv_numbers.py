@@ -1,14 +1,17 @@
 """Issue 12, point 15: CSV numbers in their shortest round-trip form, the same bytes
 with and without pyarrow, read back bit for bit.
 
-The expected texts below follow from the rules in :mod:`loadersim._core._csv`
-(shortest digits, as Python's ``repr`` finds them; positional for 1e-6 <= |x| < 1e10,
-exponent form otherwise); read-back is checked against the doubles' bits.
+The expected texts follow from the rules in :mod:`loadersim._core._csv` (shortest
+digits, as Python's ``repr`` finds them; positional for 1e-6 <= |x| < 1e10, exponent
+form otherwise), written out plainly in :func:`_reference_cell`; the compiled writer
+(:mod:`loadersim._core._shortest`) is checked against it, and against Arrow's writer;
+read-back is checked against the doubles' bits.
 """
 
 from __future__ import annotations
 
 import io
+import math
 
 import numpy as np
 import pytest
@@ -45,10 +48,28 @@ def _bits_equal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (a.view(np.int64) == b.view(np.int64)) | (np.isnan(a) & np.isnan(b))
 
 
-def _digits(text: str) -> str:
-    """The significant digits of a decimal's text ("-0.00150e-3" -> "15")."""
-    mantissa = text.lstrip("-").split("e")[0].replace(".", "")
-    return mantissa.strip("0") or "0"
+def _reference_cell(x: float) -> str:
+    """One number in the layout of :mod:`loadersim._core._csv`, from repr's digits."""
+    if math.isnan(x):
+        return "nan"
+    sign = "-" if math.copysign(1.0, x) < 0 else ""
+    if math.isinf(x) or x == 0:
+        return sign + ("inf" if x else "0")
+    mantissa, _, exponent = repr(abs(x)).partition("e")
+    whole, _, frac = mantissa.partition(".")
+    every = whole + frac
+    first = len(every) - len(every.lstrip("0"))
+    sci = len(whole) + int(exponent or 0) - first - 1  # the first digit's power of ten
+    digits = every[first:].rstrip("0")
+    n = len(digits)
+    if -6 <= sci < 10:
+        if sci >= n - 1:
+            return sign + digits + "0" * (sci - n + 1)
+        if sci >= 0:
+            return sign + digits[: sci + 1] + "." + digits[sci + 1 :]
+        return sign + "0." + "0" * (-sci - 1) + digits
+    tail = "." + digits[1:] if n > 1 else ""
+    return f"{sign}{digits[0]}{tail}e{'+' if sci >= 0 else '-'}{abs(sci)}"
 
 
 def test_the_layout_on_examples():
@@ -59,18 +80,16 @@ def test_the_layout_on_examples():
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
-def test_shortest_round_trip_without_pyarrow(seed):
+def test_the_compiled_writer_follows_the_rules_and_round_trips(seed):
+    """Without pyarrow: every cell is the reference layout of repr's digits (the shortest
+    that read back, Python's own), and reads back bit for bit."""
     x = _doubles(seed, 20_000)
     x = x[: x.size // 5 * 5].reshape(-1, 5)
     text = format_rows(x).decode("ascii")
-    cells = [line.split(",") for line in text.splitlines()]
-    back = np.array([[float(c) for c in row] for row in cells])
+    expected = "".join(",".join(map(_reference_cell, row)) + "\n" for row in x.tolist())
+    assert text == expected
+    back = np.array([[float(c) for c in line.split(",")] for line in text.splitlines()])
     assert _bits_equal(back, x).all()
-    # Shortest: the significant digits of repr (which Python finds shortest), no more.
-    for row, values in zip(cells, x.tolist(), strict=True):
-        for c, v in zip(row, values, strict=True):
-            if np.isfinite(v):
-                assert _digits(c) == _digits(repr(v)), (c, v)
 
 
 @pytest.mark.parametrize("seed", [4, 5])

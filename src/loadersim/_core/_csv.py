@@ -10,13 +10,13 @@ Arrow's CSV writer lays it out:
   ``1.5e-7``, ``5e-324``, ``1.234567890125e+11``, ``1e+16``;
 * ``0``, ``-0``, ``nan``, ``inf``, ``-inf``.
 
-With pyarrow the text is Arrow's own (``pyarrow.csv.write_csv``, formatted on worker
-threads, several times faster than NumPy's ``%.17g``); without it,
-:func:`format_rows` builds the same bytes from ``repr``, column by column (about 1.5
-times the time of ``%.17g``: CPython's shortest ``repr`` costs more than 17 fixed
-digits). Either way a value reads back bit for bit (NaN as a NaN); a row takes about
-half the bytes of ``%.17g`` where the values are round (a log's time base, flags,
-zeros), 4 % fewer where they are not (a plan's forces).
+With pyarrow the text is Arrow's own (``pyarrow.csv.write_csv``); without it,
+:func:`format_rows` writes the same bytes with a compiled kernel
+(:mod:`loadersim._core._shortest`, Ryu's shortest digits). Both format on worker
+threads and are several times faster than NumPy's ``%.17g``. Either way a value reads
+back bit for bit (NaN as a NaN); a row takes about half the bytes of ``%.17g`` where
+the values are round (a log's time base, flags, zeros), 4 % fewer where they are not
+(a plan's forces).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-#: Threads formatting CSV text (Arrow's CSV writer is single-threaded per call).
+#: Threads formatting CSV text (Arrow's writer and format_rows are single-threaded per call).
 _WORKERS = 2
 
 
@@ -39,77 +39,19 @@ def have_arrow() -> bool:
     return True
 
 
-#: Rows formatted at a time by :func:`format_rows` (bounds its temporary lists).
-_ROWS_PER_PASS = 1 << 14
-
-
-def _positional(r: str) -> str:
-    """repr "[-]1.5e-05" of 1e-6 <= |x| < 1e-4, positionally: "[-]0.000015"."""
-    sign = "-" if r[0] == "-" else ""
-    mantissa, _, exponent = r.lstrip("-").partition("e")
-    return f"{sign}0.{'0' * (-int(exponent) - 1)}{mantissa.replace('.', '')}"
-
-
-def _exponential(r: str) -> str:
-    """repr "[-]15000000000.0" of 1e10 <= |x| < 1e16, in exponent form: "[-]1.5e+10"."""
-    sign = "-" if r[0] == "-" else ""
-    whole, _, frac = r.lstrip("-").partition(".")
-    digits = (whole + frac).rstrip("0")
-    mantissa = digits[0] + ("." + digits[1:] if len(digits) > 1 else "")
-    return f"{sign}{mantissa}e+{len(whole) - 1}"
-
-
-#: How a repr string is rewritten where the layouts part, by |x|: the padding of the
-#: exponent (1e-9 <= |x| < 1e-6: "1.5e-07" -> "1.5e-7"), positional (1e-6 <= |x| < 1e-4)
-#: and exponent form (1e10 <= |x| < 1e16).
-_RELAYOUT = (
-    (1e-9, 1e-6, lambda r: r.replace("e-0", "e-")),
-    (1e-6, 1e-4, _positional),
-    (1e10, 1e16, _exponential),
-)
-
-
-def _column_cells(col: np.ndarray) -> list[str]:
-    """The cells of one column (n,) in the layout of the module's notes.
-
-    ``repr`` gives the digits (the shortest) and, for most values, the layout; whole
-    numbers lose repr's ".0" (a column of whole numbers is written as integers at once),
-    and the ranges of :data:`_RELAYOUT` are rewritten cell by cell.
-    """
-    a = np.abs(col)
-    with np.errstate(invalid="ignore"):
-        whole = (col == np.trunc(col)) & (a < 1e10)
-    negative_zero = np.signbit(col) & (col == 0)
-    if whole.all() and not negative_zero.any():
-        return list(map(str, col.astype(np.int64).tolist()))
-    cells = list(map(float.__repr__, col.tolist()))
-    fixes = [(whole, lambda r: r[:-2])]  # "100.0" -> "100", "-0.0" -> "-0"
-    fixes += [((a >= lo) & (a < hi), fix) for lo, hi, fix in _RELAYOUT]
-    for mask, fix in fixes:
-        for i in np.flatnonzero(mask).tolist():
-            cells[i] = fix(cells[i])
-    return cells
-
-
-def _row_text(block: np.ndarray) -> str:
-    """CSV text of the rows of ``block`` (m, k), column by column (:func:`_column_cells`)."""
-    columns = [_column_cells(block[:, j]) for j in range(block.shape[1])]
-    return "\n".join(map(",".join, zip(*columns, strict=True))) + "\n"
-
-
 def format_rows(block) -> bytes:
     """CSV text (no header) of the rows of ``block``, shape (m, k), as float64.
 
     Every number is the shortest decimal that reads back to the same double, in the
-    layout of the module's notes: the bytes Arrow's CSV writer gives, without pyarrow.
+    layout of the module's notes: the bytes Arrow's CSV writer gives, without pyarrow
+    (compiled: :func:`loadersim._core._shortest.format_block`).
     """
+    from ._shortest import format_block
+
     block = np.asarray(block, dtype=float)
     if block.ndim != 2:
         raise ValueError(f"format_rows needs rows of shape (m, k), got {block.shape}")
-    return b"".join(
-        _row_text(block[i : i + _ROWS_PER_PASS]).encode("ascii")
-        for i in range(0, block.shape[0], _ROWS_PER_PASS)
-    )
+    return format_block(block)
 
 
 def _csv_text(tbl) -> bytes:
@@ -125,11 +67,12 @@ def _csv_text(tbl) -> bytes:
 class RowWriter:
     """Append rows of named float64 columns to a binary file as CSV text, no header.
 
-    Doubles are printed in their shortest round-trip form (the module's notes). With
-    pyarrow (``arrow=True``) the text is formatted on worker threads (Arrow releases
-    the GIL) in row slices while the caller computes the next chunk, and written in
-    order; without it, by :func:`format_rows`: the same bytes. :meth:`close` writes
-    what is pending; :meth:`abort` drops it.
+    Doubles are printed in their shortest round-trip form (the module's notes), by
+    Arrow's writer (``arrow=True``, the default where pyarrow is installed) or by
+    :func:`format_rows` (the same bytes); either releases the GIL, so the text is
+    formatted on worker threads in row slices while the caller computes the next
+    chunk, and written in order. :meth:`close` writes what is pending; :meth:`abort`
+    drops it.
     """
 
     def __init__(self, f, *, arrow: bool | None = None) -> None:
@@ -140,19 +83,23 @@ class RowWriter:
 
     def write(self, columns: dict[str, np.ndarray]) -> None:
         """Append the rows of ``columns`` (equal-length 1-D arrays, in column order)."""
-        if not self._arrow:
-            block = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
-            self._f.write(format_rows(block))
-            return
-        import pyarrow as pa
-
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=_WORKERS)
-        tbl = pa.table({k: np.ascontiguousarray(v, dtype=float) for k, v in columns.items()})
-        m = tbl.num_rows
+        if self._arrow:
+            import pyarrow as pa
+
+            data = pa.table({k: np.ascontiguousarray(v, dtype=float) for k, v in columns.items()})
+            m, text, rows = data.num_rows, _csv_text, data.slice
+        else:
+            data = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
+            m, text = data.shape[0], format_rows
+
+            def rows(i, n):
+                return data[i : i + n]
+
         step = max(1, -(-m // _WORKERS))
         for i in range(0, m, step):
-            self._pending.append(self._pool.submit(_csv_text, tbl.slice(i, step)))
+            self._pending.append(self._pool.submit(text, rows(i, step)))
         while len(self._pending) > 2 * _WORKERS:
             self._f.write(self._pending.popleft().result())
 
