@@ -14,7 +14,7 @@ The time series (each plan's ``plan.csv``, ``simulation/simulation.csv``) are wr
 only with ``--series``; without it the demo's folder is about 11 MB (summaries,
 figures, the report, ``ride.csv``) instead of about 60 MB.
 
-Everything goes to one directory (``--out``, default ``loadersim-demo``), written
+Everything goes to one directory (``-o/--output``, default ``loadersim-demo``), written
 through :func:`loadersim.cli._output.output_dir`: a directory the user had is never
 overwritten, and a failed run leaves the previous output as it was.
 """
@@ -30,7 +30,7 @@ import typer
 from ._app import DesignOption, app, load_design
 from ._output import output_dir
 
-#: The paper's figures for the comparison table (shared/reference-design.md).
+#: The paper's figures for the comparison table (docs/design.md).
 PAPER_ETA_7HZ = 0.5
 PAPER_F_GR = 7.0
 
@@ -137,10 +137,11 @@ def comparison_rows(sw, plan7: dict) -> list[list]:
     ]
 
 
-@app.command()
+@app.command(short_help="The whole job on built-in data, with an HTML report.")
 def demo(
-    out: Annotated[
-        Path, typer.Option("--out", help="Directory for the demo's files.", file_okay=False)
+    output: Annotated[
+        Path,
+        typer.Option("-o", "--output", help="Directory for the demo's files.", file_okay=False),
     ] = Path("loadersim-demo"),
     design: DesignOption = None,
     series: Annotated[
@@ -152,31 +153,42 @@ def demo(
         ),
     ] = False,
 ):
-    """Run the main job on the default data: ride, sweep, plans and an HTML report."""
+    """Run the main job on the default data: ride, sweep, plans, servo simulation, report.
+
+    On the reference design (or --design): its workspace; the default synthetic ride
+    ("rough site", 180 s at 200 Hz) beside the paper's measured figures; a cut-off
+    sweep f_gr = 0.5 ... 20 Hz (Figs. 6 and 7); plans at 7 Hz (the paper's choice) and
+    at the highest cut-off within every limit; a closed-loop servo simulation of the
+    7 Hz plan (PD with inverse-dynamics feed-forward, beside PD alone); one HTML report
+    of it all, in about half a minute; everything goes to OUTPUT.
+    """
+    from .._core._progress import Stage
     from ..output.report import write_report
 
     mech = load_design(design)
-    with output_dir(out, "demo", option="--out", inputs=[design]) as tmp:
-        wm, cov = _print_kinematics(mech)
-        wm.plot(coverage=cov).savefig(tmp / "workspace.png", dpi=110)
-        mech.to_toml(tmp / "design.toml")
+    with output_dir(output, "demo", inputs=[design]) as tmp:
+        with Stage("workspace map"):
+            wm, cov = _print_kinematics(mech)
+            wm.plot(coverage=cov).savefig(tmp / "workspace.png", dpi=110)
+            mech.to_toml(tmp / "design.toml")
         log = _write_ride(tmp)
         sw = _run_sweep(mech, log)
         plans, cutoffs, p7 = _write_plans(mech, log, sw, tmp, series)
         _write_simulation(mech, p7, tmp, series)
-        (tmp / "sweep").mkdir()
         comparison = comparison_rows(sw, plans[PAPER_F_GR])
-        sw.save(tmp / "sweep", comparison=comparison)
         print("\n== beside the paper")
         for what, text in comparison:
             print(f"  {what}: {text}")
-        write_report(
-            [tmp / "sweep", *(tmp / f"plan-{fg:g}hz" for fg in cutoffs), tmp / "simulation"],
-            tmp / "report.html",
-        )
+        with Stage("report"):
+            (tmp / "sweep").mkdir()
+            sw.save(tmp / "sweep", comparison=comparison)
+            write_report(
+                [tmp / "sweep", *(tmp / f"plan-{fg:g}hz" for fg in cutoffs), tmp / "simulation"],
+                tmp / "report.html",
+            )
     sys.stdout.flush()
     print(
-        f"\nwritten to {out}/: report.html (open it in a browser), ride.csv, sweep/, "
+        f"\nwritten to {output}/: report.html (open it in a browser), ride.csv, sweep/, "
         + ", ".join(f"plan-{fg:g}hz/" for fg in cutoffs)
         + ", simulation/, workspace.png, design.toml"
     )
@@ -189,6 +201,7 @@ def _write_ride(tmp: Path):
     """Generate the default ride, write it as ``tmp/ride.csv``, print its comparison."""
     import numpy as np
 
+    from .._core._progress import Stage
     from ..motion.cablog import write_log
     from ..motion.ride import default_scenario, generate
     from ..motion.spectra import compare_with_paper, format_comparison
@@ -197,8 +210,11 @@ def _write_ride(tmp: Path):
     sc = default_scenario()
     print(f"\n== the default ride: {sc.duration:g} s at {sc.fs:g} Hz, class {sc.terrain_class}")
     off = np.zeros(3, dtype=np.int64)
-    log = generate(sc.duration, sc.fs, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off)
-    write_log(log, tmp / "ride.csv")
+    with Stage("ride"):
+        log = generate(
+            sc.duration, sc.fs, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off
+        )
+        write_log(log, tmp / "ride.csv")
     print(format_comparison(compare_with_paper(log.stats())))
     print(
         lift_off_line(off, log.n)
@@ -227,6 +243,7 @@ def _write_plans(mech, log, sw, tmp: Path, series: bool):
 
     Returns (saved plans by cut-off [Hz], the cut-offs, the 7 Hz Plan).
     """
+    from .._core._progress import Stage
     from ..planning.planner import plan
     from .planning import print_plan
 
@@ -239,10 +256,11 @@ def _write_plans(mech, log, sw, tmp: Path, series: bool):
     for fg in cutoffs:
         name = f"plan-{fg:g}hz"
         print(f"\n== plan at f_gr = {fg:g} Hz -> {name}/")
-        d = tmp / name
-        d.mkdir()
-        p = plan(mech, log, f_gr=fg)
-        plans[fg] = p.save(d, baseline_power=sw.baseline["power_W"], series=series)
+        with Stage(f"plan at {fg:g} Hz"):
+            d = tmp / name
+            d.mkdir()
+            p = plan(mech, log, f_gr=fg)
+            plans[fg] = p.save(d, baseline_power=sw.baseline["power_W"], series=series)
         p7 = p if fg == PAPER_F_GR else p7
         print_plan(plans[fg])
     return plans, cutoffs, p7
@@ -251,14 +269,16 @@ def _write_plans(mech, log, sw, tmp: Path, series: bool):
 def _write_simulation(mech, p7, tmp: Path, series: bool) -> None:
     """Servo simulation of the 7 Hz plan ``p7`` with and without feed-forward -> tmp/simulation
     (simulation.csv, at the plan's sample times, only with ``series``)."""
+    from .._core._progress import Stage
     from ..control.controller import Controller
     from ..control.servo import compare_feedforward
     from .servo import print_simulation
 
     print("\n== servo simulation of the 7 Hz plan -> simulation/")
-    ctl = Controller.from_bandwidth(mech, 5.0, 1.0, rate_hz=1000.0)
-    with_ff, without_ff = compare_feedforward(mech, p7, ctl)
-    sim = with_ff.save(
-        tmp / "simulation", without_ff, title="Servo simulation of plan-7hz", series=series
-    )
+    ctl = Controller.from_bandwidth(mech, 5.0, 1.0, fs=1000.0)
+    with Stage("servo simulation"):
+        with_ff, without_ff = compare_feedforward(mech, p7, ctl)
+        sim = with_ff.save(
+            tmp / "simulation", without_ff, title="Servo simulation of plan-7hz", series=series
+        )
     print_simulation(sim)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -11,20 +9,22 @@ import typer
 
 from ..errors import InputError
 from ..output._files import write_atomic
-from ._app import JsonOption, app, echo_json, png_output
+from ._app import ForceOption, JsonOption, app, echo_json, png_output
 from ._log import (
-    AccUnitOption,
+    AccelUnitOption,
     ColumnOption,
     OmegaUnitOption,
     ResampleOption,
     TimeUnitOption,
+    print_notes,
     read,
 )
 from ._output import output_file
+from ._types import Choice, Number, Whole, positive
 
 _D = None  # the default scenario, imported lazily (keeps `loadersim --help` fast)
 
-#: Highest ``generate --rate`` [Hz]. The log streams to disk chunk by chunk, but the
+#: Highest ``generate --rate-hz`` [Hz]. The log streams to disk chunk by chunk, but the
 #: rear axle runs over the road the front wheels ran over wheel_base / speed earlier
 #: (32 s at 0.1 m/s): a delay line of that many samples, about 100 MB at 100 kHz.
 #: The ride model's modes lie below 12 Hz; cab IMUs log at a few kHz at most.
@@ -48,7 +48,7 @@ def check_room(output: Path, samples: int) -> None:
     need = samples * _ROW_BYTES.get(Path(output).suffix.lower(), 60)
     if need > free:
         raise InputError(
-            f"--duration x --rate: {samples:.4g} samples need at least {need / 1e9:.3g} GB, "
+            f"--duration-s x --rate-hz: {samples:.4g} samples need at least {need / 1e9:.3g} GB, "
             f"and {where} has {free / 1e9:.3g} GB free; give a shorter ride or a lower rate"
         )
 
@@ -62,29 +62,70 @@ def _default():
     return _D
 
 
-@app.command()
-def generate(
-    output: Annotated[
-        Path,
-        typer.Option(
-            "-o", "--output", help="Log file to write (.csv or .parquet).", dir_okay=False
+#: ISO 8608 road classes (``generate --terrain-class``), smoothest first; the same as
+#: :data:`loadersim.motion.terrain.ROAD_CLASSES` (a test checks), written here so that
+#: ``--help`` imports no NumPy.
+TERRAIN_CLASSES = tuple("ABCDEFGH")
+
+
+# The options of ``generate`` (its signature below names them); the defaults are the
+# default scenario's, filled in when the command runs.
+LogOutputOption = Annotated[
+    Path,
+    typer.Option("-o", "--output", help="Log file to write (.csv or .parquet).", dir_okay=False),
+]
+RideDurationOption = Annotated[
+    float | None,
+    typer.Option(
+        "--duration-s", click_type=positive("s"), help="Length of the ride [s]; default 180."
+    ),
+]
+SampleRateOption = Annotated[
+    float | None,
+    typer.Option(
+        "--rate-hz",
+        click_type=Number(
+            unit="Hz",
+            min=20.0,
+            max=MAX_RATE_HZ,
+            hint="the model's modes reach about 12 Hz; above 100 kHz its rear-axle "
+            "delay line outgrows memory",
         ),
-    ] = Path("ride.csv"),
-    duration: Annotated[
-        float | None, typer.Option("--duration", help="Length of the ride [s]; default 180.")
-    ] = None,
-    rate: Annotated[
-        float | None, typer.Option("--rate", help="Sample rate [Hz]; default 200.")
-    ] = None,
-    terrain_class: Annotated[
-        str | None,
-        typer.Option("--terrain-class", help="ISO 8608 road class A-H; default E."),
-    ] = None,
-    speed: Annotated[
-        float | None, typer.Option("--speed", help="Travel speed [m/s]; default 4.2.")
-    ] = None,
-    seed: Annotated[int | None, typer.Option("--seed", help="Random seed; default 2014.")] = None,
-    force: Annotated[bool, typer.Option("--force", help="Replace OUTPUT if it exists.")] = False,
+        help="Sample rate [Hz]; default 200.",
+    ),
+]
+TerrainOption = Annotated[
+    str | None,
+    typer.Option(
+        "--terrain-class",
+        click_type=Choice(TERRAIN_CLASSES, upper=True),
+        help="ISO 8608 road class, A (smoothest) to H (roughest); default E (very "
+        "poor: unpaved, rutted site tracks).",
+    ),
+]
+SpeedOption = Annotated[
+    float | None,
+    typer.Option(
+        "--speed-m-s",
+        click_type=Number(unit="m/s", min=0.1, max=15.0, hint="loader speeds"),
+        help="Travel speed [m/s]; default 4.2.",
+    ),
+]
+RideSeedOption = Annotated[
+    int | None,
+    typer.Option("--seed", click_type=Whole(min=0), help="Random seed; default 2014."),
+]
+
+
+@app.command(short_help="Synthetic wheel-loader ride -> a log file.")
+def generate(
+    output: LogOutputOption = Path("ride.csv"),
+    duration_s: RideDurationOption = None,
+    rate_hz: SampleRateOption = None,
+    terrain_class: TerrainOption = None,
+    speed_m_s: SpeedOption = None,
+    seed: RideSeedOption = None,
+    force: ForceOption = False,
     json: JsonOption = False,
 ):
     """Generate a synthetic wheel-loader ride and stream it to a log file.
@@ -93,12 +134,12 @@ def generate(
     statistics are compared with the paper's measurements).
     """
     d = _default()
-    duration = d.duration if duration is None else duration
-    rate = d.fs if rate is None else rate
+    duration = d.duration if duration_s is None else duration_s
+    rate = d.fs if rate_hz is None else rate_hz
     terrain_class = d.terrain_class if terrain_class is None else terrain_class
-    speed = d.speed if speed is None else speed
+    speed = d.speed if speed_m_s is None else speed_m_s
     seed = d.seed if seed is None else seed
-    n_total = _check_ride(duration, rate)
+    n_total = round(duration * rate)
     target = output_file(output, force=force)  # a place that cannot be written: first
     check_room(output, n_total)
     ride = (duration, rate, terrain_class, speed, seed)
@@ -129,27 +170,16 @@ def generate(
     print(lift_off_line(lift_off, rows))
 
 
-def _check_ride(duration: float, rate: float) -> int:
-    """Refuse a bad ``duration`` [s] or ``rate`` [Hz]; return the number of samples."""
-    if not (math.isfinite(duration) and duration > 0):
-        raise InputError(f"--duration must be > 0 s, got {duration:g}")
-    if not rate <= MAX_RATE_HZ:  # NaN too; the lower bound is the ride model's
-        raise InputError(
-            f"--rate {rate:g} Hz: give a finite rate of at most {MAX_RATE_HZ:g} Hz (the "
-            "model's modes lie below 12 Hz; above it the rear-axle delay line outgrows memory)"
-        )
-    return round(duration * rate) if math.isfinite(rate) and rate > 0 else 0
-
-
 def _stream_ride(target: Path, ride: tuple, params, n_total: int, force: bool):
-    """Generate the ride chunk by chunk into the log ``target``, with a progress bar.
+    """Generate the ride chunk by chunk into the log ``target``, showing the progress
+    (:class:`loadersim._core._progress.Stage`: a bar on a terminal, else one line).
 
     ``ride`` is (duration [s], rate [Hz], terrain class, speed [m/s], seed).
     Returns (source text, rows written, lift-off counts of shape (3,)).
     """
     import numpy as np
-    from tqdm import tqdm
 
+    from .._core._progress import Stage
     from ..motion.cablog import LogWriter
     from ..motion.ride import generate_chunks, ride_source
 
@@ -158,19 +188,11 @@ def _stream_ride(target: Path, ride: tuple, params, n_total: int, force: bool):
     chunks = generate_chunks(*ride, params, lift_off=lift_off)
     with (
         LogWriter(target, source=source, overwrite=force) as w,
-        tqdm(
-            total=n_total,
-            unit="sample",
-            unit_scale=True,
-            file=sys.stderr,
-            disable=None,
-            desc="generate",
-            leave=False,
-        ) as bar,
+        Stage("generate", total=n_total, unit="sample", unit_scale=True) as stage,
     ):
         for t, omega, acc in chunks:
             w.write(t, omega, acc)
-            bar.update(t.size)
+            stage.update(t.size)
     return source, w.rows, lift_off
 
 
@@ -185,7 +207,7 @@ def lift_off_line(lift_off, samples: int) -> str:
     )
 
 
-@app.command()
+@app.command(short_help="A log's figures beside the paper's, ISO 2631-1, spectra.")
 def inspect(
     log: Annotated[Path, typer.Argument(help="Cab-motion log (.csv or .parquet).")],
     output: Annotated[
@@ -200,46 +222,67 @@ def inspect(
     column: ColumnOption = None,
     time_unit: TimeUnitOption = "s",
     omega_unit: OmegaUnitOption = "rad/s",
-    acc_unit: AccUnitOption = "m/s2",
+    accel_unit: AccelUnitOption = "m/s2",
     resample: ResampleOption = False,
-    fmax: Annotated[float, typer.Option("--fmax", help="Upper end of the plots [Hz].")] = 20.0,
-    force: Annotated[bool, typer.Option("--force", help="Replace the PNG if it exists.")] = False,
+    fmax_hz: Annotated[
+        float,
+        typer.Option(
+            "--fmax-hz",
+            click_type=positive("Hz"),
+            help="Upper end of the spectra's frequency axis [Hz].",
+        ),
+    ] = 20.0,
+    force: ForceOption = False,
     json: JsonOption = False,
 ):
     """Statistics of a log against the paper's figures, ISO 2631-1 values, spectra PNG."""
     from ..motion.comfort import comfort
     from ..motion.spectra import compare_with_paper, format_comparison
 
-    if not (math.isfinite(fmax) and fmax > 0):
-        raise InputError(f"--fmax must be > 0 Hz (the upper end of the plots), got {fmax:g}")
     png = output if output is not None else Path(f"{log.stem}_spectra.png")
     png_output(png, "the spectra plot")
     target = output_file(png, force=force, inputs=[log])
-    cab = read(log, column, time_unit, omega_unit, acc_unit, resample)
+    cab = read(log, column, time_unit, omega_unit, accel_unit, resample)
     stats = cab.stats()
     rows = compare_with_paper(stats)
-    com = comfort(cab)
-    fig = cab.plot(fmax=fmax)
+    com = comfort(cab) if cab.has_acc else None
+    fig = cab.plot(fmax=fmax_hz)
     write_atomic(target, lambda p: fig.savefig(p, dpi=110, format="png"))
     if json:
         echo_json(
             {
                 "log": str(log),
                 "notes": list(cab.notes),
+                "resampled": cab.resampled,
                 "stats": stats.as_dict(),
                 "paper": rows,
-                "iso2631": com.as_dict(),
+                "iso2631": None if com is None else com.as_dict(),
                 "png": str(png),
             }
         )
         return
     print(
         f"log: {log}  ({cab.n} samples, {cab.duration:.3f} s at {cab.fs:.6g} Hz"
-        f"{'' if cab.has_omega_z else ', no omega_z'})"
+        f"{'' if cab.has_omega_z else ', no omega_z'}{'' if cab.has_acc else ', no a_x, a_y, a_z'})"
     )
-    for note in cab.notes:
-        print(f"note: {note}")
+    print_notes(cab.notes)
     print(format_comparison(rows))
+    if com is None:
+        print(
+            f"rms (mean removed): omega_x {stats.rms_omega_x:.3f} rad/s, omega_y "
+            f"{stats.rms_omega_y:.3f} rad/s"
+        )
+        print(
+            "the accelerations' figures and the ISO 2631-1 comfort values need accelerations: "
+            "the log has no a_x, a_y, a_z (map them with --column a_x=NAME,a_y=NAME,a_z=NAME)"
+        )
+    else:
+        print_comfort(stats, com)
+    print(f"spectra written to {png}")
+
+
+def print_comfort(stats, com) -> None:
+    """The r.m.s. values and the ISO 2631-1 comfort values of ``inspect``."""
     print(
         f"rms (mean removed): omega_x {stats.rms_omega_x:.3f} rad/s, omega_y "
         f"{stats.rms_omega_y:.3f} rad/s, a_x {stats.rms_a_x:.3f} m/s^2, a_y "
@@ -254,4 +297,3 @@ def inspect(
     worst = max(com.crest.values())
     if worst > 9:
         print(f"note: crest factor {worst:.1f} > 9: ISO 2631-1 asks for VDV/MTVV beside r.m.s.")
-    print(f"spectra written to {png}")

@@ -1,10 +1,12 @@
 """Cut-off studies: the metrics of a plan as functions of the filter cut-off f_gr (Figs. 6-7).
 
 For each f_gr the log is planned with the same options, and the Pearson
-coefficients (Fig. 6), the power coefficients eta_i = median|N_i| / median|N_i|
-without the filter (Fig. 7, with the mean and RMS ratios beside them) and the
-peak actuator speeds, forces and powers are kept; the sweep names the highest
-cut-off that keeps every actuator within the design's limits.
+coefficients (Fig. 6), the fidelity of the platform's rates to the log's (the
+correlation and RMS error per axis, :func:`loadersim.planning.metrics.fidelity`,
+beside Fig. 6), the power coefficients eta_i = median|N_i| / median|N_i| without the
+filter (Fig. 7, with the mean and RMS ratios beside them) and the peak actuator
+speeds, forces and powers are kept; the sweep names the highest cut-off that keeps
+every actuator within the design's limits.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import ClassVar
 import numpy as np
 
 from .._core._checks import check_cutoff
+from .._core._progress import tracked
 from ..errors import InputError, WorkspaceError
 from ..mechanism.geometry import Mechanism
 from ..output.plotting import SWEEP_KINDS
@@ -44,29 +47,31 @@ def parse_cutoffs(text: str) -> list[float]:
     """
     text = str(text).strip()
     if not text:
-        raise InputError("--fgr '': no cut-off given")
+        raise InputError("--fgr-hz '': no cut-off given")
     values = _range(text) if ":" in text else _list(text)
     # 12 significant digits: a range's rounding (0.1 + 0.2) leaves no trace.
     values = [float(f"{v:.12g}") for v in values]
     seen = set()
     for v in values:
         if v in seen:
-            raise InputError(f"--fgr {text!r}: cut-off {v:g} Hz is given twice; give each once")
+            raise InputError(f"--fgr-hz {text!r}: cut-off {v:g} Hz is given twice; give each once")
         seen.add(v)
     return values
 
 
 def _number(item: str, text: str) -> float:
-    """One cut-off or bound of ``--fgr text``: a finite number > 0 [Hz]."""
+    """One cut-off or bound of ``--fgr-hz text``: a finite number > 0 [Hz]."""
     try:
         v = float(item)
     except ValueError:
         raise InputError(
-            f"--fgr {text!r}: {item.strip()!r} is not a number; give start:stop:step in Hz "
+            f"--fgr-hz {text!r}: {item.strip()!r} is not a number; give start:stop:step in Hz "
             "(e.g. 0.5:20:0.5) or a comma list (e.g. 2,5,7)"
         ) from None
     if not (math.isfinite(v) and v > 0):
-        raise InputError(f"--fgr {text!r}: {item.strip()!r}: every cut-off must be a number > 0 Hz")
+        raise InputError(
+            f"--fgr-hz {text!r}: {item.strip()!r}: every cut-off must be a number > 0 Hz"
+        )
     return v
 
 
@@ -74,15 +79,15 @@ def _range(text: str) -> list[float]:
     parts = text.split(":")
     if len(parts) != 3:
         raise InputError(
-            f"--fgr {text!r}: give start:stop:step in Hz (e.g. 0.5:20:0.5) or a comma list "
+            f"--fgr-hz {text!r}: give start:stop:step in Hz (e.g. 0.5:20:0.5) or a comma list "
             "(e.g. 2,5,7)"
         )
     start, stop, step = (_number(p, text) for p in parts)
     if stop < start:
-        raise InputError(f"--fgr {text}: give start:stop:step with step > 0 and stop >= start")
+        raise InputError(f"--fgr-hz {text}: give start:stop:step with step > 0 and stop >= start")
     count = (stop - start) / step  # counted before anything is built
     if count >= MAX_CUTOFFS:
-        raise InputError(f"--fgr {text!r}: {count + 1:.4g} cut-offs; give at most {MAX_CUTOFFS}")
+        raise InputError(f"--fgr-hz {text!r}: {count + 1:.4g} cut-offs; give at most {MAX_CUTOFFS}")
     n = math.floor(count + 1e-9) + 1
     return [start + i * step for i in range(n)]
 
@@ -91,12 +96,13 @@ def _list(text: str) -> list[float]:
     items = text.split(",")
     if len(items) > MAX_CUTOFFS:
         raise InputError(
-            f"--fgr {text[:40]!r}...: {len(items)} cut-offs; give at most {MAX_CUTOFFS}"
+            f"--fgr-hz {text[:40]!r}...: {len(items)} cut-offs; give at most {MAX_CUTOFFS}"
         )
     for i, item in enumerate(items):
         if not item.strip():
             raise InputError(
-                f"--fgr {text!r}: item {i + 1} is empty; give cut-offs separated by single commas"
+                f"--fgr-hz {text!r}: item {i + 1} is empty; give cut-offs separated by "
+                "single commas"
             )
     return [_number(item, text) for item in items]
 
@@ -117,7 +123,10 @@ class SweepResult:
     within_limits : ndarray of bool, shape (k,)
         No violation of the strokes, speeds and forces.
     rms_error : ndarray, shape (k, 2) [rad/s]
-        RMS of (performed - demanded) (omega_x, omega_y).
+        Fidelity: RMS of (omega_i - omega_i_raw), i in (x, y), the platform's angular
+        rates (after filter, washout and limits) against the log's raw ones.
+    fidelity_correlation : ndarray, shape (k, 2)
+        Fidelity: corr(omega_i_raw, omega_i), i in (x, y), of the same rates.
     errors : list of str
         For each cut-off, why it could not be planned ("" if it could).
     baseline : dict
@@ -145,6 +154,7 @@ class SweepResult:
     peak_power: np.ndarray
     within_limits: np.ndarray
     rms_error: np.ndarray
+    fidelity_correlation: np.ndarray
     errors: list
     baseline: dict
     metrics: list
@@ -172,6 +182,10 @@ class SweepResult:
             "peak_power_W": self.peak_power.tolist(),
             "within_limits": self.within_limits.tolist(),
             "rms_error_rad_s": self.rms_error.tolist(),
+            "fidelity_correlation": self.fidelity_correlation.tolist(),
+            "fidelity_layout": "rms_error_rad_s[k][i] = RMS(omega_i - omega_i_raw) [rad/s] and "
+            "fidelity_correlation[k][i] = corr(omega_i_raw, omega_i), i in (x, y): the "
+            "platform's rates (after filter, washout and limits) against the log's raw ones",
             "errors": self.errors,
             "limits": {
                 "speed_m_s": self.mech.speed_max.tolist(),
@@ -180,15 +194,18 @@ class SweepResult:
             "baseline_without_filter": self.baseline,
         }
 
-    def summary(self, comparison: list | None = None) -> dict:
-        """The content of ``summary.json``: the sweep (:meth:`as_dict`), its figures and
-        the ``comparison`` rows ([what, text], e.g. the paper's findings beside the run's)."""
+    def summary(self, comparison: list | None = None, log=None) -> dict:
+        """The content of ``summary.json``: the sweep (:meth:`as_dict`), its figures, the
+        ``comparison`` rows ([what, text], e.g. the paper's findings beside the run's) and
+        what reading did to the swept ``log`` (:func:`loadersim.motion.logs.reading_record`)."""
+        from ..motion.logs import reading_record
         from ..output.results import SWEEP_FIGURES
 
         summary = {
             "kind": "sweep",
             "title": "loadersim: cut-off study (Figs. 6 and 7)",
             "source": self.baseline.get("source", ""),
+            **reading_record(log),
             "design": self.mech.name,
             "friction": None if self.mech.friction is None else self.mech.friction.as_dict(),
             "sweep": self.as_dict(),
@@ -198,17 +215,20 @@ class SweepResult:
             summary["comparison"] = comparison
         return summary
 
-    def save(self, directory, *, comparison: list | None = None) -> dict:
+    def save(self, directory, *, comparison: list | None = None, log=None) -> dict:
         """Write ``summary.json``, ``sweep.csv`` and the figures (Figs. 6, 7, limits)
-        (:func:`loadersim.output.results.save_sweep`); returns the summary."""
+        (:func:`loadersim.output.results.save_sweep`); returns the summary.
+
+        ``log``: the swept log, whose resampling record and notes the summary keeps.
+        """
         from ..output.results import save_sweep
 
-        return save_sweep(self, directory, self.summary(comparison))
+        return save_sweep(self, directory, self.summary(comparison, log))
 
     def plot(self, kind: str | None = None, *, ax=None, **options):
         """One figure of the sweep (:func:`loadersim.output.plotting.plot_sweep`): "fig6"
-        (Pearson vs f_gr), "fig7" (power coefficients vs f_gr) or "limits"; ``ax``: an
-        Axes to draw "fig6" or "fig7" into. Returns the Figure."""
+        (Pearson and fidelity vs f_gr), "fig7" (power coefficients vs f_gr) or "limits";
+        ``ax``: an Axes to draw "fig7" into. Returns the Figure."""
         from ..output.plotting import plot_sweep
 
         return plot_sweep(self, kind, ax=ax, **options)
@@ -251,7 +271,8 @@ def sweep(
     f_grs : sequence of float [Hz]
         Cut-offs, each in (0, Nyquist).
     progress : bool
-        Show a progress bar (tqdm, on standard error, when it is a terminal).
+        Show the progress on standard error: a bar on a terminal, else one line when
+        done (:mod:`loadersim._core._progress`).
     workers : int, optional
         Processes planning cut-offs in parallel (default: one per available core, up
         to 8); the result does not depend on it.
@@ -264,8 +285,6 @@ def sweep(
     -------
     SweepResult
     """
-    from tqdm import tqdm
-
     if "f_gr" in options:
         raise InputError("give the cut-offs as f_grs, not f_gr")
     check_method(method)
@@ -291,8 +310,7 @@ def sweep(
     _STATE = (mech, t, w, options, source, power_stats(baseline.N), method)
     n_workers = worker_count(workers, k)
 
-    disable = None if progress else True
-    bar = partial(tqdm, total=k, desc="sweep f_gr", unit="cut-off", disable=disable)
+    bar = partial(tracked, desc="sweep f_gr", unit="cut-off", total=k, enabled=progress)
 
     try:
         if n_workers > 1:
@@ -317,7 +335,7 @@ def _curves(metrics: list) -> dict:
     """The SweepResult arrays of the cut-offs' ``metrics`` (NaN, False where one failed)."""
     k = len(metrics)
     pear = np.full((k, 2, 2), np.nan)
-    eta, eta_mean, eta_rms, ps, pf, pp, rms = (np.full((k, 2), np.nan) for _ in range(7))
+    eta, eta_mean, eta_rms, ps, pf, pp, rms, corr = (np.full((k, 2), np.nan) for _ in range(8))
     within = np.zeros(k, dtype=bool)
     for i, m in enumerate(metrics):
         if m is None:
@@ -329,6 +347,7 @@ def _curves(metrics: list) -> dict:
         pf[i] = m["peaks"]["force_N"]
         pp[i] = m["peaks"]["power_W"]
         rms[i] = m["fidelity"]["rms_error"]
+        corr[i] = m["fidelity"]["correlation"]
         within[i] = m["within_limits"]
     return {
         "pearson": pear,
@@ -340,4 +359,5 @@ def _curves(metrics: list) -> dict:
         "peak_power": pp,
         "within_limits": within,
         "rms_error": rms,
+        "fidelity_correlation": corr,
     }
