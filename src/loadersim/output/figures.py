@@ -23,6 +23,7 @@ __all__ = [
     "close",
     "decimate_for_plot",
     "decimation_step",
+    "figure_axes",
     "new_figure",
     "plot_kind",
     "pyplot",
@@ -47,6 +48,12 @@ def new_figure(**kw):
 def close(fig) -> None:
     """Release a figure's memory (pyplot keeps every figure it made)."""
     pyplot().close(fig)
+
+
+def figure_axes(ax, **subplots):
+    """(Figure, Axes) to draw a kind of one axes into: ``ax`` and its figure, or a new
+    figure of one Axes made with ``pyplot().subplots(**subplots)``."""
+    return (ax.figure, ax) if ax is not None else pyplot().subplots(**subplots)
 
 
 def plot_kind(owner: str, kinds: tuple[str, ...], single: tuple[str, ...], kind, ax):

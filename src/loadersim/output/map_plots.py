@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .figures import new_figure, plot_kind, pyplot
+from .figures import figure_axes, new_figure, plot_kind, pyplot
 
 __all__ = [
     "STATICS_KINDS",
@@ -46,10 +46,9 @@ def plot_workspace(wm, kind: str | None = None, *, ax=None, coverage=None):
     ``kind``: "map" (the only one); ``ax``: draw into it. Returns the Figure.
     """
     kind, ax = plot_kind(type(wm).__name__, WORKSPACE_KINDS, WORKSPACE_KINDS, kind, ax)
-    if ax is None:
-        _, ax = pyplot().subplots(figsize=(7.5, 6.0), layout="constrained")
+    fig, ax = figure_axes(ax, figsize=(7.5, 6.0), layout="constrained")
     draw_workspace(wm, ax, coverage)
-    return ax.figure
+    return fig
 
 
 def draw_workspace(wm, ax, coverage=None) -> None:
@@ -94,9 +93,8 @@ def plot_statics(sm, kind: str | None = None, *, ax=None, measured=None):
         fig, axes = pyplot().subplots(1, 2, figsize=(12.0, 5.2), layout="constrained")
         panels = list(zip(axes, _STATICS_PANELS.values(), strict=True))
     else:
-        if ax is None:
-            _, ax = pyplot().subplots(figsize=(6.4, 5.2), layout="constrained")
-        fig, panels = ax.figure, [(ax, _STATICS_PANELS[kind])]
+        fig, ax = figure_axes(ax, figsize=(6.4, 5.2), layout="constrained")
+        panels = [(ax, _STATICS_PANELS[kind])]
     for ax_i, (i, name) in panels:
         _statics_panel(sm, ax_i, i, name, measured)
     return fig

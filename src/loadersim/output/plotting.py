@@ -11,7 +11,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from .figures import close, decimate_for_plot, decimation_step, new_figure, plot_kind, pyplot
+from .figures import (
+    close,
+    decimate_for_plot,
+    decimation_step,
+    figure_axes,
+    new_figure,
+    plot_kind,
+    pyplot,
+)
 from .map_plots import draw_workspace, plot_statics, plot_workspace
 
 __all__ = [
@@ -84,11 +92,7 @@ def _plan_inputs(plan):
 
 def _plan_angles(plan, ax):
     """Roll and pitch [deg] over t [s]."""
-    fig, ax = (
-        (ax.figure, ax)
-        if ax is not None
-        else pyplot().subplots(figsize=(11, 4), layout="constrained")
-    )
+    fig, ax = figure_axes(ax, figsize=(11, 4), layout="constrained")
     tt, q = decimate_for_plot(plan.t, plan.q)
     ax.plot(tt, np.rad2deg(q[:, 0]), lw=0.8, label="roll")
     ax.plot(tt, np.rad2deg(q[:, 1]), lw=0.8, label="pitch")
@@ -128,11 +132,7 @@ def _plan_actuators(plan):
 
 def _plan_path(plan, ax, workspace, coverage):
     """The plan's (roll, pitch) path [deg] over the workspace map."""
-    fig, ax = (
-        (ax.figure, ax)
-        if ax is not None
-        else pyplot().subplots(figsize=(7.5, 6.0), layout="constrained")
-    )
+    fig, ax = figure_axes(ax, figsize=(7.5, 6.0), layout="constrained")
     draw_workspace(workspace, ax, coverage)
     _, q = decimate_for_plot(plan.t, plan.q)
     ax.plot(np.rad2deg(q[:, 0]), np.rad2deg(q[:, 1]), lw=0.5, color="w", alpha=0.8, label="plan")
@@ -212,11 +212,7 @@ def _sweep_fig6(sw):
 
 def _sweep_fig7(sw, ax):
     """Power coefficients (median and RMS of |N|) of both actuators vs f_gr."""
-    fig, ax = (
-        (ax.figure, ax)
-        if ax is not None
-        else pyplot().subplots(figsize=(8, 5), layout="constrained")
-    )
+    fig, ax = figure_axes(ax, figsize=(8, 5), layout="constrained")
     for j, (act, c) in enumerate(((1, "tab:blue"), (4, "tab:orange"))):
         ax.plot(
             sw.f_gr, sw.eta[:, j], "o-", ms=3, color=c, label=f"eta_{act} (median |N|, the paper's)"
