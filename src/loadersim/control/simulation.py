@@ -1,14 +1,20 @@
-"""What a closed-loop run did: :class:`SimulationResult`, its metrics and its files."""
+"""What a closed-loop run did: :class:`SimulationResult`, its metrics, figures and files."""
 
 from __future__ import annotations
 
+import math
+import os
+import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward
+from ..output.servo_plots import SIMULATION_KINDS
 
 __all__ = ["SimulationResult"]
 
@@ -39,7 +45,13 @@ class SimulationResult:
         The plant.
     settings : dict
         Controller, actuator, sensor and integrator settings, as used.
+
+    Its figures are the kinds of ``PLOT_KINDS`` (:meth:`plot`); :meth:`save` writes its
+    files through :mod:`loadersim.output.results`.
     """
+
+    #: The figures :meth:`plot` draws; the first is the default.
+    PLOT_KINDS: ClassVar[tuple[str, ...]] = SIMULATION_KINDS
 
     t: np.ndarray
     s: np.ndarray
@@ -74,6 +86,25 @@ class SimulationResult:
     def power(self) -> np.ndarray:
         """Power the actuators deliver, N_i = F_i s_dot_i, shape (n, 2) [W]."""
         return self.F * self.sd
+
+    def plan_sample_rows(self) -> np.ndarray:
+        """The rows (control instants) at the plan's sample times, shape (m,) int.
+
+        The control instant nearest each of the plan's samples t_0 + j / fs within the
+        run (``settings["plan_fs_hz"]``): every k-th row when the control rate is k
+        times the plan's, as in the demo (1 kHz control, a 200 Hz plan: k = 5). Every
+        row when the plan's rate is not known or not below the control rate.
+        """
+        n = self.t.size
+        fs, rate = self.settings.get("plan_fs_hz"), self.settings.get("control_rate_hz")
+        if not fs or not rate or fs >= rate:
+            return np.arange(n)
+        ratio = rate / fs
+        k = round(ratio)
+        if abs(ratio - k) <= 1e-9 * ratio:  # a whole number of control steps per sample
+            return np.arange(0, n, k)
+        j = np.arange(math.floor((n - 1) / ratio + 1e-9) + 1)
+        return np.unique(np.minimum(np.rint(j * ratio).astype(np.int64), n - 1))
 
     def metrics(self) -> dict:
         """Tracking errors, forces, powers and time at the limits (SI; angles also in deg)."""
@@ -127,26 +158,14 @@ class SimulationResult:
             ]
         return out
 
-    def to_csv(self, path) -> None:
-        """Write the run as CSV (SI units, full precision, one header row)."""
-        cols = {
-            "t": self.t,
-            "s_des1": self.s_des[:, 0], "s_des4": self.s_des[:, 1],
-            "s1": self.s[:, 0], "s4": self.s[:, 1],
-            "error1": self.error[:, 0], "error4": self.error[:, 1],
-            "sd_des1": self.sd_des[:, 0], "sd_des4": self.sd_des[:, 1],
-            "sd1": self.sd[:, 0], "sd4": self.sd[:, 1],
-            "roll_des": self.q_des[:, 0], "pitch_des": self.q_des[:, 1],
-            "roll": self.q[:, 0], "pitch": self.q[:, 1],
-            "F_cmd1": self.F_cmd[:, 0], "F_cmd4": self.F_cmd[:, 1],
-            "F1": self.F[:, 0], "F4": self.F[:, 1],
-            "F_stop1": self.F_stop[:, 0], "F_stop4": self.F_stop[:, 1],
-            "saturated1": self.saturated[:, 0].astype(float),
-            "saturated4": self.saturated[:, 1].astype(float),
-            "N1": self.power[:, 0], "N4": self.power[:, 1],
-        }  # fmt: skip
-        data = np.column_stack(list(cols.values()))
-        np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
+    def to_csv(self, path, *, full_rate: bool = False) -> dict:
+        """Write the run as CSV (SI units, full precision, one header row;
+        :func:`loadersim.output.results.write_simulation_csv`): the rows at the plan's
+        samples (:meth:`plan_sample_rows`), every control instant with ``full_rate``.
+        Returns what was written (rows, every_servo_step, columns)."""
+        from ..output.results import write_simulation_csv
+
+        return write_simulation_csv(self, path, full_rate=full_rate)
 
     def save(
         self,
@@ -154,33 +173,49 @@ class SimulationResult:
         compare: SimulationResult | None = None,
         title: str = "",
         source: str = "",
+        *,
+        full_rate: bool = False,
+        series: bool = True,
     ) -> dict:
-        """Write ``simulation.csv``, ``summary.json`` and the PNG figures into a directory."""
-        from pathlib import Path
+        """Write ``simulation.csv``, ``summary.json`` and the PNG figures into a directory
+        (:func:`loadersim.output.results.save_simulation`); returns the summary.
 
-        from .._core._json import dumps
+        ``simulation.csv`` holds the rows at the plan's samples, every control instant
+        with ``full_rate``, and is left out with ``series=False``; ``summary.json`` says
+        which (``files``).
+        """
+        from ..output.results import save_simulation
 
-        d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
-        self.to_csv(d / "simulation.csv")
-        figs = self.plot(d, compare=compare)
         summary = self.summary(compare, title, source)
-        captions = {
-            "tracking": "Desired and actual actuator lengths and (roll, pitch)",
-            "error": "Tracking error s_des - s" + (" beside the comparison run" if compare else ""),
-            "forces": "Commanded and applied actuator forces, with the force limit",
-            "power": "Actuator power N = F s_dot",
-        }
-        # [file, caption] pairs, as the HTML report (loadersim report) reads them.
-        summary["figures"] = [[p.name, captions[k]] for k, p in figs.items()]
-        (d / "summary.json").write_text(dumps(summary, indent=2) + "\n")
-        return summary
+        return save_simulation(
+            self, directory, summary, compare=compare, full_rate=full_rate, series=series
+        )
 
-    def plot(self, path=None, *, compare: SimulationResult | None = None):
-        """Figures of the run (see :func:`loadersim.output.servo_plots.plot_simulation`)."""
+    def plot(self, kind: str | None = None, *, ax=None, **options):
+        """One figure of the run (:func:`loadersim.output.servo_plots.plot_simulation`);
+        returns the Figure.
+
+        ``kind``: one of :attr:`PLOT_KINDS` ("tracking", "error", "forces", "power");
+        ``ax``: an Axes to draw "power" into; ``compare=``: a second run drawn in the
+        error figure. The former ``plot(path, compare=)``, which wrote every figure into
+        the directory ``path``, still does so with a DeprecationWarning; use
+        :func:`loadersim.output.results.save_figures`.
+        """
+        if isinstance(kind, os.PathLike):
+            from ..output.results import SIMULATION_DPI, save_figures
+
+            warnings.warn(
+                "SimulationResult.plot(path) is deprecated; use "
+                "loadersim.output.results.save_figures(result, path) (plot(kind) draws one)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            Path(kind).mkdir(parents=True, exist_ok=True)
+            written = save_figures(self, kind, dpi=SIMULATION_DPI, **options)
+            return {p.stem: p for p in written}
         from ..output.servo_plots import plot_simulation
 
-        return plot_simulation(self, path, compare=compare)
+        return plot_simulation(self, kind, ax=ax, **options)
 
 
 def _rms(x) -> np.ndarray:
