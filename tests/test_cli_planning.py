@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+from csv import DictReader
 
 import numpy as np
 import pytest
 
+from loadersim._core._csv import read_columns
 from loadersim.cli import main
+from loadersim.cli._output import output_dir
 from loadersim.motion.cablog import CabLog, write_log
 
 REQUIRED = (
@@ -38,7 +41,7 @@ def log_path(tmp_path):
 
 def test_plan_writes_csv_summary_and_plots(capsys, tmp_path, log_path):
     out = tmp_path / "p"
-    code, text, err = run(capsys, "plan", log_path, "--fgr", "7", "-o", out)
+    code, text, err = run(capsys, "plan", log_path, "--fgr-hz", "7", "-o", out)
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
     assert {"plan.csv", "summary.json", "inputs.png", "actuators.png", "path.png"} <= names
@@ -53,13 +56,13 @@ def test_plan_writes_csv_summary_and_plots(capsys, tmp_path, log_path):
     assert all(0 < e < 1 for e in pc["eta_rms"] + pc["eta_mean_abs"])
     assert "every actuator stays within" in text
     # A second run replaces the command's own earlier output.
-    assert run(capsys, "plan", log_path, "--fgr", "5", "-o", out)[0] == 0
+    assert run(capsys, "plan", log_path, "--fgr-hz", "5", "-o", out)[0] == 0
     assert json.loads((out / "summary.json").read_text())["metrics"]["options"]["f_gr_hz"] == 5.0
 
 
 def test_sweep_and_report(capsys, tmp_path, log_path):
     sw, pl = tmp_path / "sw", tmp_path / "pl"
-    code, text, err = run(capsys, "sweep", log_path, "--fgr", "2,5,7,15", "-o", sw, "--json")
+    code, text, err = run(capsys, "sweep", log_path, "--fgr-hz", "2,5,7,15", "-o", sw, "--json")
     assert code == 0, err
     d = json.loads(text)
     assert d["f_gr_hz"] == [2.0, 5.0, 7.0, 15.0] and d["recommended_f_gr_hz"] == 15.0
@@ -74,22 +77,111 @@ def test_sweep_and_report(capsys, tmp_path, log_path):
     assert "src='http" not in page and 'src="http' not in page
 
 
+def sweep_rows(text: str) -> list[list[str]]:
+    """The rows of the printed sweep table (between its header and the recommendation)."""
+    lines = text.splitlines()
+    first = next(i for i, line in enumerate(lines) if line.lstrip().startswith("f_gr [Hz]"))
+    last = next(i for i, line in enumerate(lines) if line.startswith("highest cut-off"))
+    header = lines[first]
+    assert "corr wx" in header and "RMS wx [rad/s]" in header and "RMS wy [rad/s]" in header
+    return [line.split() for line in lines[first + 1 : last]]
+
+
+def test_sweep_table_has_every_row_and_the_fidelity(capsys, tmp_path, log_path):
+    """Issue 12, points 11 and 12: every cut-off of the sweep is printed (40 here, 7 Hz
+    among them), with the fidelity per axis, the same numbers as sweep.csv and
+    summary.json (to the 4 decimals printed), and the plan at 7 Hz prints its own."""
+    out = tmp_path / "sw"
+    code, text, err = run(capsys, "sweep", log_path, "--fgr-hz", "0.5:20:0.5", "-o", out)
+    assert code == 0, err
+    rows = sweep_rows(text)
+    f_gr = [float(r[0]) for r in rows]
+    assert f_gr == [0.5 * k for k in range(1, 41)] and 7.0 in f_gr
+    lines = (out / "sweep.csv").read_text().splitlines()
+    csv = list(DictReader(x for x in lines if not x.startswith("#")))
+    s = json.loads((out / "summary.json").read_text())["sweep"]
+    for k, r in enumerate(rows):
+        printed = [float(x) for x in r[8:12]]
+        names = ("fidelity_corr_omega_x", "fidelity_corr_omega_y")
+        names += ("rms_error_omega_x", "rms_error_omega_y")
+        from_csv = [float(csv[k][c]) for c in names]
+        from_json = s["fidelity_correlation"][k] + s["rms_error_rad_s"][k]
+        np.testing.assert_allclose(printed, from_csv, atol=5e-5)  # printed to 4 decimals
+        np.testing.assert_array_equal(from_csv, from_json)  # CSV at full precision
+    # A 7 Hz cut-off loses most of the log's 11 and 13 Hz ripple, 20 Hz keeps it: the
+    # error is larger at 7 Hz (in steady state 0.0735, 0.0442 against 0.0649, 0.0269
+    # rad/s, from the washout's and the filter's responses; tests/test_planning.py).
+    low, high = rows[f_gr.index(7.0)], rows[f_gr.index(20.0)]
+    assert float(low[10]) > float(high[10]) and float(low[11]) > float(high[11])
+    assert float(low[8]) < float(high[8]) and float(low[9]) < float(high[9])
+    # The plan at 7 Hz (the block planner) prints the same fidelity as the sweep's row.
+    code, text, err = run(capsys, "plan", log_path, "--fgr-hz", "7", "-o", tmp_path / "p")
+    assert code == 0, err
+    line = next(x for x in text.splitlines() if "RMS error of omega against the log's" in x)
+    assert f"{low[10]}, {low[11]} rad/s (correlation {low[8]}, {low[9]})" in line
+
+
 def test_demo_runs_the_whole_job(capsys, tmp_path):
     out = tmp_path / "demo"
-    code, text, err = run(capsys, "demo", "--out", out)
+    with output_dir(out, "demo") as tmp:  # as an earlier demo left it (issue 12, point 10)
+        (tmp / "stale.txt").write_text("from the last run")
+    code, text, err = run(capsys, "demo", "--output", out)
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
+    assert "stale.txt" not in names  # its own directory is replaced
     assert {"report.html", "ride.csv", "sweep", "plan-7hz", "simulation", "workspace.png"} <= names
     assert "beside the paper" in text and "highest cut-off within every limit" in text
+    # Issue 12, point 11: the sweep's table prints every cut-off, 7 Hz (the plan the demo
+    # runs next) among them; its fidelity columns are the 7 Hz plan's own figures.
+    rows = sweep_rows(text)
+    f_gr = [float(r[0]) for r in rows]
+    assert f_gr == [0.5 * k for k in range(1, 41)]
+    r7 = rows[f_gr.index(7.0)]
+    assert f"RMS error of omega against the log's {r7[10]}, {r7[11]} rad/s" in text
     # The ride's figures beside the paper's, and what the machine did on it.
     assert "max |omega_x|" in text and "wheels off the ground" in text
+    # Issue 12, point 15: compact by default: the time series are left out, and the last
+    # line says which and how to get them; the folder stays under 25 MB (121 MB before).
+    size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
+    assert size < 25e6, size
+    assert not list(out.rglob("plan.csv")) and not list(out.rglob("simulation.csv"))
+    last = text.rstrip().splitlines()[-1]
+    assert "plan-7hz/plan.csv" in last and "simulation/simulation.csv" in last
+    assert "--series" in last
+    assert json.loads((out / "simulation" / "summary.json").read_text())["files"] == {}
+    assert json.loads((out / "plan-7hz" / "summary.json").read_text())["files"] == {}
+    assert "<img" in (out / "report.html").read_text()  # the report needs no series
+
+
+def test_demo_series_writes_the_time_series(capsys, tmp_path, monkeypatch):
+    """Issue 12, point 15: `demo --series` adds each plan's plan.csv and simulation.csv,
+    the latter at the plan's sample times (one row per plan row). On a 10 s ride (the
+    default scenario shortened) to keep the suite fast."""
+    from dataclasses import replace
+
+    from loadersim.motion import ride
+
+    short = replace(ride.default_scenario(), duration=10.0)
+    monkeypatch.setattr(ride, "default_scenario", lambda: short)
+    out = tmp_path / "demo"
+    code, text, err = run(capsys, "demo", "-o", out, "--series")
+    assert code == 0, err
+    assert "left out" not in text
+    plans = sorted(out.glob("plan-*hz"))
+    assert plans and all((d / "plan.csv").is_file() for d in plans)
+    plan_rows = read_columns(out / "plan-7hz" / "plan.csv")["t"].size
+    sim = read_columns(out / "simulation" / "simulation.csv")
+    assert sim["t"].size == plan_rows == 2000  # 10 s at 200 Hz (the log's rows)
+    files = json.loads((out / "simulation" / "summary.json").read_text())["files"]
+    assert files["simulation.csv"]["rows"] == plan_rows
+    assert files["simulation.csv"]["every_servo_step"] is False
 
 
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["--fgr", "150"], "Nyquist"),
-        (["--fgr", "0"], "Nyquist"),
+        (["--fgr-hz", "150"], "Nyquist"),
+        (["--fgr-hz", "0"], "--fgr-hz 0: give a finite number > 0 [Hz]"),
         (["--on-limit", "ignore"], "--on-limit"),
         (["--washout-hz", "-1"], "washout"),
     ],
@@ -120,7 +212,7 @@ def test_foreign_output_directory_is_refused(capsys, tmp_path, log_path):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "keep.txt").write_text("x")
-    code, _, err = run(capsys, "sweep", log_path, "-o", out, "--fgr", "5")
+    code, _, err = run(capsys, "sweep", log_path, "-o", out, "--fgr-hz", "5")
     assert code == 2 and "not written by loadersim" in err
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
 
@@ -129,8 +221,8 @@ def test_foreign_output_directory_is_refused(capsys, tmp_path, log_path):
     ("argv", "needle"),
     [
         (["plan", "missing.csv"], "missing.csv"),
-        (["sweep", "LOG", "--fgr", "1:x:2"], "--fgr"),
-        (["sweep", "LOG", "--fgr", "50,150"], "Nyquist"),
+        (["sweep", "LOG", "--fgr-hz", "1:x:2"], "--fgr-hz"),
+        (["sweep", "LOG", "--fgr-hz", "50,150"], "Nyquist"),
         (["report", "."], "summary.json"),
         (["report", ".", "-o", "r.pdf"], ".html"),
     ],

@@ -157,7 +157,7 @@ def test_servo_plant_and_feedforward_use_the_design_links(mech, mech_l):
     known = simulate(mech_l, traj, Controller.from_bandwidth(mech_l, 5.0), actuator=act)
     # The same gains, but the feed-forward of a controller whose model is massless.
     ctl = Controller.from_bandwidth(mech_l, 5.0)
-    blind = Controller(mech, ctl.kp, ctl.kd, rate_hz=ctl.rate_hz)
+    blind = Controller(mech, ctl.kp, ctl.kd, fs=ctl.fs)
     unknown = simulate(mech_l, traj, blind, actuator=act)
     # RMS tracking errors: measured 1.7e-6 m against 7.4e-5 m (a ratio of 0.023); the
     # bound 0.1 leaves a factor of 4.

@@ -36,7 +36,7 @@ from ._design_vector import (
 from ._link_kernels import leg_force, rocker_moment_q
 from .parameters import G_Z
 
-GZ = G_Z  # m/s^2, along z_r (reference-design.md)
+GZ = G_Z  # m/s^2, along z_r (docs/design.md)
 
 
 @jit

@@ -25,7 +25,8 @@ How the whole-log mathematics is carried across the block boundaries:
 
 So every column of ``plan.csv`` equals the whole-log plan's bit for bit (the file is
 byte-identical), and the figures are drawn from the same samples: every k-th one, k =
-ceil(n / 20000), as :func:`loadersim.output.plotting.plot_plan` picks them (identical figures).
+ceil(n / 20000), as :func:`loadersim.output.plotting.plot_plan` picks them (identical figures,
+drawn by the same :meth:`Plan.save_figures`).
 
 The summary's statistics are computed in one pass, as the plan is written:
 
@@ -56,11 +57,12 @@ from pathlib import Path
 import numpy as np
 
 from .._core._checks import check_record_length
-from .._core._csv import RowWriter
-from .._core._json import dumps
+from .._core._csv import RowWriter, write_header
+from .._core._progress import tracked
 from .._core._scratch import ScratchColumns
 from ..errors import InputError, WorkspaceError
 from ..mechanism.kinematics import pose_from_angles
+from ..output.results import plan_csv_comment, write_summary
 
 # The whole-log planner's per-block mathematics, shared (see loadersim.planning.planner).
 from .blockdemand import Demand
@@ -130,7 +132,8 @@ def plan_to_directory(
     plots : bool
         Draw the four figures.
     progress : bool
-        Show progress bars (on a terminal).
+        Show the progress of each pass on standard error: a bar on a terminal, else
+        one line when done (:mod:`loadersim._core._progress`).
     method : {"compiled", "reference"}, default "compiled"
         The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
     **options
@@ -182,6 +185,8 @@ class _ArrayLog:
     def __init__(self, log) -> None:
         omega = np.asarray(log.omega, dtype=float)
         self.source = str(getattr(log, "source", "") or "")
+        self.notes = tuple(getattr(log, "notes", ()))
+        self.resampled = getattr(log, "resampled", None)
         check_record_length(np.shape(omega)[0], MIN_PLAN_SAMPLES, self.source, "to plan")
         self._t, self._w = checked_rates(log.t, omega[:, :2])
         self.n = self._t.size
@@ -209,7 +214,8 @@ def _open_log(log, scratch, read_options: dict, progress: bool):
 
 
 def _check_steps(src, rows: int = 1 << 18) -> None:
-    """The planner's time-base rule (uniform to 1e-6) over a log read by rows."""
+    """The planner's time-base rule (:func:`loadersim.motion.timebase.is_uniform`) over a
+    log read by rows: the reader resampled what it did not pass as is."""
     lo, hi = np.inf, -np.inf
     for a in range(0, src.n - 1, rows):
         dt = np.diff(src.read(a, a + rows + 1)[0])
@@ -235,13 +241,10 @@ class _Job:
     def ranges(self, desc: str | None = None, *, total: int | None = None, backward=False):
         """(start, stop) of each block of ``total`` rows (default: the log's), from the
         first or from the last, with a progress bar named ``desc``."""
-        from tqdm import tqdm
-
         total = self.n if total is None else total
         bounds = [(a, min(a + self.block, total)) for a in range(0, total, self.block)]
         bounds = bounds[::-1] if backward else bounds
-        disable = None if (self.progress and desc) else True
-        yield from tqdm(bounds, desc=desc, disable=disable, leave=False, unit="block")
+        yield from tracked(bounds, desc, unit="block", enabled=bool(self.progress and desc))
 
     def columns(self, width: int, name: str) -> ScratchColumns:
         return ScratchColumns(self.scratch, name, width)
@@ -402,8 +405,7 @@ class _Output:
     def add(self, start: int, p: Plan) -> None:
         cols = p.columns()
         if self._rows is None:
-            comment = f"loadersim plan v1; source: {self.job.src.source}"
-            self._f.write(f"# {comment}\n".encode() + (",".join(cols) + "\n").encode())
+            write_header(self._f, cols, plan_csv_comment(self.job.src.source))
             self._rows = RowWriter(self._f)
         self._rows.write(cols)
         self.stats.add(start, p)
@@ -415,16 +417,14 @@ class _Output:
         self._f.close()
         job, st = self.job, self.stats
         st.scale = self.scale
-        p = self.sample.plan(
-            job.mech, self.opts, self.scale, st.violations.result(), job.src.source
-        )
+        p = self.sample.plan(job.mech, self.opts, self.scale, st.violations.result(), job.src)
         if self.plots:
             self._written += [name for name, _ in PLAN_FIGURES]
             p.save_figures(self.d)
         metrics = metrics_summary(
             p,
             samples=job.n,
-            rate_hz=job.fs,
+            fs=job.fs,
             duration_s=job.duration,
             pearson=st.pearson(),
             power=st.summary(),
@@ -434,7 +434,7 @@ class _Output:
         )
         summary = p.summary(metrics, self.plots)
         self._written.append("summary.json")
-        (self.d / "summary.json").write_text(dumps(summary, indent=2))
+        write_summary(self.d, summary)
         return summary
 
     def abort(self) -> None:

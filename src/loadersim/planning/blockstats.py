@@ -13,7 +13,8 @@ import numpy as np
 from scipy import fft
 
 from .._core._scratch import medians
-from ..output.plotting import decimation_step
+from ..motion.logs import reading_record
+from ..output.figures import decimation_step
 from .metrics import correlation, fidelity_summary, peak_lag, power_summary
 from .options import Violation, violation_order
 from .result import Plan
@@ -139,7 +140,7 @@ def joined(a: Violation, b: Violation) -> Violation:
 
 
 class Decimated:
-    """Every k-th sample of a plan (k = :func:`loadersim.output.plotting.decimation_step` of n,
+    """Every k-th sample of a plan (k = :func:`loadersim.output.figures.decimation_step` of n,
     counted from the first), as the figures of the whole-log plan use them."""
 
     FIELDS = (
@@ -168,10 +169,17 @@ class Decimated:
         for f in self.FIELDS:
             self.parts[f].append(getattr(p, f)[sl].copy())  # a view would keep the block
 
-    def plan(self, mech, opts, scale, violations, source) -> Plan:
+    def plan(self, mech, opts, scale, violations, src) -> Plan:
+        """The decimated Plan of the log ``src`` (its source and reading record kept)."""
         cols = {f: np.concatenate(v) for f, v in self.parts.items()}
         return Plan(
-            mech=mech, options=opts, scale=scale, violations=violations, source=source, **cols
+            mech=mech,
+            options=opts,
+            scale=scale,
+            violations=violations,
+            source=src.source,
+            reading=reading_record(src),
+            **cols,
         )
 
 
