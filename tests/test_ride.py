@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from contextlib import nullcontext
 
 import numpy as np
 import pytest
@@ -292,7 +293,8 @@ def test_rate_changes_the_grid_not_the_ride():
     ],
 )
 def test_bad_ride_options(kwargs, match):
-    with pytest.raises(InputError, match=match):
+    old_name = pytest.warns(DeprecationWarning, match="rate") if "rate" in kwargs else nullcontext()
+    with pytest.raises(InputError, match=match), old_name:
         next(generate_chunks(**({"duration": 1.0} | kwargs)))
 
 
