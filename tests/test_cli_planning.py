@@ -94,7 +94,17 @@ def test_demo_runs_the_whole_job(capsys, tmp_path):
     assert "--series" in last
     assert json.loads((out / "simulation" / "summary.json").read_text())["files"] == {}
     assert json.loads((out / "plan-7hz" / "summary.json").read_text())["files"] == {}
-    assert "<img" in (out / "report.html").read_text()  # the report needs no series
+    page = (out / "report.html").read_text()
+    assert "<img" in page  # the report needs no series
+    # Issue 12, point 14: the demo's report says what it holds, shows the ride against the
+    # paper (the rows the demo printed, from ride.json) and the workspace figure.
+    assert "<h1>loadersim report: demo of the default ride</h1>" in page
+    ride = json.loads((out / "ride.json").read_text())
+    first = ride["comparison"][0]
+    assert f"<td class='num'>{first['log']:.3f}</td>" in page
+    assert f"{first['quantity']:16s} {first['unit']:6s} {first['paper']:8.2f}" in text
+    assert "<th>this log</th>" in page and "The design&#x27;s workspace" in page
+    assert "<td class='num'>Butterworth order 4" in page
 
 
 def test_demo_series_writes_the_time_series(capsys, tmp_path, monkeypatch):

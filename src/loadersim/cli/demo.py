@@ -12,7 +12,8 @@
 
 The time series (each plan's ``plan.csv``, ``simulation/simulation.csv``) are written
 only with ``--series``; without it the demo's folder is about 11 MB (summaries,
-figures, the report, ``ride.csv``) instead of about 60 MB.
+figures, the report, ``ride.csv``, ``ride.json``: the ride against the paper, for the
+report) instead of about 60 MB.
 
 Everything goes to one directory (``--out``, default ``loadersim-demo``), written
 through :func:`loadersim.cli._output.output_dir`: a directory the user had is never
@@ -33,6 +34,10 @@ from ._output import output_dir
 #: The paper's figures for the comparison table (shared/reference-design.md).
 PAPER_ETA_7HZ = 0.5
 PAPER_F_GR = 7.0
+#: The title of the demo's report.html.
+REPORT_TITLE = "loadersim report: demo of the default ride"
+#: The caption of workspace.png in the report.
+WORKSPACE_CAPTION = "The design's workspace (log10 condition number), the paper's measured ranges"
 
 
 def pose_table(mech) -> list[dict]:
@@ -173,10 +178,13 @@ def demo(
         write_report(
             [tmp / "sweep", *(tmp / f"plan-{fg:g}hz" for fg in cutoffs), tmp / "simulation"],
             tmp / "report.html",
+            title=REPORT_TITLE,
+            ride=tmp / "ride.json",
+            figures=[(tmp / "workspace.png", WORKSPACE_CAPTION)],
         )
     sys.stdout.flush()
     print(
-        f"\nwritten to {out}/: report.html (open it in a browser), ride.csv, sweep/, "
+        f"\nwritten to {out}/: report.html (open it in a browser), ride.csv, ride.json, sweep/, "
         + ", ".join(f"plan-{fg:g}hz/" for fg in cutoffs)
         + ", simulation/, workspace.png, design.toml"
     )
@@ -189,6 +197,7 @@ def _write_ride(tmp: Path):
     """Generate the default ride, write it as ``tmp/ride.csv``, print its comparison."""
     import numpy as np
 
+    from .._core._json import dumps
     from ..motion.cablog import write_log
     from ..motion.ride import default_scenario, generate
     from ..motion.spectra import compare_with_paper, format_comparison
@@ -199,11 +208,16 @@ def _write_ride(tmp: Path):
     off = np.zeros(3, dtype=np.int64)
     log = generate(sc.duration, sc.fs, sc.terrain_class, sc.speed, sc.seed, sc.params, lift_off=off)
     write_log(log, tmp / "ride.csv")
-    print(format_comparison(compare_with_paper(log.stats())))
-    print(
+    rows = compare_with_paper(log.stats())
+    print(format_comparison(rows))
+    note = (
         lift_off_line(off, log.n)
         + " (docs/cab-motion.md: why the peak rates stay below the paper's)"
     )
+    print(note)
+    # What the report shows of the ride (loadersim.output.report.render_page, ride=).
+    ride = {"kind": "ride", "source": "ride.csv", "comparison": rows, "note": note}
+    (tmp / "ride.json").write_text(dumps(ride, indent=2) + "\n")
     return log
 
 

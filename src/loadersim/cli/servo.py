@@ -61,32 +61,15 @@ def read_plan_csv(path: Path):
 
 
 def print_simulation(summary: dict) -> None:
-    m = summary["metrics"]
-    st = summary["settings"]
-    other = summary.get("without_feedforward") or summary.get("with_feedforward")
-    print(
-        f"simulated {m['duration_s']:.3f} s: control {st['control_rate_hz']:g} Hz, "
-        f"{st['substeps']} RK4 sub-steps ({1e3 * st['step_s']:.3g} ms), "
-        f"{'FF+PD' if st['feedforward'] else 'PD'}"
-    )
+    """Print a run's ``summary`` (the rows of :func:`loadersim.output.report_tables.
+    simulation_lines`, which the HTML report shows too)."""
+    from ..output.report_tables import simulation_lines
+
+    first, rows = simulation_lines(summary)
+    print(first)
     print(f"{'':34s} {'actuator 1':>12s} {'actuator 4':>12s}")
-
-    def row(label, vals, scale=1.0, fmt="12.4f"):
-        print(f"{label:34s} {scale * vals[0]:{fmt}} {scale * vals[1]:{fmt}}")
-
-    row("RMS error [mm]", m["rms_error_m"], 1e3)
-    row("max |error| [mm]", m["max_error_m"], 1e3)
-    if other is not None:
-        lab = "without" if st["feedforward"] else "with"
-        row(f"RMS error {lab} feed-forward [mm]", other["metrics"]["rms_error_m"], 1e3)
-    print(
-        f"{'RMS error roll, pitch [deg]':34s} {m['rms_error_q_deg'][0]:12.5f} "
-        f"{m['rms_error_q_deg'][1]:12.5f}"
-    )
-    row("peak |force| [N]", m["peak_force_N"], fmt="12.1f")
-    row("peak |power| [W]", m["peak_power_W"], fmt="12.1f")
-    row("saturation time [s]", m["saturation_time_s"], fmt="12.4f")
-    row("end-stop time [s]", m["end_stop_time_s"], fmt="12.4f")
+    for label, vals, fmt in rows:
+        print(f"{label:34s} {vals[0]:{fmt}} {vals[1]:{fmt}}")
 
 
 @app.command("simulate")

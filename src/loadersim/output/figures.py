@@ -20,6 +20,8 @@ import numpy as np
 from ..errors import InputError
 
 __all__ = [
+    "ZOOM_S",
+    "Zoom",
     "close",
     "decimate_for_plot",
     "decimation_step",
@@ -101,3 +103,71 @@ def decimate_for_plot(t, *arrays, max_points: int = 20_000):
     """Every k-th sample (:func:`decimation_step`) of ``t`` and ``arrays``."""
     k = decimation_step(t.size, max_points)
     return (t[::k], *(a[::k] for a in arrays))
+
+
+#: Width of the zoomed window beside every long time trace [s].
+ZOOM_S = 4.0
+
+
+class Zoom:
+    """A full time trace beside a zoomed window of ``width_s`` around one sample.
+
+    The window is centred on the sample of largest ``|key|`` (the largest absolute
+    value over every column of ``key``), shifted to lie within ``t`` when the trace
+    is shorter than the window or the sample is near an end. Build the figure with
+    :meth:`figure`; :meth:`columns` gives, for any time base, the two (column, slice)
+    pairs to draw: the full trace decimated (:func:`decimation_step`) into column 0,
+    every sample of the window into column 1.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Time [s], increasing.
+    key : ndarray, shape (n,) or (n, m)
+        The demand whose largest absolute value centres the window.
+    what : str
+        What ``key`` is, for the zoom's title (e.g. "|omega demand|").
+    width_s : float
+        The window's width [s].
+    """
+
+    def __init__(self, t, key, what: str, width_s: float = ZOOM_S):
+        a = np.abs(np.asarray(key, dtype=float)).reshape(len(t), -1)
+        self.peak = int(np.argmax(np.nanmax(a, axis=1))) if len(t) else 0
+        self.t_peak = float(t[self.peak]) if len(t) else 0.0
+        start = min(max(self.t_peak - width_s / 2, float(t[0])), float(t[-1]) - width_s)
+        self.window = (max(start, float(t[0])), max(start, float(t[0])) + width_s)
+        self.what = what
+
+    def title(self) -> str:
+        """The zoom column's title: the window and the rule that placed it."""
+        w = self.window[1] - self.window[0]
+        return (
+            f"zoom: {w:g} s centred on t = {self.t_peak:.2f} s\n(the sample of largest {self.what})"
+        )
+
+    def columns(self, t) -> tuple[tuple[int, slice], tuple[int, slice]]:
+        """((0, the decimated full trace), (1, the window's samples)) of time base ``t``."""
+        i0, i1 = np.searchsorted(t, self.window, side="left")
+        return (0, slice(None, None, decimation_step(len(t)))), (1, slice(i0, i1 + 1))
+
+    def figure(self, nrows: int, height: float):
+        """A figure of ``nrows`` rows, each a full trace (wide, the window shaded) and the
+        window (narrow); returns (fig, axes of shape (nrows, 2))."""
+        fig, axes = pyplot().subplots(
+            nrows,
+            2,
+            figsize=(13, height),
+            sharex="col",
+            squeeze=False,
+            layout="constrained",
+            gridspec_kw={"width_ratios": (3, 1)},
+        )
+        for ax in axes[:, 0]:
+            ax.axvspan(*self.window, color="gold", alpha=0.3, lw=0)
+        for ax in axes[:, 1]:
+            ax.set_xlim(*self.window)
+        axes[0, 1].set_title(self.title(), fontsize=9)
+        axes[-1, 0].set_xlabel("t [s] (shaded: the zoomed window)")
+        axes[-1, 1].set_xlabel("t [s]")
+        return fig, axes

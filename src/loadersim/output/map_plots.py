@@ -67,7 +67,8 @@ def draw_workspace(wm, ax, coverage=None) -> None:
             ax,
             coverage.roll_range,
             coverage.pitch_range,
-            f"measured ranges (margin x{coverage.margin:.2f})",
+            f"the paper's measured ranges: roll {np.rad2deg(coverage.roll_range):.2f} deg, "
+            f"pitch {np.rad2deg(coverage.pitch_range):.2f} deg (margin x{coverage.margin:.2f})",
         )
     ax.set_xlabel("roll [deg]")
     ax.set_ylabel("pitch [deg]")

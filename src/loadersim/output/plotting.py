@@ -11,7 +11,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from .figures import close, decimate_for_plot, decimation_step, new_figure, plot_kind, pyplot
+from .figures import (
+    Zoom,
+    close,
+    decimate_for_plot,
+    decimation_step,
+    new_figure,
+    plot_kind,
+    pyplot,
+)
 from .map_plots import draw_workspace, plot_statics, plot_workspace
 
 __all__ = [
@@ -65,19 +73,27 @@ def plot_plan(plan, kind: str | None = None, *, ax=None, workspace=None, coverag
 
 
 def _plan_inputs(plan):
-    """Demanded and planned (omega_x, omega_y) [rad/s] over t [s], two panels."""
+    """Demanded and planned (omega_x, omega_y) [rad/s] over t [s]: two rows, each the full
+    trace beside a window of :data:`~loadersim.output.figures.ZOOM_S` centred on the sample
+    of largest |omega demand| (over both axes)."""
     title = _title(plan)
-    fig, axes = pyplot().subplots(2, 1, figsize=(11, 6), sharex=True, layout="constrained")
-    tt, raw, dem, act = decimate_for_plot(plan.t, plan.omega_raw, plan.omega_demand, plan.omega)
-    for j, (ax, name) in enumerate(
-        zip(axes, ("omega_x (roll rate)", "omega_y (pitch rate)"), strict=True)
-    ):
-        ax.plot(tt, raw[:, j], lw=0.6, color="0.6", label="log (raw)")
-        ax.plot(tt, dem[:, j], lw=0.8, color="tab:blue", label=f"demand ({title})")
-        ax.plot(tt, act[:, j], lw=0.8, color="tab:red", ls="--", label="platform (washout)")
-        ax.set_ylabel(f"{name} [rad/s]")
+    zoom = Zoom(plan.t, plan.omega_demand, "|omega demand|")
+    fig, axes = zoom.figure(2, 6.5)
+    names = ("omega_x (roll rate)", "omega_y (pitch rate)")
+    for col, sl in zoom.columns(plan.t):
+        tt = plan.t[sl]
+        for j, name in enumerate(names):
+            ax = axes[j, col]
+            ax.plot(tt, plan.omega_raw[sl, j], lw=0.6, color="0.6", label="log (raw)")
+            ax.plot(
+                tt, plan.omega_demand[sl, j], lw=0.8, color="tab:blue", label=f"demand ({title})"
+            )
+            ax.plot(
+                tt, plan.omega[sl, j], lw=0.8, color="tab:red", ls="--", label="platform (washout)"
+            )
+            ax.set_ylabel(f"{name} [rad/s]")
+    for ax in axes[:, 0]:
         ax.legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"Demanded and planned angular velocity ({title})")
     return fig
 
@@ -126,8 +142,14 @@ def _plan_actuators(plan):
     return fig
 
 
+#: Colour of the plan's path over the workspace map (visible on viridis and in the legend).
+PATH_COLOR = "magenta"
+
+
 def _plan_path(plan, ax, workspace, coverage):
-    """The plan's (roll, pitch) path [deg] over the workspace map."""
+    """The plan's (roll, pitch) path [deg] over the workspace map, with the plan's own
+    ranges (peak to peak of the planned roll and pitch: the box from their minima to their
+    maxima) beside the paper's measured ranges of ``coverage`` (centred)."""
     fig, ax = (
         (ax.figure, ax)
         if ax is not None
@@ -135,7 +157,15 @@ def _plan_path(plan, ax, workspace, coverage):
     )
     draw_workspace(workspace, ax, coverage)
     _, q = decimate_for_plot(plan.t, plan.q)
-    ax.plot(np.rad2deg(q[:, 0]), np.rad2deg(q[:, 1]), lw=0.5, color="w", alpha=0.8, label="plan")
+    deg = np.rad2deg(q)
+    ax.plot(deg[:, 0], deg[:, 1], lw=0.5, color=PATH_COLOR, alpha=0.8, label="plan")
+    lo, hi = np.rad2deg(plan.q.min(axis=0)), np.rad2deg(plan.q.max(axis=0))
+    box = pyplot().Rectangle(tuple(lo), *(hi - lo), fill=False, ec=PATH_COLOR, lw=1.2, ls=":")
+    box.set_label(
+        f"this plan's ranges: roll {hi[0] - lo[0]:.2f} deg, pitch {hi[1] - lo[1]:.2f} deg "
+        "peak to peak"
+    )
+    ax.add_patch(box)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(f"Path of the plan through the workspace ({_title(plan)})")
     return fig
