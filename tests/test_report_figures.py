@@ -39,7 +39,7 @@ def runs(mech, plan7):
     from loadersim.control.controller import Controller
     from loadersim.control.servo import compare_feedforward
 
-    ctl = Controller.from_bandwidth(mech, 5.0, 1.0, rate_hz=500.0)
+    ctl = Controller.from_bandwidth(mech, 5.0, 1.0, fs=500.0)
     return compare_feedforward(mech, plan7, ctl)
 
 

@@ -127,7 +127,7 @@ def check_cutoff(f_gr: float, fs: float, order: int) -> None:
     nyq = 0.5 * fs
     if not (np.isfinite(f_gr) and 0.0 < f_gr < nyq):
         raise InputError(
-            f"f_gr = {f_gr:g} Hz (--fgr): the cut-off must lie between 0 and the Nyquist "
+            f"f_gr = {f_gr:g} Hz (--fgr-hz): the cut-off must lie between 0 and the Nyquist "
             f"frequency {nyq:g} Hz of the log's {fs:g} Hz sampling"
         )
     if not (isinstance(order, int | np.integer) and int(order) in MIN_CUTOFF_NYQUIST):
@@ -137,11 +137,23 @@ def check_cutoff(f_gr: float, fs: float, order: int) -> None:
         step = 10.0 ** (math.floor(math.log10(low)) - 2)
         low = math.ceil(low / step - 1e-6) * step  # rounded up: the value shown is accepted
         raise InputError(
-            f"f_gr = {f_gr:g} Hz (--fgr): below {low:.3g} Hz, the smallest cut-off a "
+            f"f_gr = {f_gr:g} Hz (--fgr-hz): below {low:.3g} Hz, the smallest cut-off a "
             f"Butterworth filter of order {int(order)} realises at the log's {fs:g} Hz "
             f"sampling ({MIN_CUTOFF_NYQUIST[int(order)]:g} of its Nyquist frequency); give "
-            f"--fgr {low:.3g} or more"
+            f"--fgr-hz {low:.3g} or more"
         )
+
+
+def check_number(v, what: str, *, positive: bool = False, error=InputError) -> float:
+    """A finite number >= 0 (> 0 with ``positive``) as a float, else ``error`` naming ``what``."""
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise error(f"{what} must be a number, got {v!r}") from None
+    if not math.isfinite(x) or x < 0 or (positive and x == 0):
+        bound = "positive" if positive else "non-negative"
+        raise error(f"{what} must be a finite {bound} number, got {v!r}")
+    return x
 
 
 def check_seed(seed, name: str = "seed") -> None:
@@ -157,3 +169,22 @@ def check_record_length(n: int, minimum: int, source: str, purpose: str) -> None
             f"{source or 'the log'}: {n} samples are too few {purpose}; give a record of "
             f"at least {minimum}"
         )
+
+
+def renamed_keyword(caller: str, new: str, value, old: str, old_value, default):
+    """The value of the keyword ``new``, or of its deprecated old name ``old``.
+
+    For a keyword argument renamed with a deprecated alias (``rate_hz=`` -> ``fs=``):
+    both default to None in the signature. ``old`` given: a ``DeprecationWarning``
+    (naming ``caller``) and its value; both given: ``TypeError``; neither: ``default``.
+    """
+    if old_value is None:
+        return default if value is None else value
+    if value is not None:
+        raise TypeError(f"{caller}() got both {new} and its old name {old}; give {new} only")
+    import warnings
+
+    warnings.warn(
+        f"{caller}({old}=...) is deprecated; use {new}=", DeprecationWarning, stacklevel=3
+    )
+    return old_value

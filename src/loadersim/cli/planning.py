@@ -9,23 +9,28 @@ from typing import Annotated
 import typer
 
 from ..errors import InputError
-from ._app import DesignOption, JsonOption, app, echo_json, load_design
+from ._app import DesignOption, ForceOption, JsonOption, app, echo_json, load_design
 from ._log import (
-    AccUnitOption,
+    AccelUnitOption,
     ColumnOption,
     OmegaUnitOption,
     ResampleOption,
     TimeUnitOption,
+    print_notes,
     read,
     read_options,
 )
 from ._output import output_dir, output_file
+from ._types import Choice, Whole, positive
 
 LogArgument = Annotated[
     Path, typer.Argument(help="Cab-motion log (.csv or .parquet; see `loadersim inspect`).")
 ]
 OrderOption = Annotated[
-    int, typer.Option("--order", min=1, max=12, help="Butterworth order of the low-pass filter.")
+    int,
+    typer.Option(
+        "--order", click_type=Whole(min=1, max=12), help="Butterworth order of the low-pass filter."
+    ),
 ]
 CausalOption = Annotated[
     bool,
@@ -38,23 +43,29 @@ WashoutOption = Annotated[
     bool, typer.Option("--washout/--no-washout", help="Keep the platform centred (high-pass).")
 ]
 WashoutHzOption = Annotated[
-    float, typer.Option("--washout-hz", help="Corner frequency of the washout [Hz].")
+    float,
+    typer.Option(
+        "--washout-hz",
+        click_type=positive("Hz"),
+        help="Corner frequency of the washout [Hz] (below the log's Nyquist frequency).",
+    ),
 ]
+#: What ``--on-limit`` takes: :data:`loadersim.planning.options.ON_LIMIT` (a test checks),
+#: written here so that ``--help`` imports no NumPy.
+ON_LIMIT = ("report", "scale", "clip")
 OnLimitOption = Annotated[
     str,
     typer.Option(
         "--on-limit",
-        help="Beyond the design's limits: report them, scale the motion down, or clip "
-        "the actuators (rate and position limiter).",
+        click_type=Choice(ON_LIMIT),
+        help="Beyond the design's limits: report (plan as demanded, list the violations), "
+        "scale (the motion down until it fits) or clip (the actuators, by a rate and "
+        "position limiter).",
     ),
 ]
 
 
 def _options(order, causal, washout, washout_hz, on_limit) -> dict:
-    from ..planning.planner import ON_LIMIT
-
-    if on_limit not in ON_LIMIT:
-        raise InputError(f"--on-limit {on_limit!r}: choose one of {', '.join(ON_LIMIT)}")
     return {
         "order": order,
         "zero_phase": not causal,
@@ -82,6 +93,7 @@ def print_plan(summary: dict) -> None:
     pk = m["peaks"]
     opts = m["options"]
     fg = opts["f_gr_hz"]
+    print_notes(summary.get("log_notes", ()))
     print(
         f"plan of {m['source'] or 'the log'}: {m['samples']} samples at {m['rate_hz']:g} Hz "
         f"({m['duration_s']:.1f} s); filter {opts['filter']}"
@@ -111,10 +123,12 @@ def print_plan(summary: dict) -> None:
         f"{_num(p['p_pitch_sd1'], '+.4f')}; the paper's p1 = corr(omega_x, sd1) = "
         f"{_num(p['p1_paper'], '+.4f')}, p4 = corr(omega_y, sd4) = {_num(p['p4_paper'], '+.4f')}"
     )
+    fid = m["fidelity"]  # the platform's (omega_x, omega_y) against the log's raw ones
     print(
         f"roll range {pk['roll_range_deg']:.2f} deg, pitch range {pk['pitch_range_deg']:.2f} deg; "
-        f"RMS error of omega {m['fidelity']['rms_error'][0]:.4f}, "
-        f"{m['fidelity']['rms_error'][1]:.4f} rad/s"
+        f"RMS error of omega against the log's {fid['rms_error'][0]:.4f}, "
+        f"{fid['rms_error'][1]:.4f} rad/s (correlation {_num(fid['correlation'][0], '.4f')}, "
+        f"{_num(fid['correlation'][1], '.4f')})"
     )
     if m["violations"]:
         print(f"{len(m['violations'])} violation(s) of the design's limits:")
@@ -156,14 +170,20 @@ def run_plan(
         )
 
 
-@app.command("plan")
+@app.command("plan", short_help="Plan the platform's motion for a log (one cut-off).")
 def plan_command(
     log: LogArgument,
-    fgr: Annotated[
-        float, typer.Option("--fgr", help="Cut-off f_gr of the low-pass filter [Hz].")
+    fgr_hz: Annotated[
+        float,
+        typer.Option(
+            "--fgr-hz",
+            click_type=positive("Hz"),
+            help="Cut-off f_gr of the low-pass filter [Hz] (below the log's Nyquist frequency).",
+        ),
     ] = 7.0,
     no_filter: Annotated[
-        bool, typer.Option("--no-filter", help="Plan without the low-pass filter (--fgr ignored).")
+        bool,
+        typer.Option("--no-filter", help="Plan without the low-pass filter (--fgr-hz ignored)."),
     ] = False,
     output: Annotated[
         Path, typer.Option("-o", "--output", help="Directory for plan.csv, summary.json, plots.")
@@ -176,7 +196,7 @@ def plan_command(
     column: ColumnOption = None,
     time_unit: TimeUnitOption = "s",
     omega_unit: OmegaUnitOption = "rad/s",
-    acc_unit: AccUnitOption = "m/s2",
+    accel_unit: AccelUnitOption = "m/s2",
     resample: ResampleOption = False,
     design: DesignOption = None,
     json: JsonOption = False,
@@ -184,8 +204,8 @@ def plan_command(
     """Plan the platform's motion for a cab-motion LOG; write plan.csv, summary.json, plots."""
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
-    reading = read_options(column, time_unit, omega_unit, acc_unit, resample)
-    f_gr = None if no_filter else fgr
+    reading = read_options(column, time_unit, omega_unit, accel_unit, resample)
+    f_gr = None if no_filter else fgr_hz
     summary = run_plan(mech, log, output, f_gr, opts, read_options=reading, inputs=[log, design])
     if json:
         echo_json(summary["metrics"])
@@ -208,17 +228,17 @@ def run_sweep(
 
     with output_dir(out, "sweep", inputs=inputs) as tmp:
         sw = sweep(mech, log, f_list, progress=progress, **opts)
-        summary = sw.save(tmp, comparison=comparison)
+        summary = sw.save(tmp, comparison=comparison, log=log)
     return sw, summary
 
 
-@app.command("sweep")
+@app.command("sweep", short_help="Cut-off study of a log (the paper's Figs. 6 and 7).")
 def sweep_command(
     log: LogArgument,
-    fgr: Annotated[
+    fgr_hz: Annotated[
         str,
         typer.Option(
-            "--fgr", help="Cut-offs [Hz]: start:stop:step (stop included) or a list a,b,c."
+            "--fgr-hz", help="Cut-offs [Hz]: start:stop:step (stop included) or a list a,b,c."
         ),
     ] = "0.5:20:0.5",
     output: Annotated[
@@ -232,7 +252,7 @@ def sweep_command(
     column: ColumnOption = None,
     time_unit: TimeUnitOption = "s",
     omega_unit: OmegaUnitOption = "rad/s",
-    acc_unit: AccUnitOption = "m/s2",
+    accel_unit: AccelUnitOption = "m/s2",
     resample: ResampleOption = False,
     design: DesignOption = None,
     json: JsonOption = False,
@@ -240,33 +260,44 @@ def sweep_command(
     """Cut-off study of a LOG: Pearson (Fig. 6) and power coefficients (Fig. 7) vs f_gr."""
     from ..planning.sweep import parse_cutoffs
 
-    f_list = parse_cutoffs(fgr)
+    f_list = parse_cutoffs(fgr_hz)
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
-    lg = read(log, column, time_unit, omega_unit, acc_unit, resample)
+    lg = read(log, column, time_unit, omega_unit, accel_unit, resample)
     sw, summary = run_sweep(mech, lg, output, f_list, opts, inputs=[log, design])
     if json:
         echo_json(summary["sweep"])
         return
+    print_notes(lg.notes)
     print_sweep(sw)
     print(f"written to {output}/: summary.json, sweep.csv, fig6.png, fig7.png, limits.png")
 
 
 def print_sweep(sw) -> None:
-    import numpy as np
+    """The sweep's table, one row per cut-off (every one: sweep.csv has the same rows).
 
+    Beside the paper's columns, the fidelity of the platform's rates to the log's
+    own, per axis: ``corr wx`` = corr(omega_x_raw, omega_x) and ``RMS wx`` =
+    RMS(omega_x - omega_x_raw) (the same for y), :func:`loadersim.planning.metrics.fidelity`.
+    """
+    print(
+        "fidelity to the log, per axis: corr and RMS error of the platform's omega_x, "
+        "omega_y (after filter, washout and limits) against the log's raw ones"
+    )
     print(
         f"{'f_gr [Hz]':>9s} {'p(wx,sd4)':>10s} {'p(wy,sd1)':>10s} {'eta1':>7s} {'eta4':>7s} "
-        f"{'|sd|max [m/s]':>14s} {'|F|max [kN]':>12s} {'ok':>3s}"
+        f"{'|sd|max [m/s]':>14s} {'|F|max [kN]':>12s} {'ok':>3s} {'corr wx':>8s} "
+        f"{'corr wy':>8s} {'RMS wx [rad/s]':>15s} {'RMS wy [rad/s]':>15s}"
     )
-    k = sw.f_gr.size
-    rows = range(k) if k <= 24 else np.unique(np.linspace(0, k - 1, 24).round().astype(int))
-    for i in rows:
+    for i in range(sw.f_gr.size):
+        corr, rms = sw.fidelity_correlation[i], sw.rms_error[i]
         print(
             f"{sw.f_gr[i]:9.2f} {_num(sw.pearson[i, 0, 1], '10.4f')} "
             f"{_num(sw.pearson[i, 1, 0], '10.4f')} {_num(sw.eta[i, 0], '7.3f')} "
             f"{_num(sw.eta[i, 1], '7.3f')} {sw.peak_speed[i].max():14.3f} "
-            f"{sw.peak_force[i].max() / 1e3:12.2f} {'yes' if sw.within_limits[i] else 'NO':>3s}"
+            f"{sw.peak_force[i].max() / 1e3:12.2f} {'yes' if sw.within_limits[i] else 'NO':>3s} "
+            f"{_num(corr[0], '8.4f')} {_num(corr[1], '8.4f')} {_num(rms[0], '15.4f')} "
+            f"{_num(rms[1], '15.4f')}"
         )
     rec = sw.recommended_f_gr
     print(
@@ -276,7 +307,7 @@ def print_sweep(sw) -> None:
     )
 
 
-@app.command("report")
+@app.command("report", short_help="One HTML page of result directories.")
 def report_command(
     directories: Annotated[
         list[Path], typer.Argument(help="Result directories (of plan, sweep or simulate).")
@@ -284,7 +315,7 @@ def report_command(
     output: Annotated[
         Path, typer.Option("-o", "--output", help="HTML file to write.", dir_okay=False)
     ] = Path("report.html"),
-    force: Annotated[bool, typer.Option("--force", help="Replace OUTPUT if it exists.")] = False,
+    force: ForceOption = False,
 ):
     """Write one self-contained HTML page (figures embedded) for result directories."""
     from ..output.report import write_report

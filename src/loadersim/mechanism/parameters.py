@@ -7,12 +7,11 @@ them from here, so the design does not import the dynamics.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._core._checks import check_array
+from .._core._checks import check_array, check_number
 from ..errors import DesignError
 
 __all__ = [
@@ -30,20 +29,13 @@ __all__ = [
 POINT_NAMES = ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4", "Op", "Ok")
 #: Largest actuator force limit [N] (also bounds the friction, N and N s/m): 10 MN.
 MAX_FORCE_N = 1e7
-#: Gravitational acceleration along z_r [m/s^2] (reference-design.md).
-G_Z = -9.81  # m/s^2, gravity along z_r (reference-design.md); the one value every module uses
+#: Gravitational acceleration along z_r [m/s^2] (docs/design.md).
+G_Z = -9.81  # m/s^2, gravity along z_r (docs/design.md); the one value every module uses
 GRAVITY = np.array([0.0, 0.0, G_Z])
 
 
 def _number(v, what: str, *, positive: bool = False) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise DesignError(f"{what} must be a number, got {v!r}") from None
-    if not math.isfinite(x) or x < 0 or (positive and x == 0):
-        bound = "positive" if positive else "non-negative"
-        raise DesignError(f"{what} must be a finite {bound} number, got {v!r}")
-    return x
+    return check_number(v, what, positive=positive, error=DesignError)
 
 
 @dataclass(frozen=True)

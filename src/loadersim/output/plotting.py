@@ -75,21 +75,21 @@ def plot_plan(plan, kind: str | None = None, *, ax=None, workspace=None, coverag
 def _plan_inputs(plan):
     """Demanded and planned (omega_x, omega_y) [rad/s] over t [s]: two rows, each the full
     trace beside a window of :data:`~loadersim.output.figures.ZOOM_S` centred on the sample
-    of largest |omega demand| (over both axes)."""
+    of largest |omega demand| (over both axes). Both from the samples
+    :func:`~loadersim.output.figures.decimate_for_plot` keeps (the block planner's figures
+    are drawn from those alone)."""
     title = _title(plan)
-    zoom = Zoom(plan.t, plan.omega_demand, "|omega demand|")
+    tt, raw, dem, act = decimate_for_plot(plan.t, plan.omega_raw, plan.omega_demand, plan.omega)
+    zoom = Zoom(tt, dem, "|omega demand|")
     fig, axes = zoom.figure(2, 6.5)
     names = ("omega_x (roll rate)", "omega_y (pitch rate)")
-    for col, sl in zoom.columns(plan.t):
-        tt = plan.t[sl]
+    for col, sl in zoom.columns(tt):
         for j, name in enumerate(names):
             ax = axes[j, col]
-            ax.plot(tt, plan.omega_raw[sl, j], lw=0.6, color="0.6", label="log (raw)")
+            ax.plot(tt[sl], raw[sl, j], lw=0.6, color="0.6", label="log (raw)")
+            ax.plot(tt[sl], dem[sl, j], lw=0.8, color="tab:blue", label=f"demand ({title})")
             ax.plot(
-                tt, plan.omega_demand[sl, j], lw=0.8, color="tab:blue", label=f"demand ({title})"
-            )
-            ax.plot(
-                tt, plan.omega[sl, j], lw=0.8, color="tab:red", ls="--", label="platform (washout)"
+                tt[sl], act[sl, j], lw=0.8, color="tab:red", ls="--", label="platform (washout)"
             )
             ax.set_ylabel(f"{name} [rad/s]")
     for ax in axes[:, 0]:
@@ -148,8 +148,9 @@ PATH_COLOR = "magenta"
 
 def _plan_path(plan, ax, workspace, coverage):
     """The plan's (roll, pitch) path [deg] over the workspace map, with the plan's own
-    ranges (peak to peak of the planned roll and pitch: the box from their minima to their
-    maxima) beside the paper's measured ranges of ``coverage`` (centred)."""
+    ranges (peak to peak of the planned roll and pitch over the samples drawn, those of
+    :func:`~loadersim.output.figures.decimate_for_plot`: the box from their minima to
+    their maxima) beside the paper's measured ranges of ``coverage`` (centred)."""
     fig, ax = (
         (ax.figure, ax)
         if ax is not None
@@ -159,7 +160,7 @@ def _plan_path(plan, ax, workspace, coverage):
     _, q = decimate_for_plot(plan.t, plan.q)
     deg = np.rad2deg(q)
     ax.plot(deg[:, 0], deg[:, 1], lw=0.5, color=PATH_COLOR, alpha=0.8, label="plan")
-    lo, hi = np.rad2deg(plan.q.min(axis=0)), np.rad2deg(plan.q.max(axis=0))
+    lo, hi = deg.min(axis=0), deg.max(axis=0)
     box = pyplot().Rectangle(tuple(lo), *(hi - lo), fill=False, ec=PATH_COLOR, lw=1.2, ls=":")
     box.set_label(
         f"this plan's ranges: roll {hi[0] - lo[0]:.2f} deg, pitch {hi[1] - lo[1]:.2f} deg "
@@ -178,28 +179,37 @@ def plot_sweep(sw, kind: str | None = None, *, ax=None):
     ----------
     sw : SweepResult
     kind : {"fig6", "fig7", "limits"}, default "fig6"
-        "fig6": Pearson coefficients vs f_gr (the paper's Fig. 6); "fig7": power
-        coefficients vs f_gr (Fig. 7); "limits": peak speed, force and power vs f_gr
-        against the design's limits.
+        "fig6": Pearson coefficients vs f_gr (the paper's Fig. 6) above the fidelity of
+        the platform's rates to the log's (their correlation and RMS error per axis);
+        "fig7": power coefficients vs f_gr (Fig. 7); "limits": peak speed, force and
+        power vs f_gr against the design's limits.
     ax : matplotlib Axes, optional
-        For "fig6" and "fig7": draw into it.
+        For "fig7": draw into it.
     """
-    kind, ax = plot_kind(type(sw).__name__, SWEEP_KINDS, ("fig6", "fig7"), kind, ax)
+    kind, ax = plot_kind(type(sw).__name__, SWEEP_KINDS, ("fig7",), kind, ax)
     if kind == "limits":
         return _sweep_limits(sw)
+    if kind == "fig6":
+        return _sweep_fig6(sw)
     fig, ax = (
         (ax.figure, ax)
         if ax is not None
         else pyplot().subplots(figsize=(8, 5), layout="constrained")
     )
-    (_sweep_fig6 if kind == "fig6" else _sweep_fig7)(sw, ax)
+    _sweep_fig7(sw, ax)
     ax.set_xlabel("cut-off frequency f_gr [Hz]")
     ax.grid(alpha=0.3)
     return fig
 
 
-def _sweep_fig6(sw, ax) -> None:
-    """Pearson coefficients of the four (omega, s_dot) pairings vs f_gr."""
+#: The two axes of a sweep's fidelity panels: (index, name, marker).
+_AXES = ((0, "omega_x (roll rate)", "o-"), (1, "omega_y (pitch rate)", "s-"))
+
+
+def _sweep_fig6(sw):
+    """Fig. 6 (Pearson coefficients) above the fidelity panels, sharing f_gr."""
+    fig, axes = pyplot().subplots(3, 1, figsize=(8, 11), sharex=True, layout="constrained")
+    ax = axes[0]
     f, P = sw.f_gr, sw.pearson
     ax.plot(f, P[:, 0, 1], "o-", ms=3, label="corr(omega_x, sd4): roll rate, lateral actuator")
     ax.plot(f, P[:, 1, 0], "s-", ms=3, label="corr(omega_y, sd1): pitch rate, rear actuator")
@@ -207,8 +217,35 @@ def _sweep_fig6(sw, ax) -> None:
     ax.plot(f, P[:, 1, 1], "--", color="0.5", label="corr(omega_y, sd4): the paper's p4 pairing")
     ax.set_ylabel("Pearson coefficient")
     ax.set_ylim(-1.05, 1.05)
-    ax.legend(fontsize=8, loc="center right")
-    ax.set_title("Pearson coefficients vs cut-off (cf. the paper's Fig. 6)")
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(
+        "Pearson coefficients vs cut-off (cf. the paper's Fig. 6): platform rates against "
+        "actuator rates,\nlinear through the Jacobian whatever the filter",
+        fontsize=10,
+    )
+    # The RMS of the log's own rates: the error of a platform that does not move.
+    still = (sw.baseline.get("fidelity") or {}).get("rms_demand", [np.nan, np.nan])
+    for j, name, marker in _AXES:
+        axes[1].plot(f, sw.fidelity_correlation[:, j], marker, ms=3, label=name)
+        line = axes[2].plot(f, sw.rms_error[:, j], marker, ms=3, label=name)[0]
+        axes[2].axhline(
+            still[j], color=line.get_color(), ls=":", lw=0.8, label=f"RMS of the log's {name}"
+        )
+    axes[1].set_ylabel("corr(platform, log)")
+    axes[1].set_title(
+        "Fidelity: correlation of the platform's rates (after filter, washout, limits) "
+        "with the log's raw rates",
+        fontsize=10,
+    )
+    axes[2].set_ylabel("RMS(platform - log) [rad/s]")
+    axes[2].set_ylim(bottom=0.0)
+    axes[2].set_title("Fidelity: RMS error of the platform's rates against the log's", fontsize=10)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    for ax in axes[1:]:
+        ax.legend(fontsize=8, loc="best")
+    axes[-1].set_xlabel("cut-off frequency f_gr [Hz]")
+    return fig
 
 
 def _sweep_fig7(sw, ax) -> None:

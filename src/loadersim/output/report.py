@@ -66,6 +66,14 @@ def what_it_holds(summary: dict) -> str:
     return f"{name} of {summary['source']}" if summary.get("source") else name
 
 
+def _resampled_line(r: dict) -> str:
+    """One sentence on how the input log was resampled (its ``resampled`` record)."""
+    return (
+        f"Resampled onto {r['fs_hz']:.6g} Hz by {r['method']} ({r['reason']}; "
+        f"max |dt - 1/fs| = {r['max_abs_dt_error_s']:.3g} s)"
+    )
+
+
 def _figure(png: Path, caption: str) -> str:
     data = base64.b64encode(png.read_bytes()).decode("ascii")
     return (
@@ -94,6 +102,8 @@ def _section(d: Path, summary: dict, anchor: str) -> tuple[list[tuple[str, str]]
     parts = [f"<h2 id='{anchor}'>{html.escape(heads[0][1])}</h2>"]
     if summary.get("source"):
         parts.append(f"<p>Input: {html.escape(str(summary['source']))}</p>")
+    if summary.get("resampled"):
+        parts.append(f"<p>{html.escape(_resampled_line(summary['resampled']))}</p>")
     if summary.get("kind") == "simulation":
         heads.append((f"{anchor}-key", "Key figures"))
         parts += [f"<h3 id='{anchor}-key'>Key figures</h3>", simulation_table(summary)]

@@ -50,7 +50,11 @@ PLAN_FIGURES = (
 )
 #: The figures of a cut-off sweep (``SweepResult.save``).
 SWEEP_FIGURES = (
-    ("fig6.png", "Pearson coefficients vs cut-off f_gr (cf. the paper's Fig. 6)"),
+    (
+        "fig6.png",
+        "Pearson coefficients vs cut-off f_gr (cf. the paper's Fig. 6), and the "
+        "fidelity of the platform's rates to the log's: correlation and RMS error",
+    ),
     ("fig7.png", "Power coefficients vs cut-off f_gr (cf. the paper's Fig. 7)"),
     ("limits.png", "Peak actuator speed, force and power vs f_gr, with the limits"),
 )
@@ -163,6 +167,9 @@ def sweep_columns(sw) -> dict[str, np.ndarray]:
         cols[f"peak_sd{a}"] = sw.peak_speed[:, j]
         cols[f"peak_F{a}"] = sw.peak_force[:, j]
         cols[f"peak_N{a}"] = sw.peak_power[:, j]
+    for i, w in enumerate(("omega_x", "omega_y")):
+        cols[f"fidelity_corr_{w}"] = sw.fidelity_correlation[:, i]
+        cols[f"rms_error_{w}"] = sw.rms_error[:, i]
     cols["within_limits"] = sw.within_limits.astype(float)
     return cols
 

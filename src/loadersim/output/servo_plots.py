@@ -72,8 +72,8 @@ def _tracking_figure(r, zoom: Zoom):
     for col, sl in zoom.columns(r.t):
         for i, (label, want, got) in enumerate(rows):
             ax = axes[i, col]
-            ax.plot(r.t[sl], want[sl], "k--", lw=1, label="desired")
-            ax.plot(r.t[sl], got[sl], lw=1, label=f"actual ({_label(r)})")
+            ax.plot(r.t[sl], got[sl], lw=1.5, label=f"actual ({_label(r)})")
+            ax.plot(r.t[sl], want[sl], "k--", lw=0.8, label="desired")  # on top: visible
             ax.set_ylabel(label)
     for ax in axes[:, 0]:
         ax.legend(loc="upper right", fontsize=8)

@@ -34,10 +34,12 @@ import numpy as np
 from .._core._blocks import block_slices
 from .._core._checks import check_array, check_record_length
 from ..errors import InputError, WorkspaceError
-from ..mechanism.differential import chain_geometry, chain_rates, platform_motion
+from ..mechanism.differential import motion_from_angle_rates, platform_motion
 from ..mechanism.dynamics import inverse_dynamics
 from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward, pose_from_angles
+from ..motion.logs import reading_record
+from ..motion.timebase import UNIFORM_RTOL, is_uniform
 from .filters import angle_rates, lowpass, washout
 from .limiter import limit_actuators, limiter_input, too_fast
 from .method import check_method
@@ -69,15 +71,16 @@ __all__ = [
 
 
 def _motion(mech: Mechanism, q, qd, qdd):
-    """s, s_dot, s_ddot, omega, v_Ok, a_Ok of (q, q_dot, q_ddot), shape (n, ...).
+    """s, s_dot, s_ddot, omega, v_Ok, a_Ok, F of (q, q_dot, q_ddot), shape (n, ...).
 
-    One pass of the chain of :mod:`loadersim.mechanism.differential` per block: the rates of
-    every point follow from q_dot and q_ddot directly (no solve).
+    One pass of the chain (:func:`.motion_from_angle_rates`) per block: the rates of every
+    point follow from q_dot and q_ddot directly (no solve); the forces
+    (:func:`.inverse_dynamics`) take the block's Pose, so the position problem is solved
+    once. F is NaN in a block that leaves the workspace (reported by the caller).
     """
     n = q.shape[0]
     s = np.empty((n, 2))
-    sd = np.empty((n, 2))
-    sdd = np.empty((n, 2))
+    sd, sdd, F = np.full((n, 2), np.nan), np.full((n, 2), np.nan), np.full((n, 2), np.nan)
     omega = np.empty((n, 3))
     v = np.empty((n, 3))
     a = np.empty((n, 3))
@@ -86,10 +89,12 @@ def _motion(mech: Mechanism, q, qd, qdd):
         s[sl] = pose.s
         if not pose.assembled.all():
             continue  # reported by the caller
-        c = chain_rates(chain_geometry(pose), qd[sl], qdd[sl])
-        sd[sl], sdd[sl] = c["sd"], c["sdd"]
-        omega[sl], v[sl], a[sl] = c["omega"], c["v_Ok"], c["a_Ok"]
-    return s, sd, sdd, omega, v, a
+        m = motion_from_angle_rates(mech, pose, qd[sl], qdd[sl])
+        sd[sl], sdd[sl] = m.sd, m.sdd
+        omega[sl], v[sl], a[sl] = m.omega, m.v_Ok, m.a_Ok
+        if pose.valid.all():
+            F[sl] = inverse_dynamics(mech, pose, sd[sl], sdd[sl])
+    return s, sd, sdd, omega, v, a, F
 
 
 def _angles(t, w, fs, opts: PlanOptions):
@@ -148,10 +153,11 @@ def motion_forces(mech, q, qd, qdd, method: str = "compiled"):
         if mech.friction is not None:  # the kernel has the paper's frictionless model
             F = F + mech.friction.force(sd)
         return s, sd, sdd, omega, v, a, F, inside
-    s, sd, sdd, omega, v, a = _motion(mech, q, qd, qdd)
+    s, sd, sdd, omega, v, a, F = _motion(mech, q, qd, qdd)
     st = mech.stroke
     inside = np.isfinite(s).all(axis=1) & ((s >= st[:, 0]) & (s <= st[:, 1])).all(axis=1)
-    F = inverse_dynamics(mech, s, sd, sdd) if inside.all() else np.full_like(s, np.nan)
+    if not inside.all():
+        F = np.full_like(s, np.nan)
     return s, sd, sdd, omega, v, a, F, inside
 
 
@@ -282,9 +288,15 @@ def checked_rates(t, omega_xy):
 
 
 def check_time_base(dt_min: float, dt_max: float, dt_mean: float) -> None:
-    """Refuse steps [s] that do not increase or vary by more than 1e-6 of their mean."""
-    if not (dt_min > 0 and dt_max - dt_min <= 1e-6 * dt_mean):
-        raise InputError("t must be a uniform, increasing time base (resample the log first)")
+    """Refuse steps [s] that are not all within 1e-6 of their mean (the rule of
+    :func:`loadersim.motion.timebase.is_uniform`, by which the readers decide what to
+    resample: a log they read always passes)."""
+    if not is_uniform(dt_min, dt_max, dt_mean):
+        raise InputError(
+            f"t must be a uniform, increasing time base (steps within {UNIFORM_RTOL:g} of "
+            f"their mean {dt_mean:.6g} s), got steps from {dt_min:.6g} to {dt_max:.6g} s; "
+            "read the log with read_log, which resamples it"
+        )
 
 
 def _with_source(p: Plan, source: str) -> Plan:
@@ -370,4 +382,6 @@ def plan(
     check_log_length(log)
     omega = np.asarray(log.omega, dtype=float)
     source = str(getattr(log, "source", "") or "")
-    return plan_from_rates(mech, log.t, omega[:, :2], opts, source=source, method=method)
+    p = plan_from_rates(mech, log.t, omega[:, :2], opts, source=source, method=method)
+    object.__setattr__(p, "reading", reading_record(log))  # the log's notes, resampling
+    return p
