@@ -166,7 +166,9 @@ def test_appendix_collapsible_with_units(saved):
     assert "<details id='r1-plan-appendix'>" in page
     appendix = page.split("<details", 1)[1]
     assert "metrics.peaks.speed [m/s]" in appendix and "metrics.peaks.force [N]" in appendix
-    assert "_m_s" not in appendix.split("</details>")[0].replace("speed_m_s", "")
+    keys = re.findall(r"<th>([^<]*)</th>", appendix.split("</details>")[0])
+    # Every unit suffix rendered as [unit]: no key is left ending in one.
+    assert keys and not [k for k in keys if k.endswith(("_m_s", "_N", "_W", "_hz", "_deg"))]
 
 
 @pytest.mark.parametrize(

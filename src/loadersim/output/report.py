@@ -2,8 +2,12 @@
 
 A result directory holds ``summary.json`` (with ``kind`` and ``title``, and
 optionally ``figures``: a list of ``[file, caption]``) and PNG figures. The report
-is one HTML file with the figures embedded (base64), the key figures as tables and
-the whole summary below them: it can be mailed or archived on its own.
+is one HTML file with the figures embedded (base64): a title saying what it holds, a
+table of contents (anchors), per directory the key figures (the simulation's with the
+labels and units ``loadersim simulate`` prints), the figures, and every value of the
+summary with its unit in a collapsible appendix (``<details>``). It can be mailed or
+archived on its own. The demo adds its ride against the paper (``ride.json``) and its
+workspace figure (:func:`render_page`'s ``ride`` and ``figures``).
 """
 
 from __future__ import annotations

@@ -182,7 +182,7 @@ def simulation_table(summary: dict) -> str:
     head = "<tr><th></th><th>actuator 1</th><th>actuator 4</th></tr>"
     body = "".join(
         f"<tr><th>{html.escape(label)}</th>"
-        + "".join(f"<td class='num'>{v:{f.strip()}}</td>" for v in vals)
+        + "".join(f"<td class='num'>{v:{f.lstrip('0123456789')}}</td>" for v in vals)
         + "</tr>"
         for label, vals, f in rows
     )
