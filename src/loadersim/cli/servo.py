@@ -143,6 +143,14 @@ SimDurationOption = Annotated[
         "--duration-s", click_type=positive("s"), help="Simulated time [s]; default: the plan's."
     ),
 ]
+FullRateOption = Annotated[
+    bool,
+    typer.Option(
+        "--full-rate",
+        help="Write every servo step to simulation.csv (default: the steps at the plan's "
+        "sample times).",
+    ),
+]
 
 FullRateOption = Annotated[
     bool,

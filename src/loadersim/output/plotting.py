@@ -16,6 +16,7 @@ from .figures import (
     close,
     decimate_for_plot,
     decimation_step,
+    figure_axes,
     new_figure,
     plot_kind,
     pyplot,
@@ -100,11 +101,7 @@ def _plan_inputs(plan):
 
 def _plan_angles(plan, ax):
     """Roll and pitch [deg] over t [s]."""
-    fig, ax = (
-        (ax.figure, ax)
-        if ax is not None
-        else pyplot().subplots(figsize=(11, 4), layout="constrained")
-    )
+    fig, ax = figure_axes(ax, figsize=(11, 4), layout="constrained")
     tt, q = decimate_for_plot(plan.t, plan.q)
     ax.plot(tt, np.rad2deg(q[:, 0]), lw=0.8, label="roll")
     ax.plot(tt, np.rad2deg(q[:, 1]), lw=0.8, label="pitch")
@@ -151,11 +148,7 @@ def _plan_path(plan, ax, workspace, coverage):
     ranges (peak to peak of the planned roll and pitch over the samples drawn, those of
     :func:`~loadersim.output.figures.decimate_for_plot`: the box from their minima to
     their maxima) beside the paper's measured ranges of ``coverage`` (centred)."""
-    fig, ax = (
-        (ax.figure, ax)
-        if ax is not None
-        else pyplot().subplots(figsize=(7.5, 6.0), layout="constrained")
-    )
+    fig, ax = figure_axes(ax, figsize=(7.5, 6.0), layout="constrained")
     draw_workspace(workspace, ax, coverage)
     _, q = decimate_for_plot(plan.t, plan.q)
     deg = np.rad2deg(q)
@@ -179,7 +172,7 @@ def plot_sweep(sw, kind: str | None = None, *, ax=None):
     ----------
     sw : SweepResult
     kind : {"fig6", "fig7", "limits"}, default "fig6"
-        "fig6": Pearson coefficients vs f_gr (the paper's Fig. 6) above the fidelity of
+        "fig6": Pearson coefficients vs f_gr (the paper's Fig. 6), above the fidelity of
         the platform's rates to the log's (their correlation and RMS error per axis);
         "fig7": power coefficients vs f_gr (Fig. 7); "limits": peak speed, force and
         power vs f_gr against the design's limits.
@@ -187,19 +180,11 @@ def plot_sweep(sw, kind: str | None = None, *, ax=None):
         For "fig7": draw into it.
     """
     kind, ax = plot_kind(type(sw).__name__, SWEEP_KINDS, ("fig7",), kind, ax)
-    if kind == "limits":
-        return _sweep_limits(sw)
     if kind == "fig6":
         return _sweep_fig6(sw)
-    fig, ax = (
-        (ax.figure, ax)
-        if ax is not None
-        else pyplot().subplots(figsize=(8, 5), layout="constrained")
-    )
-    _sweep_fig7(sw, ax)
-    ax.set_xlabel("cut-off frequency f_gr [Hz]")
-    ax.grid(alpha=0.3)
-    return fig
+    if kind == "fig7":
+        return _sweep_fig7(sw, ax)
+    return _sweep_limits(sw)
 
 
 #: The two axes of a sweep's fidelity panels: (index, name, marker).
@@ -208,6 +193,7 @@ _AXES = ((0, "omega_x (roll rate)", "o-"), (1, "omega_y (pitch rate)", "s-"))
 
 def _sweep_fig6(sw):
     """Fig. 6 (Pearson coefficients) above the fidelity panels, sharing f_gr."""
+    f = sw.f_gr
     fig, axes = pyplot().subplots(3, 1, figsize=(8, 11), sharex=True, layout="constrained")
     ax = axes[0]
     f, P = sw.f_gr, sw.pearson
@@ -248,17 +234,21 @@ def _sweep_fig6(sw):
     return fig
 
 
-def _sweep_fig7(sw, ax) -> None:
+def _sweep_fig7(sw, ax):
     """Power coefficients (median and RMS of |N|) of both actuators vs f_gr."""
+    fig, ax = figure_axes(ax, figsize=(8, 5), layout="constrained")
     for j, (act, c) in enumerate(((1, "tab:blue"), (4, "tab:orange"))):
         ax.plot(
             sw.f_gr, sw.eta[:, j], "o-", ms=3, color=c, label=f"eta_{act} (median |N|, the paper's)"
         )
         ax.plot(sw.f_gr, sw.eta_rms[:, j], ":", color=c, label=f"eta_{act} (RMS N)")
     ax.axhline(1.0, color="0.5", lw=0.8)
+    ax.set_xlabel("cut-off frequency f_gr [Hz]")
     ax.set_ylabel("power coefficient eta = N(f_gr) / N(no filter)")
+    ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title("Power coefficients vs cut-off (cf. the paper's Fig. 7)")
+    return fig
 
 
 def _sweep_limits(sw):

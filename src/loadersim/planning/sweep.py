@@ -197,8 +197,7 @@ class SweepResult:
     def summary(self, comparison: list | None = None, log=None) -> dict:
         """The content of ``summary.json``: the sweep (:meth:`as_dict`), its figures, the
         ``comparison`` rows ([what, text], e.g. the paper's findings beside the run's) and
-        the resampling record and notes of the swept ``log``
-        (:func:`loadersim.motion.logs.reading_record`)."""
+        what reading did to the swept ``log`` (:func:`loadersim.motion.logs.reading_record`)."""
         from ..motion.logs import reading_record
         from ..output.results import SWEEP_FIGURES
 
@@ -218,8 +217,10 @@ class SweepResult:
 
     def save(self, directory, *, comparison: list | None = None, log=None) -> dict:
         """Write ``summary.json``, ``sweep.csv`` and the figures (Figs. 6, 7, limits)
-        (:func:`loadersim.output.results.save_sweep`); returns the summary. ``log``: the
-        swept log, whose resampling record and notes the summary keeps."""
+        (:func:`loadersim.output.results.save_sweep`); returns the summary.
+
+        ``log``: the swept log, whose resampling record and notes the summary keeps.
+        """
         from ..output.results import save_sweep
 
         return save_sweep(self, directory, self.summary(comparison, log))
