@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from .figures import (
+    Zoom,
     close,
     decimate_for_plot,
     decimation_step,
@@ -73,19 +74,27 @@ def plot_plan(plan, kind: str | None = None, *, ax=None, workspace=None, coverag
 
 
 def _plan_inputs(plan):
-    """Demanded and planned (omega_x, omega_y) [rad/s] over t [s], two panels."""
+    """Demanded and planned (omega_x, omega_y) [rad/s] over t [s]: two rows, each the full
+    trace beside a window of :data:`~loadersim.output.figures.ZOOM_S` centred on the sample
+    of largest |omega demand| (over both axes). Both from the samples
+    :func:`~loadersim.output.figures.decimate_for_plot` keeps (the block planner's figures
+    are drawn from those alone)."""
     title = _title(plan)
-    fig, axes = pyplot().subplots(2, 1, figsize=(11, 6), sharex=True, layout="constrained")
     tt, raw, dem, act = decimate_for_plot(plan.t, plan.omega_raw, plan.omega_demand, plan.omega)
-    for j, (ax, name) in enumerate(
-        zip(axes, ("omega_x (roll rate)", "omega_y (pitch rate)"), strict=True)
-    ):
-        ax.plot(tt, raw[:, j], lw=0.6, color="0.6", label="log (raw)")
-        ax.plot(tt, dem[:, j], lw=0.8, color="tab:blue", label=f"demand ({title})")
-        ax.plot(tt, act[:, j], lw=0.8, color="tab:red", ls="--", label="platform (washout)")
-        ax.set_ylabel(f"{name} [rad/s]")
+    zoom = Zoom(tt, dem, "|omega demand|")
+    fig, axes = zoom.figure(2, 6.5)
+    names = ("omega_x (roll rate)", "omega_y (pitch rate)")
+    for col, sl in zoom.columns(tt):
+        for j, name in enumerate(names):
+            ax = axes[j, col]
+            ax.plot(tt[sl], raw[sl, j], lw=0.6, color="0.6", label="log (raw)")
+            ax.plot(tt[sl], dem[sl, j], lw=0.8, color="tab:blue", label=f"demand ({title})")
+            ax.plot(
+                tt[sl], act[sl, j], lw=0.8, color="tab:red", ls="--", label="platform (washout)"
+            )
+            ax.set_ylabel(f"{name} [rad/s]")
+    for ax in axes[:, 0]:
         ax.legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"Demanded and planned angular velocity ({title})")
     return fig
 
@@ -130,12 +139,27 @@ def _plan_actuators(plan):
     return fig
 
 
+#: Colour of the plan's path over the workspace map (visible on viridis and in the legend).
+PATH_COLOR = "magenta"
+
+
 def _plan_path(plan, ax, workspace, coverage):
-    """The plan's (roll, pitch) path [deg] over the workspace map."""
+    """The plan's (roll, pitch) path [deg] over the workspace map, with the plan's own
+    ranges (peak to peak of the planned roll and pitch over the samples drawn, those of
+    :func:`~loadersim.output.figures.decimate_for_plot`: the box from their minima to
+    their maxima) beside the paper's measured ranges of ``coverage`` (centred)."""
     fig, ax = figure_axes(ax, figsize=(7.5, 6.0), layout="constrained")
     draw_workspace(workspace, ax, coverage)
     _, q = decimate_for_plot(plan.t, plan.q)
-    ax.plot(np.rad2deg(q[:, 0]), np.rad2deg(q[:, 1]), lw=0.5, color="w", alpha=0.8, label="plan")
+    deg = np.rad2deg(q)
+    ax.plot(deg[:, 0], deg[:, 1], lw=0.5, color=PATH_COLOR, alpha=0.8, label="plan")
+    lo, hi = deg.min(axis=0), deg.max(axis=0)
+    box = pyplot().Rectangle(tuple(lo), *(hi - lo), fill=False, ec=PATH_COLOR, lw=1.2, ls=":")
+    box.set_label(
+        f"this plan's ranges: roll {hi[0] - lo[0]:.2f} deg, pitch {hi[1] - lo[1]:.2f} deg "
+        "peak to peak"
+    )
+    ax.add_patch(box)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(f"Path of the plan through the workspace ({_title(plan)})")
     return fig
@@ -172,7 +196,7 @@ def _sweep_fig6(sw):
     f = sw.f_gr
     fig, axes = pyplot().subplots(3, 1, figsize=(8, 11), sharex=True, layout="constrained")
     ax = axes[0]
-    P = sw.pearson
+    f, P = sw.f_gr, sw.pearson
     ax.plot(f, P[:, 0, 1], "o-", ms=3, label="corr(omega_x, sd4): roll rate, lateral actuator")
     ax.plot(f, P[:, 1, 0], "s-", ms=3, label="corr(omega_y, sd1): pitch rate, rear actuator")
     ax.plot(f, P[:, 0, 0], ":", color="0.5", label="corr(omega_x, sd1): the paper's p1 pairing")
