@@ -85,8 +85,15 @@ def _statics(mech):
     return statics_map(mech, n=21)
 
 
+def _cablog(mech):
+    from loadersim import generate
+
+    return generate(duration=4.0, fs=200.0, seed=3)
+
+
 #: A small instance of each class with PLOT_KINDS, by its qualified name.
 FACTORIES = {
+    "loadersim.motion.logs.CabLog": _cablog,
     "loadersim.planning.result.Plan": _plan,
     "loadersim.planning.sweep.SweepResult": _sweep,
     "loadersim.control.simulation.SimulationResult": _simulation,
@@ -178,4 +185,12 @@ def test_old_call_forms_warn_and_still_work(results, tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         sim.plot("error", compare=sim)  # the new form warns nothing
+    plt.close("all")
+
+
+def test_the_old_cablog_plot_fmax_still_works_and_warns(mech):
+    log = _cablog(mech)
+    with pytest.warns(DeprecationWarning, match="plot\\(fmax=fmax\\)"):
+        fig = log.plot(10.0)
+    assert all(ax.get_xlim() == (0.0, 10.0) for ax in fig.axes)
     plt.close("all")

@@ -26,6 +26,7 @@ import os
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -43,6 +44,8 @@ COLUMNS = ("t", "omega_x", "omega_y", "omega_z", "a_x", "a_y", "a_z")
 @dataclass(frozen=True, eq=False)
 class CabLog:
     """A cab-motion record on a uniform time grid (SI units).
+
+    Its figure is the kind of ``PLOT_KINDS`` (:meth:`plot`): the amplitude spectra.
 
     Attributes
     ----------
@@ -65,6 +68,9 @@ class CabLog:
         max_abs_dt_error_s = max |dt - 1/fs| of the file's steps, gaps, ...), or None
         if the file's time base was uniform as is (:mod:`loadersim.motion.timebase`).
     """
+
+    #: The figures :meth:`plot` draws; the first is the default.
+    PLOT_KINDS: ClassVar[tuple[str, ...]] = ("spectra",)
 
     t: np.ndarray
     omega: np.ndarray
@@ -130,11 +136,25 @@ class CabLog:
 
         return log_spectra(self, **kw)
 
-    def plot(self, fmax: float = 20.0):
-        """Figure of the amplitude spectra (the paper's Figs. 4 and 5); returns the Figure."""
+    def plot(self, kind: str | None = None, *, ax=None, **options):
+        """Figure of the amplitude spectra (the paper's Figs. 4 and 5); returns the Figure.
+
+        ``kind``: "spectra" (the only one, :attr:`PLOT_KINDS`; it draws one axes per
+        spectrum, so ``ax`` is refused); ``options``: ``fmax`` [Hz], the upper end of the
+        frequency axes (default 20). The old ``plot(fmax)`` works with a DeprecationWarning.
+        """
+        from ..output.figures import plot_kind
         from .spectra import plot_spectra
 
-        return plot_spectra(self.spectra(), fmax=fmax, title=self.source)
+        if isinstance(kind, int | float) and not isinstance(kind, bool):
+            warnings.warn(
+                "CabLog.plot(fmax) is deprecated; give plot(fmax=fmax)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            kind, options = None, {"fmax": float(kind), **options}
+        plot_kind("CabLog", self.PLOT_KINDS, (), kind, ax)
+        return plot_spectra(self.spectra(), fmax=options.pop("fmax", 20.0), title=self.source)
 
     def write(self, path, *, overwrite: bool = False) -> Path:
         """Write the log to ``path`` (:func:`write_log`)."""
