@@ -24,8 +24,9 @@ def limiter_input(mech, q, s, inside):
 
 def limit_actuators(mech, s, fs):
     """Rate and position limiter on each actuator: slew at most at the speed limit, stop
-    at the stroke ends. Returns s, s_dot, s_ddot (consistent: s is the trapezoidal
-    integral of s_dot) and where the limiter acted."""
+    at the stroke ends. Returns s, s_dot, s_ddot and where the limiter acted; s_dot and
+    s_ddot are second-order differences of the limited s (``np.gradient``, central inside,
+    one-sided at the ends), for every sample, also where the limiter did not act."""
     h = 1.0 / fs
     step = mech.speed_max * h
     target, _ = limiter_target(mech, s)
