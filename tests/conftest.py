@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -74,3 +77,21 @@ def write_sine_log(path, n: int, fs: float = 200.0):
     acc[:, 2] = 9.81
     write_log(CabLog(t=t, omega=om, acc=acc, source="test sines"), path)
     return path
+
+
+def run_cli(capsys, *argv):
+    """Run the command line in-process: (exit status, stdout, stderr); arguments as str."""
+    from loadersim.cli import main
+
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def load_tool(name: str):
+    """The module of the script ``tools/NAME.py`` (the tools are not a package)."""
+    path = Path(__file__).resolve().parents[1] / "tools" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import run_cli as run
 from conftest import write_sine_log
 from loadersim import Mechanism
 from loadersim.cli import _group, main
@@ -36,12 +37,6 @@ PYTHON_TALK = (
     "lag_hz",
     "Traceback",
 )
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def refused(code, out, err, needle):

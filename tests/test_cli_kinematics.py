@@ -15,8 +15,8 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import run_cli as run
 from loadersim import POINT_NAMES, Mechanism
-from loadersim.cli import main
 
 #: Text output prints 9 decimals of the angles [rad] and lengths [m].
 TEXT_TOL = 1e-9
@@ -25,12 +25,6 @@ TEXT_TOL = 1e-9
 def num(x) -> str:
     """A number as a command-line argument, at full precision."""
     return repr(float(x))
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def run_json(capsys, *argv):

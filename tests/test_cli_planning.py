@@ -8,8 +8,8 @@ from csv import DictReader
 import numpy as np
 import pytest
 
+from conftest import run_cli as run
 from loadersim._core._csv import read_columns
-from loadersim.cli import main
 from loadersim.cli._output import output_dir
 from loadersim.motion.cablog import CabLog, write_log
 
@@ -17,12 +17,6 @@ REQUIRED = (
     "t omega_x_demand omega_y_demand omega_x omega_y omega_z roll pitch s1 s4 sd1 sd4 "
     "sdd1 sdd4 F1 F4 N1 N4"
 ).split()
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture

@@ -2,18 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
-SCRIPT = Path(__file__).resolve().parents[1] / "tools" / "compare_outputs.py"
+from conftest import load_tool
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("compare_outputs", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_tool("compare_outputs")
 
 
 def _write(d: Path, summary: dict, csv: str) -> Path:

@@ -36,16 +36,11 @@ from _killrace import (
     tree,
     wait_group_gone,
 )
+from conftest import run_cli as run
 from loadersim.cli import _output, main
 from loadersim.cli._output import MARK, STAGES, output_dir, read_mark
 from loadersim.motion.cablog import CabLog, LogWriter, write_log
 from loadersim.output import _files
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def one_line_error(code, err, *needles):

@@ -12,20 +12,14 @@ import sys
 
 import pytest
 
+from conftest import run_cli as run
 from conftest import write_sine_log
 from loadersim._core import _progress
 from loadersim._core._progress import Stage, tracked
-from loadersim.cli import main
 from loadersim.errors import InputError
 
 #: The line of a finished stage (seconds with one decimal).
 DONE = r"done in \d+\.\d s"
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture

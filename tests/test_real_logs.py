@@ -14,6 +14,7 @@ import json
 import numpy as np
 import pytest
 
+from conftest import run_cli as run
 from loadersim.cli import main
 from loadersim.motion.ride import generate
 
@@ -24,12 +25,6 @@ EXPORT = "time,wx,wy,wz,ax,ay,az"
 #: (+-1 %), half a unit in the last place of 1.7e9 s (2^-23 s = 1.19e-7 s), and for
 #: nanoseconds that of the parsed float (half of 256 ns) plus that of the seconds.
 STAMP_ERROR = {"jitter": 0.01, "epoch": 2.0**-23 / DT, "ns": (128e-9 + 2.0**-23) / DT}
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def write_export(path, t, columns, header=EXPORT, time_text=lambda x: repr(float(x))):

@@ -25,9 +25,9 @@ import pytest
 from scipy import signal as sps
 
 from _killrace import group_members  # the /proc scan of the kill-and-race harness
+from conftest import run_cli as run
 from loadersim import InputError, Mechanism, forward, inverse_dynamics
 from loadersim._core._checks import MIN_CUTOFF_NYQUIST, min_cutoff_hz
-from loadersim.cli import main
 from loadersim.motion.cablog import CabLog, write_log
 from loadersim.planning.planner import lowpass
 
@@ -36,12 +36,6 @@ CONSOLE = str(Path(sys.executable).with_name("loadersim"))
 #: Address-space limit of the subprocesses that must not exhaust the memory: a sweep
 #: maps about 2.2 GB (NumPy, SciPy, Numba, Matplotlib); the regressions asked for 12-24 GB.
 MEMORY_LIMIT = 4 << 30
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _env() -> dict:

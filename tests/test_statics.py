@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import random_q
-from loadersim.cli import main
+from conftest import run_cli as run
 from loadersim.mechanism.dynamics import GRAVITY, inverse_dynamics
 from loadersim.mechanism.statics import gravity_forces, statics_map
 
@@ -60,12 +60,6 @@ def test_statics_map_matches_pointwise_forces_and_masks_outside(mech):
 
 
 # ---------------------------------------------------------------------- commands
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_statics_command_writes_png_and_json(capsys, tmp_path):

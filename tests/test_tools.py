@@ -2,21 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
+from conftest import load_tool
 from loadersim.motion import ride
-
-SCRIPT = Path(__file__).resolve().parents[1] / "tools" / "calibrate_ride.py"
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("calibrate_ride", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_tool("calibrate_ride")
 
 
 def test_calibration_script_runs_and_starts_from_the_defaults(capsys):
