@@ -31,6 +31,8 @@ PIPELINE = (
     "sweep",
     "plan",
     "simulate",
+    "live",
+    "send",
     "report",
     "demo",
     "bench",
