@@ -143,7 +143,8 @@ def geometry(
         fr = mech.friction
         print(
             f"actuator {i}: stroke {lim.stroke_min:g} ... {lim.stroke_max:g} m, "
-            f"speed {lim.speed_max:g} m/s, force {lim.force_max:g} N"
+            f"speed {lim.speed_max:g} m/s, acceleration {lim.accel_max:g} m/s^2, "
+            f"force {lim.force_max:g} N"
             + (
                 f"; friction {fr.viscous[j]:g} N s/m, Coulomb {fr.coulomb[j]:g} N"
                 if fr is not None

@@ -11,7 +11,7 @@ text itself is read and written by :class:`loadersim.mechanism.geometry.Mechanis
 from __future__ import annotations
 
 from ..errors import DesignError
-from .limits import DESIGN_POINTS, ActuatorLimits
+from .limits import DEFAULT_ACCEL_M_S2, DESIGN_POINTS, ActuatorLimits
 from .parameters import (
     LINK_PARTS,
     MAX_FORCE_N,
@@ -31,6 +31,7 @@ _ACTUATOR_KEYS = (
     "stroke_m",
     "speed_m_s",
     "force_N",
+    "accel_m_s2",
     "friction_viscous_N_s_m",
     "friction_coulomb_N",
 )
@@ -98,6 +99,9 @@ def _actuators(act: dict) -> tuple[tuple[ActuatorLimits, ActuatorLimits], Fricti
                     float(stroke[1]),
                     _num(a, f"actuator.{i}", "speed_m_s"),
                     _num(a, f"actuator.{i}", "force_N"),
+                    _num(a, f"actuator.{i}", "accel_m_s2")
+                    if "accel_m_s2" in a
+                    else DEFAULT_ACCEL_M_S2,
                 )
             )
         except DesignError as exc:
@@ -195,6 +199,7 @@ def dict_from_mechanism(mech) -> dict:
                 "stroke_m": [lim.stroke_min, lim.stroke_max],
                 "speed_m_s": lim.speed_max,
                 "force_N": lim.force_max,
+                "accel_m_s2": lim.accel_max,
             }
             for i, lim in zip(("1", "4"), mech.limits, strict=True)
         },

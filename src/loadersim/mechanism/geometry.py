@@ -247,6 +247,11 @@ class Mechanism:
         return np.array([lim.speed_max for lim in self.limits])
 
     @property
+    def accel_max(self) -> np.ndarray:
+        """Acceleration limits of actuators 1 and 4, shape (2,) [m/s^2]."""
+        return np.array([lim.accel_max for lim in self.limits])
+
+    @property
     def force_max(self) -> np.ndarray:
         """Force limits of actuators 1 and 4, shape (2,) [N]."""
         return np.array([lim.force_max for lim in self.limits])

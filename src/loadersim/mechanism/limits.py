@@ -42,6 +42,13 @@ MAX_MASS_KG = 1e5
 MAX_INERTIA_KG_M2 = 1e7
 #: Largest actuator speed limit [m/s]: hydraulic cylinders move below 1-2 m/s.
 MAX_SPEED_M_S = 10.0
+#: Largest actuator acceleration limit [m/s^2]: 100 g, beyond any cab platform.
+MAX_ACCEL_M_S2 = 1000.0
+#: Acceleration limit of a design that gives none [m/s^2]: 2 g. The reference ride,
+#: planned at f_gr = 7 Hz, needs at most 8.3 m/s^2 (causal) and 7.9 m/s^2 (zero-phase),
+#: 8.5 m/s^2 unfiltered (60 s, seed 1); 20 m/s^2 leaves it untouched and bounds what the
+#: live supervisor commands (docs/live.md).
+DEFAULT_ACCEL_M_S2 = 20.0
 
 
 @dataclass(frozen=True)
@@ -56,15 +63,19 @@ class ActuatorLimits:
         Largest admissible |sdot|.
     force_max : float [N]
         Largest admissible |F|.
+    accel_max : float [m/s^2]
+        Largest admissible |sddot|: what the live supervisor commands at most
+        (default :data:`DEFAULT_ACCEL_M_S2`).
     """
 
     stroke_min: float
     stroke_max: float
     speed_max: float
     force_max: float
+    accel_max: float = DEFAULT_ACCEL_M_S2
 
     def __post_init__(self):
-        for key in ("stroke_min", "stroke_max", "speed_max", "force_max"):
+        for key in ("stroke_min", "stroke_max", "speed_max", "force_max", "accel_max"):
             v = getattr(self, key)
             if not (isinstance(v, int | float) and math.isfinite(v)):
                 raise DesignError(f"actuator limit {key} must be a finite number, got {v!r}")
@@ -74,15 +85,17 @@ class ActuatorLimits:
                 f"actuator stroke must satisfy 0 < min < max, got "
                 f"[{self.stroke_min}, {self.stroke_max}] m"
             )
-        if self.speed_max <= 0 or self.force_max <= 0:
+        if self.speed_max <= 0 or self.force_max <= 0 or self.accel_max <= 0:
             raise DesignError(
-                f"actuator speed and force limits must be positive, got speed "
-                f"{self.speed_max} m/s and force {self.force_max} N"
+                f"actuator speed, force and acceleration limits must be positive, got speed "
+                f"{self.speed_max} m/s, force {self.force_max} N and acceleration "
+                f"{self.accel_max} m/s^2"
             )
         for key, v, hi, unit in (
             ("stroke_m", self.stroke_max, MAX_STROKE_M, "m"),
             ("speed_m_s", self.speed_max, MAX_SPEED_M_S, "m/s"),
             ("force_N", self.force_max, MAX_FORCE_N, "N"),
+            ("accel_m_s2", self.accel_max, MAX_ACCEL_M_S2, "m/s^2"),
         ):
             if v > hi:
                 raise DesignError(
