@@ -67,7 +67,7 @@ from ..output.results import plan_csv_comment, write_summary
 # The whole-log planner's per-block mathematics, shared (see loadersim.planning.planner).
 from .blockdemand import Demand
 from .blockstats import MAX_LAG_S, Decimated, PlanStats, PowerStats  # noqa: F401 (MAX_LAG_S)
-from .filters import angle_rates
+from .filters import angle_accelerations, angle_rates
 from .limiter import limiter_input, limiter_target, slew_limit, too_fast
 from .method import check_method
 from .metrics import metrics_summary
@@ -262,8 +262,9 @@ def _angle_blocks(job: _Job, demand: Demand, k: float, desc: str | None = None):
     """The :data:`_Angles` of each block, the washout's state carried.
 
     The washout runs one sample beyond the block (not kept in its state) and the
-    gradient for q_ddot sees two samples before it, so each block's values equal the
-    whole-log ones (:func:`loadersim.planning.planner._angles`).
+    gradient for q_ddot sees two samples before it (a causal plan's backward differences
+    the two before it), so each block's values equal the whole-log ones
+    (:func:`loadersim.planning.planner._angles`).
     """
     state, tail = None, None
     opts = job.opts
@@ -271,11 +272,15 @@ def _angle_blocks(job: _Job, demand: Demand, k: float, desc: str | None = None):
         t, w_raw = job.src.read(a, b)
         w = k * demand.read(a, min(b + 1, job.n))
         q, qd, state = angle_rates(w, job.fs, opts, state, commit=b - a)
+        m = b - a
+        if not opts.zero_phase:  # backward differences: the two rows before the block
+            qdd, tail = angle_accelerations(qd[:m], job.fs, True, tail)
+            yield _Angles(a, t, w_raw[:, :2], w[:m], q[:m], qd[:m], qdd)
+            continue
         win = qd if tail is None else np.concatenate([tail, qd])
         lo = 0 if tail is None else tail.shape[0]
         qdd = np.gradient(win, job.h, axis=0, edge_order=2)[lo : lo + b - a]
         tail = win[: lo + b - a][-2:]
-        m = b - a
         yield _Angles(a, t, w_raw[:, :2], w[:m], q[:m], qd[:m], qdd)
 
 

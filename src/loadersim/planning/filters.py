@@ -6,7 +6,9 @@
   second-order high-pass on the rate that keeps the platform in its workspace (1/s
   without it), discretised by the trapezoidal rule (Tustin);
 * :func:`angle_rates`: roll and pitch through the washouts, roll_dot = omega_x,
-  pitch_dot = omega_y / cos(roll) (R = Rx(roll) Ry(pitch)).
+  pitch_dot = omega_y / cos(roll) (R = Rx(roll) Ry(pitch));
+* :func:`angle_accelerations`: q_ddot of q_dot, central differences offline, backward
+  differences in a causal plan (what the live loop computes, one sample at a time).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from .._core._checks import check_cutoff
 from ..errors import InputError
 from .options import PlanOptions
 
-__all__ = ["angle_rates", "lowpass", "washout"]
+__all__ = ["angle_accelerations", "angle_rates", "lowpass", "washout"]
 
 
 def lowpass(x, fs: float, f_gr: float | None, *, order: int = 4, zero_phase: bool = True):
@@ -141,3 +143,27 @@ def angle_rates(w, fs, opts: PlanOptions, state=None, commit: int | None = None)
     q = np.stack([roll, pitch], axis=-1)
     qd = np.stack([roll_d, pitch_d], axis=-1)
     return q, qd, (s_roll, s_pitch)
+
+
+def angle_accelerations(qd, fs: float, causal: bool, history=None):
+    """q_ddot (m, 2) [rad/s^2] of the rates q_dot (m, 2) [rad/s] sampled at fs [Hz].
+
+    Zero-phase plans (``causal`` False): ``np.gradient`` (second-order central
+    differences, one-sided of second order at the ends) of the whole record. Causal
+    plans: the second-order backward difference
+
+        q_ddot[k] = (3 q_dot[k] - 4 q_dot[k-1] + q_dot[k-2]) fs / 2,
+
+    which needs no later sample (the live loop's formula, :mod:`loadersim.live.online`),
+    with the rates before the first sample held at its value. ``history``: the two rows
+    of q_dot before this block (None: the first block). Returns q_ddot and, for a causal
+    plan, the history after the block (None otherwise).
+    """
+    qd = np.asarray(qd, dtype=float)
+    if not causal:
+        return np.gradient(qd, 1.0 / fs, axis=0, edge_order=2), None
+    if history is None:
+        history = np.repeat(qd[:1], 2, axis=0)
+    win = np.concatenate([history, qd])
+    qdd = (3.0 * win[2:] - 4.0 * win[1:-1] + win[:-2]) * (0.5 * fs)
+    return qdd, win[-2:].copy()

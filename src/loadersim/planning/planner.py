@@ -40,7 +40,7 @@ from ..mechanism.geometry import Mechanism
 from ..mechanism.kinematics import forward, pose_from_angles
 from ..motion.logs import reading_record
 from ..motion.timebase import UNIFORM_RTOL, is_uniform
-from .filters import angle_rates, lowpass, washout
+from .filters import angle_accelerations, angle_rates, lowpass, washout
 from .limiter import limit_actuators, limiter_input, too_fast
 from .method import check_method
 from .options import (
@@ -100,7 +100,7 @@ def _motion(mech: Mechanism, q, qd, qdd):
 def _angles(t, w, fs, opts: PlanOptions):
     """(q, q_dot, q_ddot) from the demanded (omega_x, omega_y), shape (n, 2)."""
     q, qd, _ = angle_rates(w, fs, opts)
-    qdd = np.gradient(qd, 1.0 / fs, axis=0, edge_order=2)
+    qdd, _ = angle_accelerations(qd, fs, causal=not opts.zero_phase)
     return q, qd, qdd
 
 
