@@ -77,6 +77,10 @@ def _friction(sd, cv, cc, vs):
     return cv * sd + cc * sg
 
 
+#: The actuator friction law of the design (Friction.force), compiled: the live planner's.
+friction_force = _friction
+
+
 @jit
 def _desired(rows, t0, inv_dt, t, j):
     """Column j of the plan rows at t, interpolated as Controller.desired does."""
