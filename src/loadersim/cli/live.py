@@ -1,0 +1,144 @@
+"""``loadersim live``: the real-time motion server (docs/live.md)."""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..errors import InputError
+from ._app import DesignOption, ForceOption, app, load_design
+from ._types import Choice, positive
+from .planning import OrderOption, WashoutHzOption, WashoutOption
+
+SourceOption = Annotated[
+    str,
+    typer.Option(
+        "--source",
+        help="Cab motion: udp:ADDR:PORT (datagrams, docs/live.md), replay:LOG (a log, in "
+        "real time or at --speed) or the NAME of a plug-in source.",
+    ),
+]
+
+
+def read_key(path: Path | None) -> bytes | None:
+    """The shared key of ``--key-file`` (its bytes, stripped), or None."""
+    if path is None:
+        return None
+    try:
+        key = Path(path).read_bytes().strip()
+    except OSError as exc:
+        raise InputError(f"--key-file {path}: cannot read it ({exc.strerror or exc})") from None
+    if not key:
+        raise InputError(f"--key-file {path}: the file is empty; put the shared key in it")
+    return key
+
+
+@app.command("live", short_help="Drive the platform (or a virtual one) in real time.")
+def live_command(
+    source: SourceOption,
+    output: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--output",
+            help="Send setpoint datagrams to udp:HOST:PORT (repeatable; none: only the "
+            "virtual platform).",
+        ),
+    ] = None,
+    rate_hz: Annotated[
+        float, typer.Option("--rate-hz", click_type=positive("Hz"), help="Loop rate [Hz].")
+    ] = 1000.0,
+    duration_s: Annotated[
+        float | None,
+        typer.Option(
+            "--duration-s",
+            click_type=positive("s"),
+            help="Run this long [s] (default: until stopped).",
+        ),
+    ] = None,
+    record: Annotated[
+        Path | None,
+        typer.Option("--record", help="Record every cycle to this CSV file.", dir_okay=False),
+    ] = None,
+    fgr_hz: Annotated[
+        float,
+        typer.Option(
+            "--fgr-hz",
+            "--fgr",
+            click_type=positive("Hz"),
+            help="Cut-off f_gr of the low-pass [Hz].",
+        ),
+    ] = 7.0,
+    no_filter: Annotated[bool, typer.Option("--no-filter", help="No low-pass filter.")] = False,
+    order: OrderOption = 4,
+    washout: WashoutOption = True,
+    washout_hz: WashoutHzOption = 0.1,
+    speed: Annotated[
+        float,
+        typer.Option(
+            "--speed", click_type=positive(""), help="Replay at this many times real time."
+        ),
+    ] = 1.0,
+    clock: Annotated[
+        str,
+        typer.Option(
+            "--clock",
+            click_type=Choice(("real", "simulated")),
+            help="real: a fixed-rate loop; simulated: one cycle per input sample (tests, "
+            "exact replays).",
+        ),
+    ] = "real",
+    hold: Annotated[
+        str,
+        typer.Option(
+            "--hold",
+            click_type=Choice(("hold", "linear")),
+            help="Between samples of a slower source: hold the last, or interpolate linearly "
+            "(one input interval later).",
+        ),
+    ] = "hold",
+    timeout_s: Annotated[
+        float,
+        typer.Option(
+            "--timeout-s", click_type=positive("s"), help="Input lost this long: fade to neutral."
+        ),
+    ] = 0.25,
+    park: Annotated[
+        str | None,
+        typer.Option("--park", help="Park lengths S1,S4 [m] (default: neutral)."),
+    ] = None,
+    status: Annotated[
+        str | None,
+        typer.Option("--status", help="Serve the status for a browser at http:HOST:PORT."),
+    ] = None,
+    virtual: Annotated[
+        bool,
+        typer.Option("--virtual/--no-virtual", help="Run the virtual platform (servo and plant)."),
+    ] = True,
+    key_file: Annotated[
+        Path | None,
+        typer.Option("--key-file", help="Shared key: authenticate datagrams (HMAC-SHA256)."),
+    ] = None,
+    allow_remote: Annotated[
+        bool, typer.Option("--allow-remote", help="Listen and send beyond the loopback address.")
+    ] = False,
+    design: DesignOption = None,
+    force: ForceOption = False,
+):
+    """Run the live loop: SOURCE -> online planner -> supervisor -> outputs, at --rate-hz.
+
+    Ctrl-C or SIGTERM fades to neutral, parks and exits 0; a second one stops at once
+    (controlled stop, then hold) and exits when the actuators stand still.
+    """
+    from .live_run import LiveRequest, run_live
+
+    req = LiveRequest(
+        source=source, outputs=list(output or []), rate_hz=rate_hz, duration_s=duration_s,
+        record=record, f_gr=None if no_filter else fgr_hz, order=order, washout=washout,
+        washout_hz=washout_hz, speed=speed, clock=clock, hold=hold, timeout_s=timeout_s,
+        park=park, status=status, virtual=virtual, key=read_key(key_file),
+        allow_remote=allow_remote, force=force,
+    )  # fmt: skip
+    run_live(load_design(design), req, signals=(signal.SIGINT, signal.SIGTERM))

@@ -1,0 +1,205 @@
+"""What ``loadersim live`` does: build the loop from the options, run it, report.
+
+Kept apart from :mod:`loadersim.cli.live` (the options) so that the run can be started
+from tests and scripts with a :class:`LiveRequest`.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import InputError
+
+__all__ = ["LiveRequest", "print_summary", "run_live"]
+
+
+@dataclass
+class LiveRequest:
+    """The options of ``loadersim live`` (see its ``--help``)."""
+
+    source: str
+    outputs: list = field(default_factory=list)
+    rate_hz: float = 1000.0
+    duration_s: float | None = None
+    record: Path | None = None
+    f_gr: float | None = 7.0
+    order: int = 4
+    washout: bool = True
+    washout_hz: float = 0.1
+    speed: float = 1.0
+    clock: str = "real"
+    hold: str = "hold"
+    timeout_s: float = 0.25
+    park: str | None = None
+    status: str | None = None
+    virtual: bool = True
+    key: bytes | None = None
+    allow_remote: bool = False
+    force: bool = False
+    quiet: bool = False
+
+
+def _park(text: str | None):
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
+        raise InputError(f"--park {text}: give two lengths S1,S4 in metres, e.g. --park 0.45,0.55")
+    return vals
+
+
+def _status_server(spec: str, allow_remote: bool):
+    from ..live.outputs import StatusServer
+
+    kind, _, rest = spec.partition(":")
+    host, _, port = rest.rpartition(":")
+    if kind != "http" or not host or not port.isdigit() or int(port) > 65535:
+        raise InputError(f"--status {spec}: give http:HOST:PORT, e.g. http:127.0.0.1:8765")
+    try:
+        return StatusServer(host, int(port), allow_remote=allow_remote)
+    except OSError as exc:
+        raise InputError(f"--status {spec}: cannot listen there ({exc.strerror or exc})") from None
+
+
+def build(mech, req: LiveRequest, on_row=None):
+    """The loop and what it drives: (loop, outputs, platform, status server)."""
+    from ..live.loop import LiveLoop, LiveSettings
+    from ..live.outputs import UdpOutput, parse_udp
+    from ..live.sources import open_source
+    from ..planning.options import PlanOptions
+
+    settings = LiveSettings(
+        fs=req.rate_hz, duration_s=req.duration_s, timeout_s=req.timeout_s, clock=req.clock,
+        hold=req.hold, park=_park(req.park),
+    )  # fmt: skip
+    settings.check()
+    options = PlanOptions(
+        f_gr=req.f_gr, order=req.order, zero_phase=False, washout=req.washout,
+        washout_hz=req.washout_hz,
+    )  # fmt: skip
+    outputs = [
+        UdpOutput(*parse_udp(o, "--output", allow_remote=req.allow_remote), key=req.key)
+        for o in req.outputs
+    ]
+    platform = None
+    if req.virtual:
+        from ..control.virtual import VirtualPlatform
+
+        platform = VirtualPlatform(mech, req.rate_hz)
+    source = open_source(
+        req.source, key=req.key, speed=req.speed, clock=req.clock, allow_remote=req.allow_remote
+    )
+    status = _status_server(req.status, req.allow_remote) if req.status else None
+    loop = LiveLoop(
+        mech, source, settings, options, outputs=outputs, platform=platform, rows=on_row,
+        status=status.publish if status else None,
+    )  # fmt: skip
+    if platform is not None:
+        platform.reset(loop.sv.park)
+    return loop, outputs, platform, status
+
+
+def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
+    """Run ``loadersim live``: the summary (printed unless ``req.quiet``)."""
+    from ..live.loop import RECORD_COLUMNS
+    from ..live.spool import RowSpool
+
+    target = None
+    if req.record is not None:
+        from ._output import output_file
+
+        target = output_file(req.record, force=req.force, option="--record")
+    spool = RowSpool(target.parent, len(RECORD_COLUMNS), target.name) if target else None
+    loop, outputs, _platform, status = build(mech, req, spool.add if spool else None)
+    old = {s: signal.getsignal(s) for s in signals}
+    hits = []
+
+    def on_signal(signum, frame):
+        hits.append(signum)
+        name = signal.Signals(signum).name
+        if len(hits) == 1:
+            loop.request_stop(name)
+        else:
+            loop.emergency_stop(f"second signal ({name})")
+
+    for s in signals:
+        signal.signal(s, on_signal)
+    try:
+        if not req.quiet:
+            print(_banner(req, loop), file=sys.stderr, flush=True)
+        summary = loop.run()
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        for o in outputs:
+            o.close()
+        if status is not None:
+            status.close()
+        if spool is not None:
+            spool.finish()
+    if spool is not None:
+        summary["recording"] = str(_write_recording(spool, target, req, summary))
+    if not req.quiet:
+        print_summary(summary)
+    return summary
+
+
+def _banner(req: LiveRequest, loop) -> str:
+    where = getattr(loop.source, "address", None)
+    src = f"udp:{where[0]}:{where[1]}" if where else req.source
+    outs = ", ".join(req.outputs) or "the virtual platform only"
+    return (
+        f"live: {src} -> {outs} at {req.rate_hz:g} Hz; Ctrl-C fades to park and ends "
+        f"(a second Ctrl-C stops at once)"
+    )
+
+
+def _write_recording(spool, target: Path, req: LiveRequest, summary: dict) -> Path:
+    from ..live.recording import Recorder
+
+    meta = {"source": req.source, "rate_hz": req.rate_hz, "f_gr_hz": req.f_gr}
+    rec = Recorder(target, req.rate_hz, meta, force=req.force)
+    try:
+        for block in spool.blocks():
+            rec.write(block)
+        path = rec.close(summary)
+    except BaseException:
+        rec.abort()
+        raise
+    spool.remove()
+    return path
+
+
+def print_summary(s: dict) -> None:
+    """The run's summary, a few lines."""
+    tm = s["timing"]
+    states = ", ".join(f"{k} {v:.2f} s" for k, v in s["state_s"].items() if v)
+    src = s["source"]
+    rejected = {k: v for k, v in src.items() if k not in ("received", "accepted") and v}
+    print(f"ended by: {s['ended_by']}; {s['cycles']} cycles at {s['rate_hz']:g} Hz ({states})")
+    print(
+        f"input: {src.get('received', 0)} received, {src.get('accepted', 0)} accepted"
+        + (f", rejected {rejected}" if rejected else "")
+        + f"; {s['counters']['inputs_not_running']} while not running"
+    )
+    sv = s["supervisor"]
+    print(
+        f"supervisor: {sv['limited']} cycles limited, {sv['no_target']} without a target, "
+        f"{sv['fades']} fades, {sv['estops']} e-stops, {sv['infeasible']} infeasible"
+    )
+    c, lat = tm["compute"], tm["latency"]
+    print(
+        f"cycle compute p50/p99/max {c['p50_us']:.0f}/{c['p99_us']:.0f}/{c['max_us']:.0f} us; "
+        f"latency p50/p99/max {lat['p50_us']:.0f}/{lat['p99_us']:.0f}/{lat['max_us']:.0f} us; "
+        f"deadline misses {s['counters']['deadline_misses']} "
+        f"({100 * tm['deadline_miss_fraction']:.3f} %)"
+    )
+    if "recording" in s:
+        print(f"recording written to {s['recording']}")

@@ -1,0 +1,378 @@
+"""The live loop: source -> online planner -> supervisor -> outputs, at a fixed rate.
+
+Each cycle k (period h = 1 / fs, loop time t = k h):
+
+1. the newest accepted sample of the source, if any (its flags: STOP fades, ESTOP
+   stops, RESET leaves the e-stop); new input wakes a parked platform (STARTING);
+2. in RUNNING, the online planner's sample of the held (or interpolated) input;
+3. the supervisor's command (every state's command passes its envelope);
+4. the setpoint to every output, then the virtual platform's step, the recording's row
+   and, 20 times a second, the status.
+
+Timing (``clock="real"``): cycle k runs at its deadline D_k = t_0 + k h on the monotonic
+clock, or earlier, as soon as new input arrives after D_(k-1) (so that a datagram is
+answered at once, not up to a period later); the loop never runs two cycles in one period
+and never skips one (more than 20 periods behind, it starts its schedule afresh: counted
+as a resync). A setpoint sent later than D_k + h / 2 is a deadline miss. With
+``clock="simulated"`` each cycle takes the next input sample (a replay gives one per
+cycle; a UDP source is waited for), so a replay gives exactly the offline causal plan.
+"""
+
+from __future__ import annotations
+
+import gc
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..planning.options import PlanOptions
+from .online import OnlinePlanner
+from .supervisor import (
+    ESTOP,
+    FLAG_HELD,
+    PARKED,
+    RUNNING,
+    STATE_NAMES,
+    Supervisor,
+)
+from .timing import Histogram, wait_until
+
+__all__ = ["RECORD_COLUMNS", "LiveLoop", "LiveSettings"]
+
+#: Input flags (docs/live.md, "Input datagrams").
+_STOP, _ESTOP, _RESET = 1, 2, 4
+
+#: The columns of one recorded cycle (live.recording), in order.
+RECORD_COLUMNS = (
+    "t", "omega_x", "omega_y", "omega_z", "a_x", "a_y", "a_z",
+    "state", "input_seq", "flags",
+    "s1", "s4", "sd1", "sd4", "sdd1", "sdd4", "F1", "F4",
+    "s1_plan", "s4_plan", "s1_meas", "s4_meas",
+    "rejected", "compute_us", "latency_us", "late_us",
+)  # fmt: skip
+CLOCKS = ("real", "simulated")
+#: Status snapshots per second.
+STATUS_HZ = 20.0
+#: Periods behind schedule after which the loop starts its schedule afresh.
+RESYNC_PERIODS = 20
+
+
+@dataclass(frozen=True)
+class LiveSettings:
+    """Settings of a live run.
+
+    Attributes
+    ----------
+    fs : float [Hz]
+        The loop's rate (``--rate-hz``).
+    duration_s : float or None [s]
+        Loop time after which the run fades, parks and ends; None: until stopped.
+    timeout_s : float [s]
+        Input lost for longer than this in RUNNING: fade to neutral.
+    clock : {"real", "simulated"}
+    hold : {"hold", "linear"}
+        What the planner sees between samples of a slower source (sources.InputHold).
+    park : tuple of 2 floats or None [m]
+        The park lengths; None: neutral.
+    """
+
+    fs: float = 1000.0
+    duration_s: float | None = None
+    timeout_s: float = 0.25
+    clock: str = "real"
+    hold: str = "hold"
+    park: tuple | None = None
+
+    def check(self) -> None:
+        if not (np.isfinite(self.fs) and 1.0 <= self.fs <= 20000.0):
+            raise InputError(f"--rate-hz {self.fs:g}: give a rate in 1 ... 20000 Hz")
+        if self.duration_s is not None and not (
+            self.duration_s > 0 and np.isfinite(self.duration_s)
+        ):
+            raise InputError(f"--duration-s {self.duration_s:g}: give a positive duration")
+        if not (self.timeout_s > 0 and np.isfinite(self.timeout_s)):
+            raise InputError(f"--timeout-s {self.timeout_s:g}: give a positive time")
+        if self.clock not in CLOCKS:
+            raise InputError(f"clock {self.clock!r}: choose one of {', '.join(CLOCKS)}")
+
+
+class LiveLoop:
+    """A live run: a source, the online planner, the supervisor and the outputs.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    source : loadersim.live.sources.Source
+        Or any object with its methods (open, start, poll, wait, finished, counters, close).
+    settings : LiveSettings
+    options : PlanOptions, optional
+        The planner's (causal; default f_gr 7 Hz and the default washout).
+    outputs : sequence
+        Objects with ``send(seq, input_seq, state, flags, t, out)`` (setpoint datagrams).
+    platform : loadersim.control.virtual.VirtualPlatform, optional
+        Stepped with each setpoint; its measured lengths are recorded.
+    rows : callable, optional
+        Called with each cycle's recorded row (shape (26,), :data:`RECORD_COLUMNS`).
+    status : callable, optional
+        Called :data:`STATUS_HZ` times a second with the status (a dict).
+    """
+
+    def __init__(self, mech, source, settings=None, options=None, *, outputs=(), platform=None,
+                 rows=None, status=None):  # fmt: skip
+        self.settings = settings or LiveSettings()
+        self.settings.check()
+        s = self.settings
+        self.mech, self.source, self.outputs, self.platform = mech, source, list(outputs), platform
+        self.h = 1.0 / s.fs
+        self.planner = OnlinePlanner(mech, s.fs, options or PlanOptions(zero_phase=False))
+        self.sv = Supervisor(mech, s.fs, park=s.park)
+        from .sources import InputHold
+
+        self.hold = InputHold(s.hold)
+        self._rows, self._status = rows, status
+        self._row = np.full(len(RECORD_COLUMNS), np.nan)
+        self._stop_reason: str | None = None
+        self._estop_reason: str | None = None
+        self.ending: str | None = None
+        self.counters = {"cycles": 0, "inputs_not_running": 0, "stop_requests": 0,
+                         "deadline_misses": 0, "resyncs": 0, "input_lost": 0}  # fmt: skip
+        self.compute, self.latency, self.late = Histogram(), Histogram(), Histogram()
+        self._active = False
+        self._last_input_k = 0
+        self._input_seq = 0
+        self._arrival = 0
+        self._lost_wall = False
+        self._inp = np.zeros(6)
+
+    # ------------------------------------------------------------------ requests
+
+    def request_stop(self, reason: str = "stop") -> None:
+        """End the run: fade, park, return (safe to call from a signal handler)."""
+        if self._stop_reason is None:
+            self._stop_reason = reason
+
+    def emergency_stop(self, reason: str = "e-stop") -> None:
+        """Stop every actuator at its acceleration limit and hold (signal-safe)."""
+        self._estop_reason = reason
+
+    # ------------------------------------------------------------------ the run
+
+    def run(self) -> dict:
+        """Run until the run has ended and the platform is parked; the summary."""
+        s = self.settings
+        period = round(1e9 * self.h)
+        self.source.open()
+        was_enabled = gc.isenabled()
+        gc.collect()
+        gc.disable()  # no collector pauses inside the loop; nothing cyclic is made there
+        try:
+            self.sv.begin()
+            t0 = time.perf_counter_ns()
+            k = 0
+            ready = self.source.wait if getattr(self.source, "event_driven", False) else None
+            while True:
+                if s.clock == "real":
+                    deadline = t0 + k * period
+                    if k:
+                        wait_until(deadline - period)
+                        wait_until(deadline, ready)
+                    start = time.perf_counter_ns()
+                    if start - deadline > RESYNC_PERIODS * period:
+                        t0 += start - deadline
+                        deadline = start
+                        self.counters["resyncs"] += 1
+                else:
+                    self._wait_simulated()
+                    start = deadline = time.perf_counter_ns()
+                self._cycle(k, start, deadline, period)
+                k += 1
+                if self.ending and self.sv.state == PARKED:
+                    break
+        finally:
+            if was_enabled:
+                gc.enable()
+            self.source.close()
+        return self.summary()
+
+    def _wait_simulated(self) -> None:
+        """Simulated clock: wait (wall clock) for input where the state needs it."""
+        sv, src = self.sv, self.source
+        needs = sv.state == PARKED or (sv.state == RUNNING and not src.finished)
+        if not needs or self.ending or self._stop_reason:
+            return
+        waited = 0.0
+        while not src.wait(0.01):
+            waited += 0.01
+            if self._stop_reason or self._estop_reason:
+                return
+            if waited >= self.settings.timeout_s and (self._active or sv.state == PARKED):
+                self._lost_wall = True
+                return
+
+    def _cycle(self, k: int, start: int, deadline: int, period: int) -> None:
+        sv = self.sv
+        sample = self.source.poll(start)
+        fresh = self._take(sample, k) if sample is not None else False
+        self._watch(k)
+        target = None
+        if sv.state == RUNNING and self._active:
+            wx, wy, _ = self.hold.value(start)
+            target = self.planner.step(wx, wy)
+        flags = sv.step(target)
+        if not fresh:
+            flags |= FLAG_HELD
+        if sv.entered_running:
+            self.source.start(start)
+            self._active = False
+            self.hold.reset()
+        t = k * self.h
+        for o in self.outputs:
+            o.send(k, self._input_seq, sv.state, flags, t, sv.out)
+        sent = time.perf_counter_ns()
+        if self.platform is not None:
+            self.platform.step(sv.out[0:2], sv.out[2:4], sv.out[6:8])
+        self._account(k, start, deadline, period, sent, fresh, target, flags, t)
+
+    def _take(self, sample, k: int) -> bool:
+        """Act on a new sample; whether the planner takes it."""
+        sv, f = self.sv, sample.flags
+        if f & _ESTOP:
+            sv.emergency_stop("e-stop datagram")
+        if f & _RESET:
+            sv.reset("reset datagram")
+        if f & _STOP:
+            self.counters["stop_requests"] += 1
+            sv.stop("stop datagram")
+            return False
+        if sv.state == PARKED and not self.ending:
+            sv.begin()
+        if sv.state != RUNNING:
+            self.counters["inputs_not_running"] += 1
+            return False
+        if not self._active:
+            self.planner.reset()
+            self._active = True
+        self.hold.push(sample)
+        self._last_input_k, self._input_seq, self._arrival = k, sample.seq, sample.arrival_ns
+        self._inp[:3], self._inp[3:] = sample.omega, sample.accel
+        return True
+
+    def _watch(self, k: int) -> None:
+        """Requests, the end of the run and the input's timeout."""
+        sv, s = self.sv, self.settings
+        if self._estop_reason is not None:
+            sv.emergency_stop(self._estop_reason)
+            self._estop_reason = None
+        if self.ending is None:
+            if self._stop_reason is not None:
+                self.ending = self._stop_reason
+            elif s.duration_s is not None and k * self.h >= s.duration_s:
+                self.ending = "duration"
+            elif self.source.finished and not self._waiting_replay():
+                self.ending = "input ended"
+        if self.ending is not None:
+            if sv.state == ESTOP:
+                sv.reset(self.ending)
+            sv.stop(self.ending)
+            self._active = False
+        lost = self._lost_wall or (
+            self.settings.clock == "real" and (k - self._last_input_k) * self.h > s.timeout_s
+        )
+        if sv.state == RUNNING and self._active and lost:
+            self.counters["input_lost"] += 1
+            sv.stop("input lost")
+            self._active = False
+        self._lost_wall = False
+        if self.ending is None and self.settings.clock == "simulated" and sv.state == PARKED:
+            if self.counters["input_lost"] and not self._active:
+                self.ending = "input lost"
+
+    def _waiting_replay(self) -> bool:
+        """A finished source whose last sample the planner has not yet been given."""
+        return self.sv.state != RUNNING and not self.sv.counters["cycles_running"]
+
+    def _account(self, k, start, deadline, period, sent, fresh, target, flags, t) -> None:
+        """The cycle's timing, recorded row and status."""
+        compute_us = (sent - start) * 1e-3
+        late_us = (start - deadline) * 1e-3
+        self.compute.add(compute_us)
+        self.late.add(late_us)
+        latency_us = np.nan
+        if fresh:
+            latency_us = (sent - self._arrival) * 1e-3
+            self.latency.add(latency_us)
+        if sent > deadline + period // 2:
+            self.counters["deadline_misses"] += 1
+        self.counters["cycles"] += 1
+        if self._rows is not None:
+            r, sv = self._row, self.sv
+            r[0] = t
+            r[1:7] = self._inp
+            r[7], r[8], r[9] = sv.state, self._input_seq, flags
+            r[10:18] = sv.out
+            r[18:20] = target[6:8] if target is not None else np.nan
+            if self.platform is not None:
+                r[20:22] = self.platform.s
+            r[22] = self._rejected_since_last()
+            r[23], r[24], r[25] = compute_us, latency_us, late_us
+            self._rows(r)
+        if self._status is not None and k % max(1, round(self.settings.fs / STATUS_HZ)) == 0:
+            self._status(self.status(t))
+
+    _last_rejected = 0
+
+    def _rejected_since_last(self) -> int:
+        c = self.source.counters
+        total = c.get("received", 0) - c.get("accepted", 0)
+        n, self._last_rejected = total - self._last_rejected, total
+        return n
+
+    # ------------------------------------------------------------------ reports
+
+    def status(self, t: float) -> dict:
+        """The status the browser view shows: state, pose, actuator use, counters, timing."""
+        sv, m = self.sv, self.mech
+        out = sv.out
+        st = m.stroke
+        mid, half = st.mean(axis=1), 0.5 * (st[:, 1] - st[:, 0])
+        return {
+            "t": t,
+            "state": STATE_NAMES[sv.state],
+            "reason": sv.reason,
+            "s": out[:2].tolist(),
+            "q_plan": self.planner.out[:2].tolist() if self._active else None,
+            "use": {
+                "stroke": (np.abs(out[:2] - mid) / half).tolist(),
+                "speed": (np.abs(out[2:4]) / m.speed_max).tolist(),
+                "accel": (np.abs(out[4:6]) / m.accel_max).tolist(),
+                "force": (np.abs(out[6:8]) / m.force_max).tolist(),
+            },
+            "counters": {**self.counters, **self.source.counters, **sv.counters},
+            "latency_p99_us": self.latency.quantile(0.99),
+            "compute_p99_us": self.compute.quantile(0.99),
+        }
+
+    def summary(self) -> dict:
+        """Counters, timing and the states' durations of the run."""
+        n = max(self.counters["cycles"], 1)
+        return {
+            "rate_hz": self.settings.fs,
+            "clock": self.settings.clock,
+            "ended_by": self.ending,
+            "cycles": self.counters["cycles"],
+            "loop_time_s": self.counters["cycles"] * self.h,
+            "counters": dict(self.counters),
+            "source": dict(self.source.counters),
+            "supervisor": dict(self.sv.counters),
+            "state_s": {
+                name: self.sv.counters[f"cycles_{name.lower()}"] * self.h for name in STATE_NAMES
+            },
+            "timing": {
+                "compute": self.compute.summary(),
+                "latency": self.latency.summary(),
+                "late": self.late.summary(),
+                "deadline_miss_fraction": self.counters["deadline_misses"] / n,
+            },
+        }

@@ -1,0 +1,147 @@
+"""Where the live loop's commands go: setpoint datagrams and the status stream.
+
+* :class:`UdpOutput`: one setpoint datagram (docs/live.md, "Setpoint datagrams") per
+  cycle to ``udp:HOST:PORT``; loopback only unless allowed.
+* :class:`StatusServer`: the status (state, pose, actuator use, counters, latency) over
+  HTTP on the loopback address, for a browser: ``GET /status`` the latest as JSON,
+  ``GET /events`` a server-sent-event stream of every snapshot (20 a second). It runs in
+  a daemon thread; the loop only swaps in the newest snapshot.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import json
+import socket
+import threading
+from functools import partial
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+from ..errors import InputError
+from . import packets
+
+__all__ = ["StatusServer", "UdpOutput", "parse_udp"]
+
+
+def parse_udp(spec: str, option: str, *, allow_remote: bool = False) -> tuple[str, int]:
+    """(host, port) of ``udp:HOST:PORT``, refusing anything but loopback unless allowed."""
+    kind, _, rest = spec.partition(":")
+    host, _, port = rest.rpartition(":")
+    if kind != "udp" or not host or not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise InputError(f"{option} {spec}: give udp:HOST:PORT, e.g. udp:127.0.0.1:9001")
+    check_loopback(host, f"{option} {spec}", allow_remote)
+    return host, int(port)
+
+
+def check_loopback(host: str, what: str, allow_remote: bool) -> None:
+    """Refuse a host that is not this machine's loopback, unless ``allow_remote``."""
+    if allow_remote or host == "localhost":
+        return
+    try:
+        loop = ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        loop = False
+    if not loop:
+        raise InputError(
+            f"{what}: {host} is not the loopback address; a live platform is driven from "
+            "this machine unless you pass --allow-remote"
+        )
+
+
+class UdpOutput:
+    """Setpoint datagrams to (host, port), one per cycle, optionally authenticated."""
+
+    def __init__(self, host: str, port: int, key: bytes | None = None):
+        self.address = (host, port)
+        self.key = key
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setblocking(False)
+        self.sent = 0
+        self.dropped = 0
+
+    def send(self, seq, input_seq, state, flags, t, out) -> None:
+        data = packets.encode_setpoint(
+            seq, input_seq, state, flags, t, out[0:2], out[2:4], out[4:6], out[6:8], key=self.key
+        )
+        try:
+            self.sock.sendto(data, self.address)
+            self.sent += 1
+        except (BlockingIOError, ConnectionRefusedError):  # nobody listening or buffer full
+            self.dropped += 1
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class StatusServer:
+    """The status over HTTP on (host, port) (port 0: any free port, see :attr:`address`)."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 0, *, allow_remote: bool = False):
+        check_loopback(host, f"--status http:{host}:{port}", allow_remote)
+        self._latest = b"{}"
+        self._cond = threading.Condition()
+        self._version = 0
+        self._closed = False
+        server = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def log_message(self, *args):  # quiet
+                pass
+
+            def do_GET(self):
+                if self.path == "/status":
+                    body = server._latest
+                    self.send_response(200)
+                    self.send_header("Content-Type", "application/json")
+                    self.send_header("Content-Length", str(len(body)))
+                    self.end_headers()
+                    self.wfile.write(body)
+                elif self.path == "/events":
+                    self.send_response(200)
+                    self.send_header("Content-Type", "text/event-stream")
+                    self.send_header("Cache-Control", "no-cache")
+                    self.end_headers()
+                    server._stream(self.wfile)
+                else:
+                    self.send_error(404, "GET /status or /events")
+
+        self.httpd = ThreadingHTTPServer((host, port), Handler)
+        self.httpd.daemon_threads = True
+        self.address = self.httpd.server_address[:2]
+        self._thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
+        self._thread.start()
+
+    def publish(self, status: dict) -> None:
+        """Swap in the newest snapshot (called by the loop)."""
+        data = json.dumps(status, allow_nan=False, default=_plain).encode()
+        with self._cond:
+            self._latest = data
+            self._version += 1
+            self._cond.notify_all()
+
+    def _stream(self, wfile) -> None:
+        seen = -1
+        while not self._closed:
+            with self._cond:
+                self._cond.wait_for(partial(self._changed, seen), timeout=1.0)
+                seen, data = self._version, self._latest
+            try:
+                wfile.write(b"data: " + data + b"\n\n")
+                wfile.flush()
+            except OSError:
+                return
+
+    def _changed(self, seen: int) -> bool:
+        return self._version != seen or self._closed
+
+    def close(self) -> None:
+        self._closed = True
+        with self._cond:
+            self._cond.notify_all()
+        self.httpd.shutdown()
+        self.httpd.server_close()
+
+
+def _plain(x):
+    """JSON for what the status holds beyond plain types (NumPy numbers)."""
+    return x.item() if hasattr(x, "item") else str(x)
