@@ -1,0 +1,490 @@
+"""Sources of cab motion for the live loop: UDP datagrams, a replayed log, plug-ins.
+
+Every source has the methods of :class:`Source` (subclass it, or duck-type them):
+``open``, ``start``, ``poll`` (the newest accepted sample since the last poll, never
+blocking), ``wait``, ``finished``, ``counters`` and ``close``. :func:`open_source`
+makes one from the ``--source`` text. :class:`InputHold` turns a slower source's
+samples into a demand every cycle (zero-order hold or causal linear interpolation).
+See docs/live.md, "Sources".
+"""
+
+from __future__ import annotations
+
+import importlib
+import ipaddress
+import select
+import socket
+import struct
+import sys
+import time
+
+import numpy as np
+
+from ..errors import InputError
+from .packets import MAX_JSON, REASONS, TAG_SIZE, InputSample, decode_input, newer
+
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "InputHold",
+    "ReplaySource",
+    "Source",
+    "UdpSource",
+    "check_loopback",
+    "new_counters",
+    "open_source",
+    "parse_udp",
+]
+
+#: The entry-point group in which installed packages name their sources.
+ENTRY_POINT_GROUP = "loadersim.live_sources"
+
+_U32 = 0xFFFFFFFF
+#: Receive buffer: larger than any datagram accepted (JSON + tag), so that a longer one
+#: is seen to be longer (it arrives cut to this size and is refused as "oversize").
+_BUFFER = 2 * (MAX_JSON + TAG_SIZE)
+#: Linux's SO_TIMESTAMPNS (= SCM_TIMESTAMPNS; Python does not name it): the kernel's
+#: arrival time of each datagram (CLOCK_REALTIME, struct timespec of two int64).
+_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform == "linux" else None)
+_TIMESPEC = struct.Struct("@qq")
+_ANC_SIZE = socket.CMSG_SPACE(_TIMESPEC.size) if hasattr(socket, "CMSG_SPACE") else 0
+
+
+def new_counters() -> dict[str, int]:
+    """The counters of a source: "received", "accepted", "lost" (seq gaps), each reason.
+
+    ``received == accepted + sum(counters[r] for r in REASONS)`` at any time.
+    """
+    return dict.fromkeys(("received", "accepted", "lost", *REASONS), 0)
+
+
+class Source:
+    """Base class of the sources of cab motion; a plug-in subclasses it (or duck-types
+    these methods and the ``counters`` dict).
+
+    Attributes
+    ----------
+    name : str
+        What the source is, for messages and the recording.
+    counters : dict of str to int
+        "received", "accepted", "lost" (missing seq numbers) and one per reason of
+        :data:`loadersim.live.packets.REASONS` (:func:`new_counters`).
+    """
+
+    name: str = "source"
+
+    def __init__(self) -> None:
+        self.counters = new_counters()
+
+    def open(self) -> None:
+        """Bind sockets, open files (before the loop starts)."""
+
+    def start(self, now_ns: int) -> None:
+        """The supervisor entered RUNNING: begin the stream (default: nothing)."""
+
+    def poll(self, now_ns: int) -> InputSample | None:
+        """The newest accepted sample since the last poll, or None; never blocks."""
+        return None
+
+    def wait(self, timeout_s: float) -> bool:
+        """Block until input may be ready, at most ``timeout_s`` [s] (the simulated
+        clock's loop waits here); default: sleep ``min(timeout_s, 1 ms)``, True."""
+        time.sleep(max(0.0, min(timeout_s, 1e-3)))
+        return True
+
+    @property
+    def finished(self) -> bool:
+        """Whether the source has given its last sample (a replay); default False."""
+        return False
+
+    def close(self) -> None:
+        """Release sockets and files (the loop calls it in ``finally``)."""
+
+    def __enter__(self):
+        self.open()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def check_loopback(host: str, where: str, allow_remote: bool = False, verb="listens") -> None:
+    """Refuse a ``host`` beyond this machine unless ``allow_remote`` (one-line InputError).
+
+    ``where`` is the option as typed (``--source udp:0.0.0.0:9000``), ``verb`` what it
+    does there ("listens", "sends"). A name is resolved; it passes only if every
+    address it has is a loopback address.
+    """
+    if allow_remote:
+        return
+    try:
+        addresses = [ipaddress.ip_address(host)]
+    except ValueError:
+        try:
+            infos = socket.getaddrinfo(host, None, type=socket.SOCK_DGRAM)
+        except (OSError, UnicodeError):
+            raise InputError(f"{where}: cannot resolve host {host!r}; give an address") from None
+        addresses = [ipaddress.ip_address(i[4][0].split("%")[0]) for i in infos]
+    if not all(a.is_loopback for a in addresses):
+        raise InputError(
+            f"{where}: {verb} beyond this machine; give a loopback address (127.0.0.1) "
+            "or pass --allow-remote (and a --key-file to authenticate)"
+        )
+
+
+def parse_udp(spec: str, where: str, *, port_zero: bool = True) -> tuple[str, int]:
+    """``"udp:HOST:PORT"`` -> (host, port); IPv6 as ``udp:[::1]:9000``.
+
+    ``where`` names the option as typed for the one-line InputError; ``port_zero``:
+    whether port 0 (an ephemeral port, for a listener) is allowed.
+    """
+    rest = spec[4:] if spec.startswith("udp:") else spec
+    host, sep, port_text = rest.rpartition(":")
+    host = host[1:-1] if host.startswith("[") and host.endswith("]") else host
+    lo = 0 if port_zero else 1
+    if not sep or not host:
+        raise InputError(f"{where}: give udp:HOST:PORT, e.g. udp:127.0.0.1:9000")
+    if not (port_text.isdigit() and lo <= int(port_text) <= 65535):
+        raise InputError(
+            f"{where}: the port {port_text!r} is not a whole number {lo}-65535; give "
+            "udp:HOST:PORT, e.g. udp:127.0.0.1:9000"
+        )
+    return host, int(port_text)
+
+
+class UdpSource(Source):
+    """Input datagrams (:mod:`loadersim.live.packets`) from a UDP socket.
+
+    Non-blocking; :meth:`poll` drains up to ``max_per_poll`` datagrams, counts each,
+    and returns the newest accepted one. Accepted: decoded without a reason and with a
+    seq newer (:func:`~loadersim.live.packets.newer`) than the last accepted one; an
+    older or repeated seq is "stale", and the seq numbers skipped are counted in
+    "lost" (lost in transit, or arriving later as "stale"). After ``resync_s`` without
+    an accepted datagram any seq starts a new stream (a restarted sender).
+
+    Parameters
+    ----------
+    host : str
+        Address to listen on; loopback only unless ``allow_remote``.
+    port : int
+        UDP port; 0 picks a free one (:attr:`address` after :meth:`open`).
+    key : bytes, optional
+        Shared key: datagrams without the right HMAC are refused ("auth").
+    max_per_poll : int
+        Datagrams read per :meth:`poll` at most (a flood cannot stall the loop).
+    allow_remote : bool
+        Allow a non-loopback ``host``.
+    resync_s : float
+        Time [s] without an accepted datagram after which any seq is accepted.
+    timestamps : {"kernel", "poll"}
+        ``arrival_ns`` from the kernel's arrival time of each datagram (Linux; the
+        time it waited in the socket is subtracted from the poll's ``now_ns``), or the
+        poll's ``now_ns``. "kernel" falls back to "poll" where unavailable.
+    where : str, optional
+        The option as typed, for messages (default ``udp:HOST:PORT``).
+    """
+
+    name = "udp"
+
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        key: bytes | None = None,
+        max_per_poll: int = 256,
+        allow_remote: bool = False,
+        *,
+        resync_s: float = 0.5,
+        timestamps: str = "kernel",
+        where: str | None = None,
+    ) -> None:
+        super().__init__()
+        self.where = where or f"udp:{host}:{port}"
+        check_loopback(host, self.where, allow_remote)
+        if timestamps not in ("kernel", "poll"):
+            raise InputError(f"timestamps={timestamps!r}: give 'kernel' or 'poll'")
+        self.host, self.port, self.key = host, int(port), key
+        self.max_per_poll = int(max_per_poll)
+        self.resync_ns = int(resync_s * 1e9)
+        self.timestamps = timestamps
+        self._sock: socket.socket | None = None
+        self._buf = bytearray(_BUFFER)
+        self._view = memoryview(self._buf)
+        self._last_seq: int | None = None
+        self._last_ns = 0
+        self._kernel = False
+
+    def open(self) -> None:
+        """Bind the socket (non-blocking, 4 MiB receive buffer as far as allowed)."""
+        family = socket.AF_INET6 if ":" in self.host else socket.AF_INET
+        sock = socket.socket(family, socket.SOCK_DGRAM)
+        try:
+            sock.setblocking(False)
+            try:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+            except OSError:
+                pass  # best effort: the system's maximum applies
+            if self.timestamps == "kernel" and _SO_TIMESTAMPNS is not None and _ANC_SIZE:
+                try:
+                    sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+                    self._kernel = True
+                except OSError:
+                    self._kernel = False
+            sock.bind((self.host, self.port))
+        except OSError as exc:
+            sock.close()
+            raise InputError(f"{self.where}: cannot listen ({exc.strerror or exc})") from None
+        self._sock = sock
+
+    @property
+    def address(self) -> tuple[str, int]:
+        """(host, port) the socket listens on (after :meth:`open`)."""
+        if self._sock is None:
+            return self.host, self.port
+        return self._sock.getsockname()[:2]
+
+    def _receive(self, sock, now_ns: int, wall_ns: int) -> tuple[int, int]:
+        """One datagram into the buffer: (its size, its arrival_ns); raises when none."""
+        if not self._kernel:
+            return sock.recv_into(self._buf), now_ns
+        n, anc, _, _ = sock.recvmsg_into((self._buf,), _ANC_SIZE)
+        for level, kind, data in anc:
+            if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS:
+                sec, nsec = _TIMESPEC.unpack_from(data)
+                return n, now_ns - max(0, wall_ns - (sec * 1_000_000_000 + nsec))
+        return n, now_ns
+
+    def poll(self, now_ns: int) -> InputSample | None:
+        """The newest accepted sample among up to ``max_per_poll`` datagrams, or None."""
+        sock = self._sock
+        if sock is None:
+            return None
+        c, key, view = self.counters, self.key, self._view
+        wall_ns = time.time_ns() if self._kernel else 0
+        newest = None
+        for _ in range(self.max_per_poll):
+            try:
+                n, arrival = self._receive(sock, now_ns, wall_ns)
+            except OSError:  # nothing more (BlockingIOError) or a transient error
+                break
+            c["received"] += 1
+            r = decode_input(view[:n], arrival, key)
+            if r.__class__ is str:
+                c[r] += 1
+                continue
+            last = self._last_seq
+            if last is not None and arrival - self._last_ns < self.resync_ns:
+                if not newer(r.seq, last):
+                    c["stale"] += 1
+                    continue
+                c["lost"] += ((r.seq - last) & _U32) - 1
+            self._last_seq, self._last_ns = r.seq, arrival
+            c["accepted"] += 1
+            newest = r
+        return newest
+
+    def wait(self, timeout_s: float) -> bool:
+        """Block until a datagram is waiting or ``timeout_s`` [s] passed; True if one is."""
+        if self._sock is None:
+            return super().wait(timeout_s)
+        ready, _, _ = select.select([self._sock], [], [], max(0.0, timeout_s))
+        return bool(ready)
+
+    def close(self) -> None:
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
+
+
+class ReplaySource(Source):
+    """A log's samples as input: on the real clock at ``speed``, or one per poll.
+
+    Parameters
+    ----------
+    log : CabLog
+        The log (:func:`loadersim.motion.cablog.read_log`); its accelerations if it
+        has them, else zeros.
+    speed : float
+        Log seconds per second of the clock ("real" clock only), > 0.
+    clock : {"real", "simulated"}
+        "real": ``poll(now)`` gives the newest sample with ``t - t[0] <= (now -
+        start_ns) * speed`` (the samples skipped count in "lost"); "simulated": each
+        poll gives the next sample. Before :meth:`start` nothing is given.
+
+    Notes
+    -----
+    ``seq`` is the sample's index + 1, ``arrival_ns`` the poll's ``now_ns``;
+    :attr:`finished` after the last sample.
+    """
+
+    name = "replay"
+
+    def __init__(self, log, speed: float = 1.0, *, clock: str = "real") -> None:
+        super().__init__()
+        if not (isinstance(speed, int | float) and 0 < speed < float("inf")):
+            raise InputError(f"speed={speed!r}: give a finite number > 0")
+        if clock not in ("real", "simulated"):
+            raise InputError(f"clock={clock!r}: give 'real' or 'simulated'")
+        self.log, self.speed, self.clock = log, float(speed), clock
+        self._rel = np.asarray(log.t, float) - float(log.t[0])
+        self._acc = log.acc if log.acc is not None else np.zeros_like(log.omega)
+        self._start_ns: int | None = None
+        self._next = 0  # index of the next sample to give
+
+    def start(self, now_ns: int) -> None:
+        """Start the replay's clock at ``now_ns`` (from the first sample)."""
+        self._start_ns, self._next = now_ns, 0
+
+    def _sample(self, i: int, now_ns: int) -> InputSample:
+        log = self.log
+        omega = tuple(log.omega[i].tolist())
+        return InputSample(i + 1, float(log.t[i]), omega, tuple(self._acc[i].tolist()), 0, now_ns)
+
+    def poll(self, now_ns: int) -> InputSample | None:
+        if self._start_ns is None or self._next >= self._rel.size:
+            return None
+        if self.clock == "simulated":
+            i = self._next
+        else:
+            elapsed = (now_ns - self._start_ns) * 1e-9 * self.speed
+            i = int(np.searchsorted(self._rel, elapsed, side="right")) - 1
+            if i < self._next:
+                return None
+            self.counters["lost"] += i - self._next
+        self._next = i + 1
+        self.counters["received"] += 1
+        self.counters["accepted"] += 1
+        return self._sample(i, now_ns)
+
+    @property
+    def finished(self) -> bool:
+        return self._next >= self._rel.size
+
+
+def _plugin(spec: str, where: str):
+    """The factory a plug-in spec names: an entry point of the group, or module:attr."""
+    from importlib.metadata import entry_points
+
+    found = [ep for ep in entry_points(group=ENTRY_POINT_GROUP) if ep.name == spec]
+    if found:
+        return found[0].load()
+    mod, sep, attr = spec.partition(":")
+    names = sorted(ep.name for ep in entry_points(group=ENTRY_POINT_GROUP))
+    if not sep or not mod or not attr:
+        raise InputError(
+            f"{where}: unknown source; give udp:ADDR:PORT, replay:LOG, module:attr (a class "
+            f"or factory) or an installed plug-in's name ({', '.join(names) or 'none installed'}"
+            f"; entry point group {ENTRY_POINT_GROUP})"
+        )
+    try:
+        factory = importlib.import_module(mod)
+        for part in attr.split("."):
+            factory = getattr(factory, part)
+    except ImportError as exc:
+        raise InputError(f"{where}: cannot import module {mod!r} ({exc})") from None
+    except AttributeError:
+        raise InputError(f"{where}: module {mod!r} has no {attr!r}") from None
+    return factory
+
+
+def open_source(
+    spec: str,
+    *,
+    key: bytes | None = None,
+    speed: float = 1.0,
+    clock: str = "real",
+    read_options: dict | None = None,
+    allow_remote: bool = False,
+    option: str = "--source",
+    **options,
+) -> Source:
+    """The source that ``spec`` names (not opened yet: call ``open()``).
+
+    Parameters
+    ----------
+    spec : str
+        ``udp:ADDR:PORT`` (:class:`UdpSource`), ``replay:PATH`` (:class:`ReplaySource`
+        of :func:`~loadersim.motion.cablog.read_log` of PATH), the name of an entry
+        point of the group :data:`ENTRY_POINT_GROUP`, or ``module:attr``; the last two
+        name a class or factory called with ``**options``.
+    key : bytes, optional
+        Shared key of a UDP source.
+    speed : float
+        Replay speed (log seconds per second).
+    clock : {"real", "simulated"}
+        A replay's clock.
+    read_options : dict, optional
+        Keywords of ``read_log`` for a replay (the command's log-reading options).
+    allow_remote : bool
+        Let a UDP source listen beyond the loopback address.
+    option : str
+        The option the spec came from, for messages (``--source udp:...: ...``).
+    **options
+        Keywords of a plug-in's factory.
+
+    Raises
+    ------
+    InputError
+        An unknown spec, a bad port or host, a plug-in that cannot be found or
+        is not a source (one line naming the spec as typed).
+    """
+    where = f"{option} {spec}"
+    if spec.startswith("udp:"):
+        host, port = parse_udp(spec, where)
+        return UdpSource(host, port, key, allow_remote=allow_remote, where=where)
+    if spec.startswith("replay:"):
+        from ..motion.cablog import read_log
+
+        path = spec[len("replay:") :]
+        if not path:
+            raise InputError(f"{where}: give replay:LOG, the path of a log")
+        return ReplaySource(read_log(path, **(read_options or {})), speed, clock=clock)
+    source = _plugin(spec, where)(**options)
+    if not callable(getattr(source, "poll", None)):
+        raise InputError(f"{where}: the plug-in gave {type(source).__name__}, not a source")
+    return source
+
+
+class InputHold:
+    """The demand between the samples of a source slower than the loop.
+
+    Parameters
+    ----------
+    mode : {"hold", "linear"}
+        "hold": the newest sample's omega (zero-order hold). "linear": linear
+        interpolation between the last two samples, delayed by one input interval so
+        that it is causal: from the newest sample's ``arrival_ns`` on, the value moves
+        from the previous sample's omega to the newest one's over ``t_k - t_{k-1}``
+        (the samples' own time steps) and stays there; the first sample is held.
+    speed : float
+        Sample seconds per second of the loop's clock (a replay at ``speed``).
+    """
+
+    def __init__(self, mode: str = "hold", *, speed: float = 1.0) -> None:
+        if mode not in ("hold", "linear"):
+            raise InputError(f"mode={mode!r}: give 'hold' or 'linear'")
+        self.mode, self.speed = mode, float(speed)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the samples (the value is zeros until the next push)."""
+        self.sample: InputSample | None = None
+        self._prev: InputSample | None = None
+
+    def push(self, sample: InputSample) -> None:
+        """Take the newest sample."""
+        self._prev, self.sample = self.sample, sample
+
+    def value(self, now_ns: int) -> tuple[float, float, float]:
+        """(omega_x, omega_y, omega_z) [rad/s] at ``now_ns``; zeros before any sample."""
+        new, old = self.sample, self._prev
+        if new is None:
+            return (0.0, 0.0, 0.0)
+        step = new.t - old.t if old is not None else 0.0
+        if self.mode == "hold" or not step > 0.0:
+            return new.omega
+        f = (now_ns - new.arrival_ns) * 1e-9 * self.speed / step
+        if f >= 1.0:
+            return new.omega
+        f = max(f, 0.0)
+        a, b = old.omega, new.omega
+        return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2]))
