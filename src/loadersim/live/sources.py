@@ -3,8 +3,8 @@
 Every source has the methods of :class:`Source` (subclass it, or duck-type them):
 ``open``, ``start``, ``poll`` (the newest accepted sample since the last poll, never
 blocking), ``wait``, ``finished``, ``counters`` and ``close``. :func:`open_source`
-makes one from the ``--source`` text. :class:`InputHold` turns a slower source's
-samples into a demand every cycle (zero-order hold or causal linear interpolation).
+makes one from the ``--source`` text. :class:`~loadersim.live.hold.InputHold`
+(re-exported here) turns a slower source's samples into a demand every cycle.
 See docs/live.md, "Sources".
 """
 
@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from ..errors import InputError
+from .hold import InputHold
 from .packets import MAX_JSON, REASONS, TAG_SIZE, InputSample, decode_input, newer
 
 __all__ = [
@@ -43,9 +44,9 @@ _U32 = 0xFFFFFFFF
 #: is seen to be longer (it arrives cut to this size and is refused as "oversize").
 _BUFFER = 2 * (MAX_JSON + TAG_SIZE)
 #: Linux's SO_TIMESTAMPNS (= SCM_TIMESTAMPNS; Python does not name it): the kernel's
-#: arrival time of each datagram (CLOCK_REALTIME, struct timespec of two int64).
+#: arrival time of each datagram (CLOCK_REALTIME, struct timespec: two C longs).
 _SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform == "linux" else None)
-_TIMESPEC = struct.Struct("@qq")
+_TIMESPEC = struct.Struct("@ll")
 _ANC_SIZE = socket.CMSG_SPACE(_TIMESPEC.size) if hasattr(socket, "CMSG_SPACE") else 0
 
 
@@ -214,7 +215,9 @@ class UdpSource(Source):
         self._kernel = False
 
     def open(self) -> None:
-        """Bind the socket (non-blocking, 4 MiB receive buffer as far as allowed)."""
+        """Bind the socket (non-blocking, 4 MiB receive buffer as far as allowed); once."""
+        if self._sock is not None:
+            return
         family = socket.AF_INET6 if ":" in self.host else socket.AF_INET
         sock = socket.socket(family, socket.SOCK_DGRAM)
         try:
@@ -442,49 +445,3 @@ def open_source(
     if not callable(getattr(source, "poll", None)):
         raise InputError(f"{where}: the plug-in gave {type(source).__name__}, not a source")
     return source
-
-
-class InputHold:
-    """The demand between the samples of a source slower than the loop.
-
-    Parameters
-    ----------
-    mode : {"hold", "linear"}
-        "hold": the newest sample's omega (zero-order hold). "linear": linear
-        interpolation between the last two samples, delayed by one input interval so
-        that it is causal: from the newest sample's ``arrival_ns`` on, the value moves
-        from the previous sample's omega to the newest one's over ``t_k - t_{k-1}``
-        (the samples' own time steps) and stays there; the first sample is held.
-    speed : float
-        Sample seconds per second of the loop's clock (a replay at ``speed``).
-    """
-
-    def __init__(self, mode: str = "hold", *, speed: float = 1.0) -> None:
-        if mode not in ("hold", "linear"):
-            raise InputError(f"mode={mode!r}: give 'hold' or 'linear'")
-        self.mode, self.speed = mode, float(speed)
-        self.reset()
-
-    def reset(self) -> None:
-        """Forget the samples (the value is zeros until the next push)."""
-        self.sample: InputSample | None = None
-        self._prev: InputSample | None = None
-
-    def push(self, sample: InputSample) -> None:
-        """Take the newest sample."""
-        self._prev, self.sample = self.sample, sample
-
-    def value(self, now_ns: int) -> tuple[float, float, float]:
-        """(omega_x, omega_y, omega_z) [rad/s] at ``now_ns``; zeros before any sample."""
-        new, old = self.sample, self._prev
-        if new is None:
-            return (0.0, 0.0, 0.0)
-        step = new.t - old.t if old is not None else 0.0
-        if self.mode == "hold" or not step > 0.0:
-            return new.omega
-        f = (now_ns - new.arrival_ns) * 1e-9 * self.speed / step
-        if f >= 1.0:
-            return new.omega
-        f = max(f, 0.0)
-        a, b = old.omega, new.omega
-        return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2]))
