@@ -8,10 +8,10 @@ from typing import Annotated
 
 import typer
 
-from ..errors import InputError
 from ._app import DesignOption, ForceOption, app, load_design
 from ._types import Choice, positive
 from .planning import OrderOption, WashoutHzOption, WashoutOption
+from .send import read_key_file
 
 SourceOption = Annotated[
     str,
@@ -21,19 +21,6 @@ SourceOption = Annotated[
         "real time or at --speed) or the NAME of a plug-in source.",
     ),
 ]
-
-
-def read_key(path: Path | None) -> bytes | None:
-    """The shared key of ``--key-file`` (its bytes, stripped), or None."""
-    if path is None:
-        return None
-    try:
-        key = Path(path).read_bytes().strip()
-    except OSError as exc:
-        raise InputError(f"--key-file {path}: cannot read it ({exc.strerror or exc})") from None
-    if not key:
-        raise InputError(f"--key-file {path}: the file is empty; put the shared key in it")
-    return key
 
 
 @app.command("live", short_help="Drive the platform (or a virtual one) in real time.")
@@ -138,7 +125,7 @@ def live_command(
         source=source, outputs=list(output or []), rate_hz=rate_hz, duration_s=duration_s,
         record=record, f_gr=None if no_filter else fgr_hz, order=order, washout=washout,
         washout_hz=washout_hz, speed=speed, clock=clock, hold=hold, timeout_s=timeout_s,
-        park=park, status=status, virtual=virtual, key=read_key(key_file),
+        park=park, status=status, virtual=virtual, key=read_key_file(key_file),
         allow_remote=allow_remote, force=force,
     )  # fmt: skip
     run_live(load_design(design), req, signals=(signal.SIGINT, signal.SIGTERM))

@@ -70,8 +70,9 @@ def _status_server(spec: str, allow_remote: bool):
 
 def build(mech, req: LiveRequest, on_row=None):
     """The loop and what it drives: (loop, outputs, platform, status server)."""
+    from ..live.addresses import check_loopback, parse_udp
     from ..live.loop import LiveLoop, LiveSettings
-    from ..live.outputs import UdpOutput, parse_udp
+    from ..live.outputs import UdpOutput
     from ..live.sources import open_source
     from ..planning.options import PlanOptions
 
@@ -84,10 +85,11 @@ def build(mech, req: LiveRequest, on_row=None):
         f_gr=req.f_gr, order=req.order, zero_phase=False, washout=req.washout,
         washout_hz=req.washout_hz,
     )  # fmt: skip
-    outputs = [
-        UdpOutput(*parse_udp(o, "--output", allow_remote=req.allow_remote), key=req.key)
-        for o in req.outputs
-    ]
+    outputs = []
+    for spec in req.outputs:
+        host, port = parse_udp(spec, f"--output {spec}", port_zero=False)
+        check_loopback(host, f"--output {spec}", req.allow_remote, verb="sends")
+        outputs.append(UdpOutput(host, port, key=req.key))
     platform = None
     if req.virtual:
         from ..control.virtual import VirtualPlatform

@@ -93,8 +93,8 @@ def send_command(
     resample: ResampleOption = False,
 ):
     """Send a cab-motion LOG as version-1 input datagrams in real time (docs/live.md)."""
+    from ..live.addresses import check_loopback, parse_udp
     from ..live.sender import LATE_S, send_log
-    from ..live.sources import check_loopback, parse_udp
 
     where = f"--to {to}"
     if not to.startswith("udp:"):

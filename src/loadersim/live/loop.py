@@ -28,6 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..planning.options import PlanOptions
+from .hold import InputHold
 from .online import OnlinePlanner
 from .supervisor import (
     ESTOP,
@@ -128,9 +129,7 @@ class LiveLoop:
         self.h = 1.0 / s.fs
         self.planner = OnlinePlanner(mech, s.fs, options or PlanOptions(zero_phase=False))
         self.sv = Supervisor(mech, s.fs, park=s.park)
-        from .sources import InputHold
-
-        self.hold = InputHold(s.hold)
+        self.hold = InputHold(s.hold, speed=getattr(source, "speed", 1.0))
         self._rows, self._status = rows, status
         self._row = np.full(len(RECORD_COLUMNS), np.nan)
         self._stop_reason: str | None = None
@@ -168,6 +167,7 @@ class LiveLoop:
         gc.collect()
         gc.disable()  # no collector pauses inside the loop; nothing cyclic is made there
         try:
+            self._warm_up()
             self.sv.begin()
             t0 = time.perf_counter_ns()
             k = 0
@@ -196,9 +196,21 @@ class LiveLoop:
             self.source.close()
         return self.summary()
 
+    def _warm_up(self) -> None:
+        """Load the compiled kernels before the first cycle (a first call loads Numba's
+        cache: milliseconds), on throwaway state."""
+        self.planner.step(0.0, 0.0)
+        self.planner.reset()
+        dummy = Supervisor(self.mech, self.settings.fs, park=self.sv.park)
+        dummy.step(None)
+        dummy.cmd[1] = dummy.lim[2]  # at the speed limit: the limited path and its forces
+        dummy.step(None)
+
     def _wait_simulated(self) -> None:
         """Simulated clock: wait (wall clock) for input where the state needs it."""
         sv, src = self.sv, self.source
+        if not getattr(src, "event_driven", False):
+            return  # a replay (or a plug-in) gives its next sample at each poll
         needs = sv.state == PARKED or (sv.state == RUNNING and not src.finished)
         if not needs or self.ending or self._stop_reason:
             return
@@ -215,7 +227,7 @@ class LiveLoop:
         sv = self.sv
         sample = self.source.poll(start)
         fresh = self._take(sample, k) if sample is not None else False
-        self._watch(k)
+        self._watch(k, fresh)
         target = None
         if sv.state == RUNNING and self._active:
             wx, wy, _ = self.hold.value(start)
@@ -259,8 +271,9 @@ class LiveLoop:
         self._inp[:3], self._inp[3:] = sample.omega, sample.accel
         return True
 
-    def _watch(self, k: int) -> None:
-        """Requests, the end of the run and the input's timeout."""
+    def _watch(self, k: int, fresh: bool) -> None:
+        """Requests, the end of the run and the input's timeout (a finished source ends
+        the run the cycle after its last sample was planned)."""
         sv, s = self.sv, self.settings
         if self._estop_reason is not None:
             sv.emergency_stop(self._estop_reason)
@@ -270,7 +283,7 @@ class LiveLoop:
                 self.ending = self._stop_reason
             elif s.duration_s is not None and k * self.h >= s.duration_s:
                 self.ending = "duration"
-            elif self.source.finished and not self._waiting_replay():
+            elif self.source.finished and not fresh and not self._waiting_replay():
                 self.ending = "input ended"
         if self.ending is not None:
             if sv.state == ESTOP:

@@ -10,42 +10,16 @@
 
 from __future__ import annotations
 
-import ipaddress
 import json
 import socket
 import threading
 from functools import partial
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
-from ..errors import InputError
 from . import packets
+from .addresses import check_loopback
 
-__all__ = ["StatusServer", "UdpOutput", "parse_udp"]
-
-
-def parse_udp(spec: str, option: str, *, allow_remote: bool = False) -> tuple[str, int]:
-    """(host, port) of ``udp:HOST:PORT``, refusing anything but loopback unless allowed."""
-    kind, _, rest = spec.partition(":")
-    host, _, port = rest.rpartition(":")
-    if kind != "udp" or not host or not port.isdigit() or not 0 <= int(port) <= 65535:
-        raise InputError(f"{option} {spec}: give udp:HOST:PORT, e.g. udp:127.0.0.1:9001")
-    check_loopback(host, f"{option} {spec}", allow_remote)
-    return host, int(port)
-
-
-def check_loopback(host: str, what: str, allow_remote: bool) -> None:
-    """Refuse a host that is not this machine's loopback, unless ``allow_remote``."""
-    if allow_remote or host == "localhost":
-        return
-    try:
-        loop = ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        loop = False
-    if not loop:
-        raise InputError(
-            f"{what}: {host} is not the loopback address; a live platform is driven from "
-            "this machine unless you pass --allow-remote"
-        )
+__all__ = ["StatusServer", "UdpOutput"]
 
 
 class UdpOutput:
@@ -77,7 +51,7 @@ class StatusServer:
     """The status over HTTP on (host, port) (port 0: any free port, see :attr:`address`)."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 0, *, allow_remote: bool = False):
-        check_loopback(host, f"--status http:{host}:{port}", allow_remote)
+        check_loopback(host, f"--status http:{host}:{port}", allow_remote)  # the view's too
         self._latest = b"{}"
         self._cond = threading.Condition()
         self._version = 0

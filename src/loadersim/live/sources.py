@@ -11,7 +11,6 @@ See docs/live.md, "Sources".
 from __future__ import annotations
 
 import importlib
-import ipaddress
 import select
 import socket
 import struct
@@ -21,6 +20,7 @@ import time
 import numpy as np
 
 from ..errors import InputError
+from .addresses import check_loopback, parse_udp
 from .hold import InputHold
 from .packets import MAX_JSON, REASONS, TAG_SIZE, InputSample, decode_input, newer
 
@@ -108,50 +108,6 @@ class Source:
         self.close()
 
 
-def check_loopback(host: str, where: str, allow_remote: bool = False, verb="listens") -> None:
-    """Refuse a ``host`` beyond this machine unless ``allow_remote`` (one-line InputError).
-
-    ``where`` is the option as typed (``--source udp:0.0.0.0:9000``), ``verb`` what it
-    does there ("listens", "sends"). A name is resolved; it passes only if every
-    address it has is a loopback address.
-    """
-    if allow_remote:
-        return
-    try:
-        addresses = [ipaddress.ip_address(host)]
-    except ValueError:
-        try:
-            infos = socket.getaddrinfo(host, None, type=socket.SOCK_DGRAM)
-        except (OSError, UnicodeError):
-            raise InputError(f"{where}: cannot resolve host {host!r}; give an address") from None
-        addresses = [ipaddress.ip_address(i[4][0].split("%")[0]) for i in infos]
-    if not all(a.is_loopback for a in addresses):
-        raise InputError(
-            f"{where}: {verb} beyond this machine; give a loopback address (127.0.0.1) "
-            "or pass --allow-remote (and a --key-file to authenticate)"
-        )
-
-
-def parse_udp(spec: str, where: str, *, port_zero: bool = True) -> tuple[str, int]:
-    """``"udp:HOST:PORT"`` -> (host, port); IPv6 as ``udp:[::1]:9000``.
-
-    ``where`` names the option as typed for the one-line InputError; ``port_zero``:
-    whether port 0 (an ephemeral port, for a listener) is allowed.
-    """
-    rest = spec[4:] if spec.startswith("udp:") else spec
-    host, sep, port_text = rest.rpartition(":")
-    host = host[1:-1] if host.startswith("[") and host.endswith("]") else host
-    lo = 0 if port_zero else 1
-    if not sep or not host:
-        raise InputError(f"{where}: give udp:HOST:PORT, e.g. udp:127.0.0.1:9000")
-    if not (port_text.isdigit() and lo <= int(port_text) <= 65535):
-        raise InputError(
-            f"{where}: the port {port_text!r} is not a whole number {lo}-65535; give "
-            "udp:HOST:PORT, e.g. udp:127.0.0.1:9000"
-        )
-    return host, int(port_text)
-
-
 class UdpSource(Source):
     """Input datagrams (:mod:`loadersim.live.packets`) from a UDP socket.
 
@@ -182,9 +138,14 @@ class UdpSource(Source):
         poll's ``now_ns``. "kernel" falls back to "poll" where unavailable.
     where : str, optional
         The option as typed, for messages (default ``udp:HOST:PORT``).
+    fifo : bool
+        Give every accepted datagram in turn, the oldest first (the simulated clock's
+        loop: one cycle per datagram), instead of the newest of each poll.
     """
 
     name = "udp"
+    #: The loop may run a cycle as soon as :meth:`wait` says a datagram came.
+    event_driven = True
 
     def __init__(
         self,
@@ -197,8 +158,10 @@ class UdpSource(Source):
         resync_s: float = 0.5,
         timestamps: str = "kernel",
         where: str | None = None,
+        fifo: bool = False,
     ) -> None:
         super().__init__()
+        self.fifo = bool(fifo)
         self.where = where or f"udp:{host}:{port}"
         check_loopback(host, self.where, allow_remote)
         if timestamps not in ("kernel", "poll"):
@@ -283,6 +246,8 @@ class UdpSource(Source):
             self._last_seq, self._last_ns = r.seq, arrival
             c["accepted"] += 1
             newest = r
+            if self.fifo:
+                break
         return newest
 
     def wait(self, timeout_s: float) -> bool:
@@ -414,7 +379,8 @@ def open_source(
     speed : float
         Replay speed (log seconds per second).
     clock : {"real", "simulated"}
-        A replay's clock.
+        A replay's clock; a UDP source on the simulated clock gives every datagram in
+        turn (``fifo``).
     read_options : dict, optional
         Keywords of ``read_log`` for a replay (the command's log-reading options).
     allow_remote : bool
@@ -433,7 +399,8 @@ def open_source(
     where = f"{option} {spec}"
     if spec.startswith("udp:"):
         host, port = parse_udp(spec, where)
-        return UdpSource(host, port, key, allow_remote=allow_remote, where=where)
+        fifo = clock == "simulated"
+        return UdpSource(host, port, key, allow_remote=allow_remote, where=where, fifo=fifo)
     if spec.startswith("replay:"):
         from ..motion.cablog import read_log
 

@@ -9,8 +9,9 @@ States (docs/live.md, "The supervisor")::
 
 * PARKED: hold the park lengths. STARTING: a smooth ramp (quintic, rest to rest) from
   park to neutral (the design's reference lengths). RUNNING: follow the online planner.
-  FADING: a smooth ramp from wherever the platform is (its velocity and acceleration
-  included) to neutral, then to park. ESTOP: a controlled stop (IEC 60204-1 category 2:
+  FADING: a smooth stop from wherever the platform is, at its velocity (the velocity
+  falling as a smooth step, the acceleration at most the ramp's fraction), then ramps
+  to neutral and to park. ESTOP: a controlled stop (IEC 60204-1 category 2:
   decelerate each actuator at its acceleration limit, then hold position); it is left only
   by a reset or the end of the run, through FADING.
 * Ramps are timed so that their peak speed is at most :data:`RAMP_SPEED_FRACTION` of the
@@ -42,6 +43,7 @@ __all__ = [
     "Supervisor",
     "ramp",
     "ramp_duration",
+    "stop_ramp",
 ]
 
 PARKED, STARTING, RUNNING, FADING, ESTOP = range(5)
@@ -88,16 +90,38 @@ def _ramp_peaks(coef, T):
     return np.abs(dv).max(axis=1) / T, np.abs(da).max(axis=1) / (T * T)
 
 
-def ramp_duration(x0, v0, a0, x1, vmax, amax) -> float:
-    """The shortest duration >= :data:`MIN_RAMP_S` (in steps of 5 %) of the ramp from
-    (x0, v0, a0) to (x1, 0, 0) whose peaks stay within the ramp fractions of vmax, amax."""
+def ramp_duration(x0, x1, vmax, amax) -> float:
+    """The shortest duration >= :data:`MIN_RAMP_S` (in steps of 5 %) of the rest-to-rest
+    ramp from x0 to x1 whose peaks stay within the ramp fractions of vmax, amax."""
+    z = np.zeros(2)
     T = MIN_RAMP_S
     while T <= MAX_RAMP_S:
-        v, a = _ramp_peaks(ramp(x0, v0, a0, x1, T), T)
+        v, a = _ramp_peaks(ramp(x0, z, z, x1, T), T)
         if np.all(v <= RAMP_SPEED_FRACTION * vmax) and np.all(a <= RAMP_ACCEL_FRACTION * amax):
             return T
         T *= 1.05
     raise InputError(f"no ramp within {MAX_RAMP_S:g} s keeps the ramp limits: check the park pose")
+
+
+def stop_ramp(x0, v0, lo, hi, amax):
+    """The ramp that brings actuators moving at v0 (2,) to rest: (coefficients, T, x_stop).
+
+    Its velocity falls as v0 (1 - 3 tau^2 + 2 tau^3) (a quintic to x0 + v0 T / 2 at rest),
+    at most 1.5 |v0| / T: T is the time at which that is the ramp's acceleration
+    fraction of a_max, shorter where the stop would pass an end of stroke (down to the
+    time at which it is a_max itself; beyond, the envelope brakes). T = 0 at rest.
+    """
+    x0, v0 = np.asarray(x0, dtype=float), np.asarray(v0, dtype=float)
+    speed = np.abs(v0)
+    if not speed.any():
+        return None, 0.0, x0.copy()
+    T = float(np.max(1.5 * speed / (RAMP_ACCEL_FRACTION * amax)))
+    room = np.where(v0 > 0, hi - x0, x0 - lo)
+    moving = speed > 0
+    T_room = np.min(2.0 * np.maximum(room[moving], 0.0) / speed[moving])
+    T = max(min(T, T_room), float(np.max(1.5 * speed / amax)))
+    x1 = x0 + 0.5 * v0 * T
+    return ramp(x0, v0, np.zeros(2), x1, T), T, x1
 
 
 @jit
@@ -220,13 +244,16 @@ class Supervisor:
     # ------------------------------------------------------------------ transitions
 
     def _ramp_to(self, targets) -> None:
-        x, v, a = self.cmd
-        self._ramps = []
+        """Ramps from the command to each of ``targets`` in turn: first to rest (if it
+        moves, :func:`stop_ramp`), then rest to rest (:func:`ramp_duration`)."""
+        lo, hi, vmax, amax = self.lim
+        coef, T, x = stop_ramp(self.cmd[0], self.cmd[1], lo, hi, amax)
+        self._ramps = [] if coef is None else [(coef, T)]
+        z = np.zeros(2)
         for x1 in targets:
-            vmax, amax = self.mech.speed_max, self.mech.accel_max
-            T = ramp_duration(x, v, a, x1, vmax, amax)
-            self._ramps.append((ramp(x, v, a, x1, T), T))
-            x, v, a = x1, np.zeros(2), np.zeros(2)
+            T = ramp_duration(x, x1, vmax, amax)
+            self._ramps.append((ramp(x, z, z, x1, T), T))
+            x = x1
         self._t = 0.0
 
     def begin(self) -> None:
