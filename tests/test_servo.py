@@ -73,7 +73,7 @@ def test_compiled_plant_equals_forward_dynamics(plant, rng):
 
 def test_compiled_feedforward_equals_inverse_dynamics(plant, rng):
     """The fast path's F_ff (forward problem + Eq. 3.7, compiled) = inverse_dynamics."""
-    from loadersim.control.servo import _feedforward
+    from loadersim.control.servo import feedforward_forces
 
     mech = plant
     s = inverse(mech, random_q(mech, rng, 300))
@@ -81,7 +81,7 @@ def test_compiled_feedforward_equals_inverse_dynamics(plant, rng):
     sdd = rng.normal(0.0, 5.0, (300, 2))
     fr = Friction([800.0, 500.0], [150.0, 90.0], velocity_scale=0.02)
     want = inverse_dynamics(mech, s, sd, sdd, friction=fr)
-    got = _feedforward(mech, s, sd, sdd, fr)
+    got = feedforward_forces(mech, s, sd, sdd, fr)
     # The same formulas in another order: rounding relative to the forces' size (1e4 N).
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-10 * np.max(np.abs(want)))
 

@@ -47,7 +47,14 @@ from ..mechanism._kernels import (
     sdd_kernel,
 )
 
-__all__ = ["constants", "fk_constants", "inverse_dynamics_s", "plant_accelerations", "run_loop"]
+__all__ = [
+    "constants",
+    "control_period",
+    "fk_constants",
+    "inverse_dynamics_s",
+    "plant_accelerations",
+    "run_loop",
+]
 
 # Indices of the plant parameters ``pp``.
 P_KSTOP, P_CSTOP, P_CV1, P_CV4, P_CC1, P_CC4, P_VS, P_LAG = range(8)
@@ -272,6 +279,71 @@ def _rk4_period(c, pp, g, rows, t0, inv_dt, t, h, nsub, phi, th, phd, thd, fa1, 
 
 
 @jit
+def control_period(c, pp, g, rows, t0, inv_dt, t, period, nsub, noise, res, y, z, outs, k, last):
+    """One control instant t [s] and the period after it: the body of :func:`run_loop`.
+
+    Reads the plant state ``y`` (6,) at t (phi, theta [rad], phi_dot, theta_dot
+    [rad/s], F_act1, F_act4 [N]), writes row k of the outputs ``outs`` (the nine
+    arrays out_q ... out_sat of :func:`run_loop`), updates the integrals ``z`` (2,)
+    [m s] and, unless ``last``, advances ``y`` in place to t + period. ``noise`` (4,)
+    is this instant's sensor noise; the other arguments are :func:`run_loop`'s.
+
+    Returns
+    -------
+    status : int, 0 ok; 1 the plant at t left the assembly region or is non-finite
+        (nothing written); 2 it became non-finite over the period.
+    """
+    out_q, out_qd, out_s, out_sd, out_ref, out_fcmd, out_f, out_stop, out_sat = outs
+    phi, th, phd, thd, fa1, fa4 = y[0], y[1], y[2], y[3], y[4], y[5]
+    P = pose_kernel(c, phi, th)
+    if P[0] == 0.0 or not (math.isfinite(phi) and math.isfinite(th)):
+        return 1
+    s1, s4 = P[1], P[2]
+    sd1 = P[3] * phd + P[4] * thd
+    sd4 = P[5] * phd
+    out_q[k, 0] = phi
+    out_q[k, 1] = th
+    out_qd[k, 0] = phd
+    out_qd[k, 1] = thd
+    out_s[k, 0] = s1
+    out_s[k, 1] = s4
+    out_sd[k, 0] = sd1
+    out_sd[k, 1] = sd4
+    r1, r4, v1, v4 = _reference(rows, t0, inv_dt, t, out_ref[k])
+    if pp[P_CONT] != 0.0:
+        F1, F4 = _law(g, pp, rows, t0, inv_dt, t, s1, s4, sd1, sd4)
+    else:
+        e1, e4, F1, F4 = _sampled_law(
+            g, pp, rows, t0, inv_dt, t, noise, res, s1, s4, sd1, sd4, r1, r4, v1, v4
+        )
+        if g[4] != 0.0 or g[5] != 0.0:
+            z[0] = min(max(z[0] + e1 * period, -g[6]), g[6])
+            z[1] = min(max(z[1] + e4 * period, -g[7]), g[7])
+            F1 += g[4] * z[0]
+            F4 += g[5] * z[1]
+    out_fcmd[k, 0] = F1
+    out_fcmd[k, 1] = F4
+    sat_on = pp[P_SAT] != 0.0
+    u1, sa1 = _saturate(F1, pp[P_FMAX1], sat_on)
+    u4, sa4 = _saturate(F4, pp[P_FMAX4], sat_on)
+    out_sat[k, 0] = sa1
+    out_sat[k, 1] = sa4
+    lag = pp[P_LAG] > 0.0
+    out_f[k, 0] = fa1 if lag else u1
+    out_f[k, 1] = fa4 if lag else u4
+    out_stop[k, 0] = _stop(s1, sd1, c[C_S1_MIN], c[C_S1_MAX], pp[P_KSTOP], pp[P_CSTOP])
+    out_stop[k, 1] = _stop(s4, sd4, c[C_S4_MIN], c[C_S4_MAX], pp[P_KSTOP], pp[P_CSTOP])
+    if last:
+        return 0
+    y[0], y[1], y[2], y[3], y[4], y[5] = _rk4_period(
+        c, pp, g, rows, t0, inv_dt, t, period / nsub, nsub, phi, th, phd, thd, fa1, fa4, u1, u4
+    )
+    if not (math.isfinite(y[2]) and math.isfinite(y[3])):
+        return 2
+    return 0
+
+
+@jit
 def run_loop(
     c, pp, g, rows, t0, inv_dt, period, n_ctrl, nsub, y0, noise, res,
     out_q, out_qd, out_s, out_sd, out_ref, out_fcmd, out_f, out_stop, out_sat,
@@ -290,65 +362,23 @@ def run_loop(
     noise : (n_ctrl + 1, 4) sensor noise; res : (4,) sensor resolutions.
     out_* : (n_ctrl + 1, 2) outputs; out_ref (n_ctrl + 1, 4) desired s, sd.
 
+    Each period is :func:`control_period` (the virtual platform steps the same one).
+
     Returns
     -------
     status : int, 0 ok, 1 the plant left the assembly region or became non-finite.
     k : int, the control step reached.
     """
-    phi, th, phd, thd, fa1, fa4 = y0[0], y0[1], y0[2], y0[3], y0[4], y0[5]
-    z1 = 0.0
-    z4 = 0.0
-    cont = pp[P_CONT] != 0.0
-    sat_on = pp[P_SAT] != 0.0
-    lag = pp[P_LAG] > 0.0
-    h = period / nsub
-    u1 = 0.0
-    u4 = 0.0
+    y = y0.copy()
+    z = np.zeros(2)
+    outs = (out_q, out_qd, out_s, out_sd, out_ref, out_fcmd, out_f, out_stop, out_sat)
     for k in range(n_ctrl + 1):
         t = t0 + k * period
-        P = pose_kernel(c, phi, th)
-        if P[0] == 0.0 or not (math.isfinite(phi) and math.isfinite(th)):
-            return 1, k
-        s1, s4 = P[1], P[2]
-        sd1 = P[3] * phd + P[4] * thd
-        sd4 = P[5] * phd
-        out_q[k, 0] = phi
-        out_q[k, 1] = th
-        out_qd[k, 0] = phd
-        out_qd[k, 1] = thd
-        out_s[k, 0] = s1
-        out_s[k, 1] = s4
-        out_sd[k, 0] = sd1
-        out_sd[k, 1] = sd4
-        r1, r4, v1, v4 = _reference(rows, t0, inv_dt, t, out_ref[k])
-        if cont:
-            F1, F4 = _law(g, pp, rows, t0, inv_dt, t, s1, s4, sd1, sd4)
-        else:
-            e1, e4, F1, F4 = _sampled_law(
-                g, pp, rows, t0, inv_dt, t, noise[k], res, s1, s4, sd1, sd4, r1, r4, v1, v4
-            )
-            if g[4] != 0.0 or g[5] != 0.0:
-                z1 = min(max(z1 + e1 * period, -g[6]), g[6])
-                z4 = min(max(z4 + e4 * period, -g[7]), g[7])
-                F1 += g[4] * z1
-                F4 += g[5] * z4
-        out_fcmd[k, 0] = F1
-        out_fcmd[k, 1] = F4
-        u1, sa1 = _saturate(F1, pp[P_FMAX1], sat_on)
-        u4, sa4 = _saturate(F4, pp[P_FMAX4], sat_on)
-        out_sat[k, 0] = sa1
-        out_sat[k, 1] = sa4
-        out_f[k, 0] = fa1 if lag else u1
-        out_f[k, 1] = fa4 if lag else u4
-        out_stop[k, 0] = _stop(s1, sd1, c[C_S1_MIN], c[C_S1_MAX], pp[P_KSTOP], pp[P_CSTOP])
-        out_stop[k, 1] = _stop(s4, sd4, c[C_S4_MIN], c[C_S4_MAX], pp[P_KSTOP], pp[P_CSTOP])
-        if k == n_ctrl:
-            break
-        phi, th, phd, thd, fa1, fa4 = _rk4_period(
-            c, pp, g, rows, t0, inv_dt, t, h, nsub, phi, th, phd, thd, fa1, fa4, u1, u4
+        status = control_period(
+            c, pp, g, rows, t0, inv_dt, t, period, nsub, noise[k], res, y, z, outs, k, k == n_ctrl
         )
-        if not (math.isfinite(phd) and math.isfinite(thd)):
-            return 1, k + 1
+        if status != 0:
+            return 1, k + status - 1
     return 0, n_ctrl
 
 

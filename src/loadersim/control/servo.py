@@ -169,7 +169,7 @@ def _reference_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous,
     return rec
 
 
-def _feedforward(mech: Mechanism, s, sd, sdd, friction) -> np.ndarray:
+def feedforward_forces(mech: Mechanism, s, sd, sdd, friction) -> np.ndarray:
     """inverse_dynamics(mech, s, sd, sdd, friction=friction), (n, 2) each, compiled."""
     from . import _fast_servo as fs  # Numba loads only when a simulation runs
 
@@ -187,8 +187,9 @@ def _feedforward(mech: Mechanism, s, sd, sdd, friction) -> np.ndarray:
     return out
 
 
-def fast_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous, y0):
-    """The compiled loop of :mod:`loadersim.control._fast_servo` (state in q = (roll, pitch))."""
+def loop_parameters(mech, ctl, act, continuous: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The compiled loop's plant settings ``pp`` (13,) and gains ``g`` (8,)
+    (:func:`loadersim.control._fast_servo.run_loop`) of a controller and actuator model."""
     from . import _fast_servo as fs
 
     pp = np.zeros(fs.N_PP)
@@ -204,18 +205,32 @@ def fast_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous, y0):
     pp[fs.P_CONT] = float(continuous)
     pp[fs.P_FF] = float(ctl.feedforward)
     g = np.array([*ctl.kp, *ctl.kd, *ctl.ki, *ctl._zmax])
+    return pp, g
+
+
+def plant_state_q(mech, y0) -> np.ndarray:
+    """The state (s, s_dot, F_act) (6,) in the compiled loop's coordinates:
+    (phi, theta, phi_dot, theta_dot, F_act) (6,), by the forward problem and
+    q_dot = G^-1 s_dot."""
+    s0, sd0, fa0 = y0[0:2], y0[2:4], y0[4:6]
+    qd0 = platform_motion(mech, s0, sd0).qd
+    q0 = forward(mech, s0).q
+    return np.array([*q0, *qd0, *fa0])
+
+
+def fast_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous, y0):
+    """The compiled loop of :mod:`loadersim.control._fast_servo` (state in q = (roll, pitch))."""
+    from . import _fast_servo as fs
+
+    pp, g = loop_parameters(mech, ctl, act, continuous)
     plan = ctl.plan
     # Feed-forward of the plan's samples, compiled (the reference uses Controller.ff,
     # NumPy inverse_dynamics; the two agree to rounding, tests/test_servo.py).
     rows = np.zeros((plan.t.size, 6))
     rows[:, 0:2], rows[:, 2:4] = plan.s, plan.sd
     if ctl.feedforward:
-        rows[:, 4:6] = _feedforward(ctl.mech, plan.s, plan.sd, plan.sdd, ctl.friction)
-    # Initial state in q: the forward problem and q_dot = G^-1 s_dot.
-    s0, sd0, fa0 = y0[0:2], y0[2:4], y0[4:6]
-    qd0 = platform_motion(mech, s0, sd0).qd
-    q0 = forward(mech, s0).q
-    y = np.array([*q0, *qd0, *fa0])
+        rows[:, 4:6] = feedforward_forces(ctl.mech, plan.s, plan.sd, plan.sdd, ctl.friction)
+    y = plant_state_q(mech, y0)
     n = n_ctrl + 1
     out = [np.zeros((n, 2)) for _ in range(9)]
     ref = np.zeros((n, 4))
@@ -236,7 +251,7 @@ def fast_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous, y0):
     }  # fmt: skip
 
 
-def _plant_models(mech: Mechanism, actuator, sensor, substeps) -> tuple:
+def plant_models(mech: Mechanism, actuator, sensor, substeps) -> tuple:
     """(ActuatorModel, SensorModel) of :func:`simulate`, checked, with ``substeps``; the
     actuators get the design's friction unless their model has its own."""
     act = ActuatorModel() if actuator is None else actuator
@@ -251,21 +266,29 @@ def _plant_models(mech: Mechanism, actuator, sensor, substeps) -> tuple:
     return act, sen
 
 
-def _initial_state(mech: Mechanism, traj, act, s_initial, sd_initial) -> np.ndarray:
-    """The plant's initial state (s, s_dot, F_act), shape (6,) [m, m/s, N], checked
-    against the strokes."""
-    s0 = traj.s[0] if s_initial is None else check_array(s_initial, "s_initial", 2).reshape(2)
-    sd0 = traj.sd[0] if sd_initial is None else check_array(sd_initial, "sd_initial", 2).reshape(2)
+def initial_state(mech: Mechanism, act, s0, sd0, sdd0) -> np.ndarray:
+    """The plant's initial state (s, s_dot, F_act), shape (6,) [m, m/s, N].
+
+    At lengths ``s0`` (2,) [m], checked against the strokes, and rates ``sd0`` (2,)
+    [m/s], the actuators delivering the forces (Eq. 3.7, with the actuator model's
+    friction) of the accelerations ``sdd0`` (2,) [m/s^2].
+    """
     st = mech.stroke
-    if np.any((s0 < st[:, 0]) | (s0 > st[:, 1])):
+    if np.any((s0 < st[:, 0]) | (s0 > st[:, 1])) or not np.all(np.isfinite(s0)):
         raise WorkspaceError(
             f"the initial lengths s = ({s0[0]:.6g}, {s0[1]:.6g}) m are outside the strokes "
             f"[{st[0, 0]:g}, {st[0, 1]:g}] and [{st[1, 0]:g}, {st[1, 1]:g}] m"
         )
-    # The actuators start out delivering what the plan's first sample needs.
-    fa0 = _feedforward(mech, s0, sd0, traj.sdd[0], act.friction)[0]
-    y0 = np.array([*s0, *sd0, *fa0])
-    return y0
+    fa0 = feedforward_forces(mech, s0, sd0, sdd0, act.friction)[0]
+    return np.array([*s0, *sd0, *fa0])
+
+
+def _initial_state(mech: Mechanism, traj, act, s_initial, sd_initial) -> np.ndarray:
+    """:func:`initial_state` of a run: the plan's first sample unless given; the
+    actuators start out delivering what the plan's first sample needs."""
+    s0 = traj.s[0] if s_initial is None else check_array(s_initial, "s_initial", 2).reshape(2)
+    sd0 = traj.sd[0] if sd_initial is None else check_array(sd_initial, "sd_initial", 2).reshape(2)
+    return initial_state(mech, act, s0, sd0, traj.sdd[0])
 
 
 def _controller_for(controller: Controller, traj, continuous: bool, act) -> Controller:
@@ -382,7 +405,7 @@ def simulate(
     compiled = check_method(METHOD_ALIASES.get(method, method))
     if not isinstance(controller, Controller):
         raise InputError(f"controller must be a Controller, got {type(controller).__name__}")
-    act, sen = _plant_models(mech, actuator, sensor, substeps)
+    act, sen = plant_models(mech, actuator, sensor, substeps)
     traj = check_plan(mech, plan)
     ctl = _controller_for(controller, traj, continuous, act)
     n_ctrl = _control_steps(traj, ctl, duration_s)
