@@ -310,14 +310,16 @@ def print_sweep(sw) -> None:
 @app.command("report", short_help="One HTML page of result directories.")
 def report_command(
     directories: Annotated[
-        list[Path], typer.Argument(help="Result directories (of plan, sweep or simulate).")
+        list[Path],
+        typer.Argument(help="Result directories (of plan, sweep or simulate), live recordings."),
     ],
     output: Annotated[
         Path, typer.Option("-o", "--output", help="HTML file to write.", dir_okay=False)
     ] = Path("report.html"),
     force: ForceOption = False,
 ):
-    """Write one self-contained HTML page (figures embedded) for result directories."""
+    """Write one self-contained HTML page (figures embedded) for result directories and
+    live recordings (``loadersim live --record FILE``)."""
     from ..output.report import write_report
 
     if output.suffix.lower() not in (".html", ".htm"):

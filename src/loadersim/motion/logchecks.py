@@ -19,6 +19,7 @@ import numpy as np
 
 from .._core._scratch import READ_ROWS, medians
 from ..errors import LogError
+from ..output.recording import recording_note
 from .logoptions import (
     ACC_COLUMNS,
     ACC_UNITS,
@@ -99,6 +100,8 @@ class LogChecks:
         self._acc_sum = np.zeros(3)  # sums of the accelerations, file units
         self.resampled: dict | None = None
         self.notes: list[str] = list(ro.notes)
+        if (note := recording_note(path, self.header)) is not None:
+            self.notes.append(note)
         self._peak = np.full(3, -np.inf)  # largest |omega| [rad/s] of each column ...
         self._peak_at = np.zeros(3, dtype=np.int64)  # ... and its first row
         self._peak_val = np.zeros(3)

@@ -1,4 +1,5 @@
-"""Self-contained HTML reports of result directories (plan, sweep, simulation).
+"""Self-contained HTML reports of result directories (plan, sweep, simulation) and
+live recordings (``loadersim live --record``).
 
 A result directory holds ``summary.json`` (with ``kind`` and ``title``, and
 optionally ``figures``: a list of ``[file, caption]``) and PNG figures. The report
@@ -78,8 +79,10 @@ def _resampled_line(r: dict) -> str:
     )
 
 
-def _figure(png: Path, caption: str) -> str:
-    data = base64.b64encode(png.read_bytes()).decode("ascii")
+def _figure(png, caption: str) -> str:
+    """A PNG (a file, or its bytes) embedded as a figure with ``caption``."""
+    raw = png if isinstance(png, bytes) else Path(png).read_bytes()
+    data = base64.b64encode(raw).decode("ascii")
     return (
         f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
         f"<figcaption>{html.escape(caption)}</figcaption></figure>"
@@ -123,14 +126,66 @@ def _section(d: Path, summary: dict, anchor: str) -> tuple[list[tuple[str, str]]
     heads.append((f"{anchor}-figures", "Figures"))
     parts.append(f"<h3 id='{anchor}-figures'>Figures</h3>")
     parts += [_figure(d / n, c) for n, c in figures if (d / n).is_file()]
-    values = flatten(summary)
-    heads.append((f"{anchor}-appendix", "Appendix: every value of summary.json"))
+    _appendix(heads, parts, anchor, "every value of summary.json", flatten(summary))
+    return heads, parts
+
+
+def _appendix(heads: list, parts: list, anchor: str, what: str, values) -> None:
+    """The collapsible appendix of a section: every value (key, value) with its unit."""
+    heads.append((f"{anchor}-appendix", f"Appendix: {what}"))
     parts += [
-        f"<details id='{anchor}-appendix'><summary>Appendix: every value of summary.json "
+        f"<details id='{anchor}-appendix'><summary>Appendix: {html.escape(what)} "
         f"({len(values)} values; units from the key suffixes)</summary>",
         unit_table(values),
         "</details>",
     ]
+
+
+#: The figures of a live recording in the report: (kind, caption).
+RECORDING_FIGURES = (
+    ("lengths", "Actuator lengths: commanded, planned, measured by the virtual platform"),
+    ("state", "Supervisor state over time"),
+    ("timing", "Cycle compute time and input-to-setpoint latency"),
+)
+
+
+def _png(fig) -> bytes:
+    import io
+
+    from .figures import close
+
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=100, format="png")
+    close(fig)
+    return buf.getvalue()
+
+
+def _recording_section(rec, anchor: str) -> tuple[list[tuple[str, str]], list[str]]:
+    """A live recording: its summary table, figures (drawn here) and every value."""
+    from .recording import state_names
+
+    heads = [(anchor, f"Live recording ({rec.path.name})")]
+    parts = [f"<h2 id='{anchor}'>{html.escape(heads[0][1])}</h2>"]
+    if rec.meta.get("source"):
+        parts.append(f"<p>Input: {html.escape(str(rec.meta['source']))}</p>")
+    sm = rec.summary
+    if not sm.get("complete", False):
+        parts.append("<p class='bad'>The recording was not closed (a partial file).</p>")
+    names = state_names(rec.meta)
+    rows = [("rows (cycles)", len(rec)), ("loop rate [Hz]", rec.fs)]
+    rows += [(k, v) for k, v in sm.items() if isinstance(v, int | float) and k != "complete"]
+    for code, dur in sm.get("state_durations_s", {}).items():
+        name = names[int(code)] if int(code) < len(names) else code
+        rows.append((f"time in {name} [s]", dur))
+    for what, stats in sm.get("timing", {}).items():
+        rows += [(f"{what} {k}", v) for k, v in stats.items()]
+    heads.append((f"{anchor}-key", "Summary"))
+    parts += [f"<h3 id='{anchor}-key'>Summary</h3>", table(rows)]
+    heads.append((f"{anchor}-figures", "Figures"))
+    parts.append(f"<h3 id='{anchor}-figures'>Figures</h3>")
+    parts += [_figure(_png(rec.plot(kind)), caption) for kind, caption in RECORDING_FIGURES]
+    values = flatten({"meta": rec.meta, "summary": sm})
+    _appendix(heads, parts, anchor, "the meta and summary lines", values)
     return heads, parts
 
 
@@ -163,7 +218,8 @@ def render_page(directories, *, title: str | None = None, ride=None, figures=())
     Parameters
     ----------
     directories : sequence of path-like
-        Each with a ``summary.json``.
+        Each with a ``summary.json``, or a live recording file (its summary table,
+        lengths, state and timing figures: :mod:`loadersim.output.recording`).
     title : str, optional
         Default: "loadersim report: " and what the directories hold (:func:`what_it_holds`).
     ride : path-like, optional
@@ -172,14 +228,22 @@ def render_page(directories, *, title: str | None = None, ride=None, figures=())
     figures : sequence of (path-like, str)
         PNG files and captions shown after the ride (e.g. the demo's workspace.png).
     """
+    from .recording import is_recording, read_recording
+
     dirs = [Path(d) for d in directories]
-    summaries = [read_summary(d) for d in dirs]
+    summaries = [read_recording(d) if is_recording(d) else read_summary(d) for d in dirs]
     if title is None:
-        title = "loadersim report: " + "; ".join(what_it_holds(s) for s in summaries)
+        title = "loadersim report: " + "; ".join(
+            f"live recording {s.path.name}" if not isinstance(s, dict) else what_it_holds(s)
+            for s in summaries
+        )
     ride_data = json.loads(Path(ride).read_text()) if ride is not None else None
     heads, body = _ride_section(ride_data, figures)
     for i, (d, summary) in enumerate(zip(dirs, summaries, strict=True)):
-        h, parts = _section(d, summary, f"r{i + 1}-{summary.get('kind', 'result')}")
+        if not isinstance(summary, dict):
+            h, parts = _recording_section(summary, f"r{i + 1}-recording")
+        else:
+            h, parts = _section(d, summary, f"r{i + 1}-{summary.get('kind', 'result')}")
         heads += h
         body += parts
     return "\n".join(
