@@ -16,7 +16,9 @@ it (``docs/live.md``, "Recording").
 from __future__ import annotations
 
 import os
+import queue
 import shutil
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -114,6 +116,12 @@ class Recorder:
         self._f.write(_summary_line({"complete": False}, SUMMARY_BYTES))
         write_header(self._f, RECORDING_COLUMNS)
         self._rows = RowWriter(self._f)
+        # The rows go to the file on a thread of the recorder's: write() only copies
+        # and queues (the loop's thread never waits for the formatting or the disk).
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._drain, name="loadersim-recorder", daemon=True)
+        self._thread.start()
         self._n = 0
         self._kept: list[np.ndarray] = []  # state, rejected and the timing, float32
         self._done = False
@@ -121,7 +129,9 @@ class Recorder:
     def write(self, rows) -> None:
         """Append ``rows`` (m, 26) in the order of :data:`RECORDING_COLUMNS`.
 
-        The rows are copied: the caller may refill its block at once.
+        The rows are copied and queued (a few tens of microseconds for 1000 rows);
+        the recorder's thread formats and writes them. The caller may refill its
+        block at once. An error of the writing thread is raised here or at close.
         """
         rows = np.asarray(rows, dtype=float)
         if rows.ndim != 2 or rows.shape[1] != len(RECORDING_COLUMNS):
@@ -131,10 +141,21 @@ class Recorder:
             )
         if self._done:
             raise InputError("the recording is closed")
-        self._rows.write({n: rows[:, j].copy() for j, n in enumerate(RECORDING_COLUMNS)})
+        if self._error is not None:
+            raise self._error
+        self._queue.put(rows.T.copy())  # one contiguous row of numbers per column
         keep = [_COL[c] for c in ("t", "state", "rejected", "compute_us", "latency_us", "late_us")]
         self._kept.append(rows[:, keep].astype(np.float32))
         self._n += rows.shape[0]
+
+    def _drain(self) -> None:
+        """The writing thread: queued blocks to the RowWriter until the None at the end."""
+        while (cols := self._queue.get()) is not None:
+            if self._error is None:
+                try:
+                    self._rows.write(dict(zip(RECORDING_COLUMNS, cols, strict=True)))
+                except BaseException as exc:  # kept for the caller's thread
+                    self._error = exc
 
     def summary(self) -> dict:
         """What the recorder counts itself: rows, duration, rejected inputs, the
@@ -168,7 +189,11 @@ class Recorder:
         """Write the pending rows and the summary (in its block, else by rewriting the
         file with a larger one); close the file. Returns whether it is whole."""
         self._done = True
+        self._queue.put(None)
+        self._thread.join()
         try:
+            if self._error is not None:
+                raise OSError(str(self._error))
             self._rows.close()
             block = _summary_line(summary, SUMMARY_BYTES)
             if block is not None:
