@@ -91,6 +91,25 @@ def _cablog(mech):
     return generate(duration=4.0, fs=200.0, seed=3)
 
 
+def _recording(mech):
+    """A live recording's columns, built directly: 2 s at 100 Hz following the plan's
+    lengths (measured 1 mm off), STARTING then RUNNING, seeded timing."""
+    from loadersim.output.recording import RECORDING_COLUMNS, Recording
+
+    p = _plan(mech)
+    n = 200
+    cols = {c: np.zeros(n) for c in RECORDING_COLUMNS}
+    cols["t"] = p.t[:n]
+    cols["state"][50:] = 2
+    cols["state"][:50] = 1
+    for i, c in enumerate(("1", "4")):
+        cols[f"s{c}"] = cols[f"s{c}_plan"] = p.s[:n, i]
+        cols[f"s{c}_meas"] = p.s[:n, i] + 1e-3
+    rng = np.random.default_rng(5)
+    cols["compute_us"], cols["latency_us"] = rng.gamma(4.0, 2.0, n), rng.gamma(4.0, 20.0, n)
+    return Recording("rec.csv", cols, {"fs_hz": 100.0}, {"complete": True})
+
+
 #: A small instance of each class with PLOT_KINDS, by its qualified name.
 FACTORIES = {
     "loadersim.motion.logs.CabLog": _cablog,
@@ -99,6 +118,7 @@ FACTORIES = {
     "loadersim.control.simulation.SimulationResult": _simulation,
     "loadersim.mechanism.workspace.WorkspaceMap": _workspace,
     "loadersim.mechanism.statics.StaticsMap": _statics,
+    "loadersim.output.recording.Recording": _recording,
 }
 
 

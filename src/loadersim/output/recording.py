@@ -119,7 +119,7 @@ class Recording:
     def __len__(self) -> int:
         return self.columns["t"].size
 
-    def plot(self, kind=None, *, ax=None):
+    def plot(self, kind=None, *, ax=None, **options):
         """One Figure of ``kind`` (the plot convention of :mod:`loadersim.output.figures`).
 
         ``"lengths"``: commanded, planned and measured lengths of both actuators over
@@ -127,6 +127,8 @@ class Recording:
         histograms of the cycle's compute time and input-to-setpoint latency [us].
         """
         kind, ax = plot_kind("Recording", self.PLOT_KINDS, ("state", "timing"), kind, ax)
+        if options:
+            raise InputError(f"Recording.plot takes no options, got {', '.join(options)}")
         return {"lengths": _plot_lengths, "state": _plot_state, "timing": _plot_timing}[kind](
             self, ax
         )
