@@ -19,7 +19,6 @@ from loadersim.live.supervisor import (
     FADING,
     FLAG_LIMITED,
     FLAG_NO_TARGET,
-    MIN_RAMP_S,
     PARKED,
     RAMP_ACCEL_FRACTION,
     RAMP_SPEED_FRACTION,
@@ -123,10 +122,10 @@ def test_start_up_and_shut_down_within_the_ramp_limits(mech):
     assert np.all(np.abs(cmds[:, 4:6]) <= 1.01 * RAMP_ACCEL_FRACTION * mech.accel_max)
     assert np.allclose(cmds[-1, :2], park, atol=1e-9) and np.allclose(cmds[-1, 2:6], 0, atol=1e-9)
     n_start = int((states == STARTING).sum())
-    # Analytic: the quintic's peak speed 1.875 d / T, peak acceleration 5.774 d / T^2;
-    # actuator 1 moves d = 0.1 m: T >= 1.875 * 0.1 / 0.25 = 0.75 s (speed binds), found in
-    # steps of 5 % from 0.5 s: 0.5 * 1.05^9 = 0.776 s.
-    assert n_start * 1e-3 == pytest.approx(MIN_RAMP_S * 1.05**9, abs=2e-3)
+    # Analytic: the quintic's peak speed is 1.875 d / T, its peak acceleration
+    # 5.774 d / T^2; actuator 1 moves d = 0.1 m: T = 1.875 * 0.1 / 0.25 = 0.75 s (the speed
+    # binds; the acceleration would need sqrt(5.774 * 0.1 / 2) = 0.54 s).
+    assert n_start * 1e-3 == pytest.approx(0.75, abs=2e-3)
     assert FADING in states
 
 

@@ -35,8 +35,13 @@ def live_command(
         ),
     ] = None,
     rate_hz: Annotated[
-        float, typer.Option("--rate-hz", click_type=positive("Hz"), help="Loop rate [Hz].")
-    ] = 1000.0,
+        float | None,
+        typer.Option(
+            "--rate-hz",
+            click_type=positive("Hz"),
+            help="Loop rate [Hz] (default 1000; a replay on the simulated clock: the log's).",
+        ),
+    ] = None,
     duration_s: Annotated[
         float | None,
         typer.Option(

@@ -12,9 +12,14 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import InputError
 
 __all__ = ["LiveRequest", "print_summary", "run_live"]
+
+#: The loop's rate unless ``--rate-hz`` says otherwise [Hz].
+DEFAULT_RATE_HZ = 1000.0
 
 
 @dataclass
@@ -23,7 +28,7 @@ class LiveRequest:
 
     source: str
     outputs: list = field(default_factory=list)
-    rate_hz: float = 1000.0
+    rate_hz: float | None = None
     duration_s: float | None = None
     record: Path | None = None
     f_gr: float | None = 7.0
@@ -68,6 +73,17 @@ def _status_server(spec: str, allow_remote: bool):
         raise InputError(f"--status {spec}: cannot listen there ({exc.strerror or exc})") from None
 
 
+def loop_rate(req: LiveRequest, source) -> float:
+    """``--rate-hz``, or its default: 1000 Hz, a replay's own rate on the simulated clock
+    (so that each cycle is one sample of the log: the offline causal plan)."""
+    if req.rate_hz is not None:
+        return float(req.rate_hz)
+    log = getattr(source, "log", None)
+    if req.clock == "simulated" and log is not None and len(log.t) > 1:
+        return float((len(log.t) - 1) / (log.t[-1] - log.t[0]))
+    return DEFAULT_RATE_HZ
+
+
 def build(mech, req: LiveRequest, on_row=None):
     """The loop and what it drives: (loop, outputs, platform, status server)."""
     from ..live.addresses import check_loopback, parse_udp
@@ -76,36 +92,39 @@ def build(mech, req: LiveRequest, on_row=None):
     from ..live.sources import open_source
     from ..planning.options import PlanOptions
 
-    settings = LiveSettings(
-        fs=req.rate_hz, duration_s=req.duration_s, timeout_s=req.timeout_s, clock=req.clock,
-        hold=req.hold, park=_park(req.park),
-    )  # fmt: skip
-    settings.check()
     options = PlanOptions(
         f_gr=req.f_gr, order=req.order, zero_phase=False, washout=req.washout,
         washout_hz=req.washout_hz,
     )  # fmt: skip
-    outputs = []
+    targets = []
     for spec in req.outputs:
         host, port = parse_udp(spec, f"--output {spec}", port_zero=False)
         check_loopback(host, f"--output {spec}", req.allow_remote, verb="sends")
-        outputs.append(UdpOutput(host, port, key=req.key))
+        targets.append((host, port))
+    source = open_source(
+        req.source, key=req.key, speed=req.speed, clock=req.clock, allow_remote=req.allow_remote
+    )
+    fs = loop_rate(req, source)
+    settings = LiveSettings(
+        fs=fs, duration_s=req.duration_s, timeout_s=req.timeout_s, clock=req.clock,
+        hold=req.hold, park=_park(req.park),
+    )  # fmt: skip
+    settings.check()
     platform = None
     if req.virtual:
         from ..control.virtual import VirtualPlatform
 
-        platform = VirtualPlatform(mech, req.rate_hz)
-    source = open_source(
-        req.source, key=req.key, speed=req.speed, clock=req.clock, allow_remote=req.allow_remote
-    )
-    status = _status_server(req.status, req.allow_remote) if req.status else None
-    loop = LiveLoop(
-        mech, source, settings, options, outputs=outputs, platform=platform, rows=on_row,
-        status=status.publish if status else None,
-    )  # fmt: skip
-    if platform is not None:
+        platform = VirtualPlatform(mech, fs)
+    loop = LiveLoop(mech, source, settings, options, platform=platform, rows=on_row)
+    if platform is not None:  # one step first: the compiled step is loaded before the run
+        z = np.zeros(2)
         platform.reset(loop.sv.park)
-    return loop, outputs, platform, status
+        platform.step(loop.sv.park, z, z)
+        platform.reset(loop.sv.park)
+    status = _status_server(req.status, req.allow_remote) if req.status else None
+    loop.outputs = [UdpOutput(host, port, key=req.key) for host, port in targets]
+    loop.set_status(status.publish if status else None)
+    return loop, loop.outputs, platform, status
 
 
 def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
@@ -158,7 +177,7 @@ def _banner(req: LiveRequest, loop) -> str:
     src = f"udp:{where[0]}:{where[1]}" if where else req.source
     outs = ", ".join(req.outputs) or "the virtual platform only"
     return (
-        f"live: {src} -> {outs} at {req.rate_hz:g} Hz; Ctrl-C fades to park and ends "
+        f"live: {src} -> {outs} at {loop.settings.fs:g} Hz; Ctrl-C fades to park and ends "
         f"(a second Ctrl-C stops at once)"
     )
 
@@ -166,8 +185,8 @@ def _banner(req: LiveRequest, loop) -> str:
 def _write_recording(spool, target: Path, req: LiveRequest, summary: dict) -> Path:
     from ..live.recording import Recorder
 
-    meta = {"source": req.source, "rate_hz": req.rate_hz, "f_gr_hz": req.f_gr}
-    rec = Recorder(target, req.rate_hz, meta, force=req.force)
+    meta = {"source": req.source, "rate_hz": summary["rate_hz"], "f_gr_hz": req.f_gr}
+    rec = Recorder(target, summary["rate_hz"], meta, force=req.force)
     try:
         for block in spool.blocks():
             rec.write(block)

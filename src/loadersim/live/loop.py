@@ -145,6 +145,10 @@ class LiveLoop:
         self._lost_wall = False
         self._inp = np.zeros(6)
 
+    def set_status(self, status) -> None:
+        """Where the status goes (a callable taking the dict, or None)."""
+        self._status = status
+
     # ------------------------------------------------------------------ requests
 
     def request_stop(self, reason: str = "stop") -> None:
@@ -202,6 +206,8 @@ class LiveLoop:
         self.planner.step(0.0, 0.0)
         self.planner.reset()
         dummy = Supervisor(self.mech, self.settings.fs, park=self.sv.park)
+        dummy.step(None)
+        dummy.begin()  # a ramp
         dummy.step(None)
         dummy.cmd[1] = dummy.lim[2]  # at the speed limit: the limited path and its forces
         dummy.step(None)

@@ -82,25 +82,25 @@ def ramp(x0, v0, a0, x1, duration: float) -> np.ndarray:
     )
 
 
-def _ramp_peaks(coef, T):
-    tau = np.linspace(0.0, 1.0, 401)
-    i = np.arange(6)
-    dv = (coef[:, 1:] * i[1:]) @ (tau[None, :] ** (i[:-1, None]))
-    da = (coef[:, 2:] * (i[2:] * i[1:-1])) @ (tau[None, :] ** (i[:-2, None]))
-    return np.abs(dv).max(axis=1) / T, np.abs(da).max(axis=1) / (T * T)
+#: Peak speed and acceleration of the rest-to-rest quintic 10 tau^3 - 15 tau^4 + 6 tau^5
+#: over a distance d in a time T: 1.875 d / T (at tau = 1/2) and 10 / sqrt(3) d / T^2
+#: (at tau = 1/2 -+ sqrt(3)/6), from its first and second derivatives.
+QUINTIC_PEAK_SPEED = 1.875
+QUINTIC_PEAK_ACCEL = 10.0 / np.sqrt(3.0)
 
 
 def ramp_duration(x0, x1, vmax, amax) -> float:
-    """The shortest duration >= :data:`MIN_RAMP_S` (in steps of 5 %) of the rest-to-rest
-    ramp from x0 to x1 whose peaks stay within the ramp fractions of vmax, amax."""
-    z = np.zeros(2)
-    T = MIN_RAMP_S
-    while T <= MAX_RAMP_S:
-        v, a = _ramp_peaks(ramp(x0, z, z, x1, T), T)
-        if np.all(v <= RAMP_SPEED_FRACTION * vmax) and np.all(a <= RAMP_ACCEL_FRACTION * amax):
-            return T
-        T *= 1.05
-    raise InputError(f"no ramp within {MAX_RAMP_S:g} s keeps the ramp limits: check the park pose")
+    """The shortest duration >= :data:`MIN_RAMP_S` of the rest-to-rest ramp from x0 to x1
+    (2,) [m] whose peaks stay within the ramp fractions of vmax, amax (2,), closed form."""
+    d = np.abs(np.asarray(x1, dtype=float) - np.asarray(x0, dtype=float))
+    T_v = QUINTIC_PEAK_SPEED * d / (RAMP_SPEED_FRACTION * np.asarray(vmax))
+    T_a = np.sqrt(QUINTIC_PEAK_ACCEL * d / (RAMP_ACCEL_FRACTION * np.asarray(amax)))
+    T = float(max(MIN_RAMP_S, T_v.max(), T_a.max()))
+    if T > MAX_RAMP_S:
+        raise InputError(
+            f"a ramp of {T:.0f} s is longer than {MAX_RAMP_S:g} s: check the park pose"
+        )
+    return T
 
 
 def stop_ramp(x0, v0, lo, hi, amax):

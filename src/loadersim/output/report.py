@@ -178,7 +178,10 @@ def _recording_section(rec, anchor: str) -> tuple[list[tuple[str, str]], list[st
         name = names[int(code)] if int(code) < len(names) else code
         rows.append((f"time in {name} [s]", dur))
     for what, stats in sm.get("timing", {}).items():
-        rows += [(f"{what} {k}", v) for k, v in stats.items()]
+        if isinstance(stats, dict):
+            rows += [(f"{what} {k}", v) for k, v in stats.items()]
+        else:  # a figure of the whole run, e.g. the deadline misses' fraction
+            rows.append((what, stats))
     heads.append((f"{anchor}-key", "Summary"))
     parts += [f"<h3 id='{anchor}-key'>Summary</h3>", table(rows)]
     heads.append((f"{anchor}-figures", "Figures"))
