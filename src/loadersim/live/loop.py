@@ -56,6 +56,10 @@ RECORD_COLUMNS = (
 CLOCKS = ("real", "simulated")
 #: Status snapshots per second.
 STATUS_HZ = 20.0
+#: Longest time a sample is held [s]: beyond, the demanded rates are zero (a held rate
+#: would turn the platform on: 0.5 rad/s for a 0.25 s timeout is 7 degrees), until the
+#: input comes back or the timeout fades the platform. 50 ms: five samples of a 100 Hz source.
+HOLD_MAX_S = 0.05
 #: Periods behind schedule after which the loop starts its schedule afresh.
 RESYNC_PERIODS = 20
 
@@ -237,6 +241,8 @@ class LiveLoop:
         target = None
         if sv.state == RUNNING and self._active:
             wx, wy, _ = self.hold.value(start)
+            if (k - self._last_input_k) * self.h > HOLD_MAX_S:
+                wx = wy = 0.0  # stale: stop turning (the washout centres), until the timeout
             target = self.planner.step(wx, wy)
         flags = sv.step(target)
         if not fresh:

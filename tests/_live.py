@@ -1,0 +1,119 @@
+"""Helpers of the live tests: a loop in a thread on loopback UDP, senders, the limit check.
+
+Every loop here is bounded: :meth:`LiveThread.join` stops it (a stop request, then a
+fade) if it has not ended by itself within its time, and fails the test if even that
+does not end it. Every socket is closed in ``finally`` blocks or by the loop itself.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import numpy as np
+
+from loadersim import generate
+from loadersim.live import packets
+from loadersim.live.loop import RECORD_COLUMNS, LiveLoop, LiveSettings
+from loadersim.live.sources import UdpSource
+from loadersim.motion.logs import CabLog
+
+COL = {name: i for i, name in enumerate(RECORD_COLUMNS)}
+
+
+def from_rest(log, ramp_s: float = 0.5) -> CabLog:
+    """``log`` faded in over ``ramp_s`` (sin^2 window): a drive that starts at rest."""
+    t = log.t - log.t[0]
+    w = np.sin(0.5 * np.pi * np.minimum(t / ramp_s, 1.0)) ** 2
+    return CabLog(t=log.t, omega=log.omega * w[:, None], acc=log.acc, source="faded in")
+
+
+def ride(duration=2.0, fs=500.0, seed=31) -> CabLog:
+    return from_rest(generate(duration=duration, fs=fs, seed=seed))
+
+
+class LiveThread:
+    """A :class:`LiveLoop` on a :class:`UdpSource` (127.0.0.1, a free port), in a thread."""
+
+    def __init__(self, mech, *, key=None, fifo=False, outputs=(), **settings):
+        self.src = UdpSource("127.0.0.1", 0, key=key, fifo=fifo)
+        self.src.open()
+        self.address = self.src.address
+        self.rows: list[np.ndarray] = []
+        self.summary = None
+        self.error = None
+        self.loop = LiveLoop(
+            mech, self.src, LiveSettings(**settings), outputs=outputs,
+            rows=lambda r: self.rows.append(r.copy()),
+        )  # fmt: skip
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self):
+        try:
+            self.summary = self.loop.run()
+        except BaseException as exc:  # reported by join
+            self.error = exc
+
+    def start(self, timeout_s: float = 20.0) -> LiveThread:
+        """Start the loop and wait until it is RUNNING (past its start-up ramp)."""
+        self.thread.start()
+        end = time.monotonic() + timeout_s
+        while self.loop.sv.state != 2:
+            assert time.monotonic() < end, "the loop did not reach RUNNING"
+            assert self.error is None, self.error
+            time.sleep(0.005)
+        return self
+
+    def join(self, timeout_s: float = 30.0) -> np.ndarray:
+        """Wait for the run to end by itself; stop it if it does not. The rows (n, 26)."""
+        self.thread.join(timeout_s)
+        if self.thread.is_alive():
+            self.loop.request_stop("test timeout")
+            self.thread.join(10.0)
+            raise AssertionError("the loop did not end by itself")
+        if self.error is not None:
+            raise self.error
+        return np.array(self.rows)
+
+
+def datagrams(log, *, key=None, flags=None) -> list[bytes]:
+    """The log's samples as version-1 input datagrams, seq from 1."""
+    acc = log.acc if log.acc is not None else np.zeros_like(log.omega)
+    out = []
+    for i in range(log.t.size):
+        f = 0 if flags is None else flags.get(i, 0)
+        out.append(packets.encode_input(i + 1, float(log.t[i]), log.omega[i], acc[i], f, key))
+    return out
+
+
+def send(address, data, fs: float = 500.0, burst: int = 1) -> None:
+    """Send the datagrams ``data`` to ``address``, ``burst`` at a time, at ``fs`` a second."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        t0 = time.perf_counter()
+        for i in range(0, len(data), burst):
+            for d in data[i : i + burst]:
+                sock.sendto(d, address)
+            wait = t0 + (i + burst) / fs - time.perf_counter()
+            if wait > 0:
+                time.sleep(wait)
+    finally:
+        sock.close()
+
+
+def check_limits(mech, R, fs: float) -> None:
+    """The recorded commands (rows R) never left the design's limits, and their sequence
+    is consistent: |s_k - s_(k-1)| <= v_max h, |sd_k - sd_(k-1)| <= a_max h."""
+    h = 1.0 / fs
+    s = R[:, COL["s1"] : COL["s1"] + 2]
+    sd = R[:, COL["sd1"] : COL["sd1"] + 2]
+    sdd = R[:, COL["sdd1"] : COL["sdd1"] + 2]
+    st, vmax, amax = mech.stroke, mech.speed_max, mech.accel_max
+    assert np.all(np.isfinite(s)) and np.all(np.isfinite(sd)) and np.all(np.isfinite(sdd))
+    eps = 1e-12  # the envelope clamps to the limits; sums of metre-sized numbers round
+    assert np.all(s >= st[:, 0] - eps) and np.all(s <= st[:, 1] + eps)
+    assert np.all(np.abs(sd) <= vmax * (1 + eps))
+    assert np.all(np.abs(sdd) <= amax * (1 + eps))
+    assert np.all(np.abs(np.diff(s, axis=0)) <= vmax * h * (1 + 1e-9))
+    assert np.all(np.abs(np.diff(sd, axis=0)) <= amax * h * (1 + 1e-9))

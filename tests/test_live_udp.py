@@ -1,0 +1,84 @@
+"""The live loop fed by real UDP datagrams on the loopback address.
+
+Expected values: the offline causal plan, ``plan(..., zero_phase=False)``
+(loadersim.planning.planner, checked in test_planning.py and test_methods.py).
+"""
+
+from __future__ import annotations
+
+import socket
+
+import numpy as np
+
+from _live import COL, LiveThread, check_limits, datagrams, ride, send
+from loadersim import plan
+from loadersim.live import packets
+from loadersim.live.outputs import UdpOutput
+from loadersim.live.supervisor import FLAG_HELD, PARKED, RUNNING
+
+#: The issue's bound: 1e-9 of each column's peak (the same kernels: they agree bit for bit).
+RTOL = 1e-9
+
+
+def _receiver():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(0.0)
+    return sock
+
+
+def _drain(sock) -> list[dict]:
+    out = []
+    while True:
+        try:
+            out.append(packets.decode_setpoint(sock.recv(4096)))
+        except BlockingIOError:
+            return out
+
+
+def test_setpoints_equal_the_offline_causal_plan_on_the_simulated_clock(mech):
+    """A sender streams a seeded ride; each datagram is one cycle of the simulated clock;
+    the setpoint datagrams received equal the offline causal plan of the ride."""
+    log = ride(duration=2.0, fs=500.0, seed=31)
+    rx = _receiver()
+    out = UdpOutput(*rx.getsockname())
+    try:
+        lt = LiveThread(mech, fifo=True, outputs=[out], fs=500.0, clock="simulated", timeout_s=0.5)
+        lt.start()
+        send(lt.address, datagrams(log), fs=2000.0, burst=10)  # faster than real time
+        R = lt.join()
+        got = _drain(rx)
+    finally:
+        out.close()
+        rx.close()
+    p = plan(mech, log, zero_phase=False)
+    planned = [g for g in got if g["state"] == RUNNING and not g["flags"] & FLAG_HELD]
+    assert [g["input_seq"] for g in planned] == list(range(1, log.t.size + 1))
+    for key, ref in (("s", p.s), ("sd", p.sd), ("sdd", p.sdd), ("F", p.F)):
+        val = np.array([g[key] for g in planned])
+        assert np.abs(val - ref).max() <= RTOL * np.abs(ref).max(), key
+    assert lt.summary["source"]["accepted"] == log.t.size
+    assert lt.summary["ended_by"] == "input lost" and R[-1, COL["state"]] == PARKED
+    assert len(got) == len(R)  # one setpoint per cycle, none lost on the loopback
+    check_limits(mech, R, 500.0)
+
+
+def test_setpoints_track_the_plan_on_the_real_clock(mech):
+    """The same stream in real time into a 500 Hz loop: the planner takes the newest
+    datagram each cycle, so the setpoints track the plan (a datagram that arrives in the
+    same cycle as the next is skipped, one that is late is held)."""
+    log = ride(duration=2.0, fs=500.0, seed=32)
+    lt = LiveThread(mech, fs=500.0, duration_s=4.0)
+    lt.start()
+    send(lt.address, datagrams(log), fs=500.0)
+    R = lt.join()
+    p = plan(mech, log, zero_phase=False)
+    run = (R[:, COL["state"]] == RUNNING) & (R[:, COL["input_seq"]] > 0)
+    run[np.flatnonzero(R[:, COL["input_seq"]] == log.t.size)[0] :] = False  # until the last
+    i = R[run, COL["input_seq"]].astype(int) - 1
+    # Within 5 mm of the plan at the sample the loop held (each skipped sample leaves its
+    # rate out of the planner's integral: <= 0.5 rad/s x 2 ms = 1 mrad, ~0.5 mm of stroke).
+    assert np.abs(R[run, COL["s1"] : COL["s1"] + 2] - p.s[i]).max() < 5e-3
+    assert lt.summary["source"]["accepted"] >= 0.9 * log.t.size
+    check_limits(mech, R, 500.0)
