@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import json
+import math
 import socket
 import threading
 from functools import partial
@@ -87,7 +88,7 @@ class StatusServer:
 
     def publish(self, status: dict) -> None:
         """Swap in the newest snapshot (called by the loop)."""
-        data = json.dumps(status, allow_nan=False, default=_plain).encode()
+        data = json.dumps(_finite(status), allow_nan=False, default=_plain).encode()
         with self._cond:
             self._latest = data
             self._version += 1
@@ -114,6 +115,17 @@ class StatusServer:
             self._cond.notify_all()
         self.httpd.shutdown()
         self.httpd.server_close()
+
+
+def _finite(x):
+    """``x`` with every NaN or infinity replaced by None (JSON has neither)."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
 
 
 def _plain(x):
