@@ -23,7 +23,7 @@ import pytest
 
 from _live import COL, check_limits, datagrams, ride, send
 from conftest import run_cli, write_sine_log
-from loadersim.live.supervisor import FADING, FLAG_HELD, PARKED, RUNNING, STARTING
+from loadersim.live.supervisor import ESTOP, FADING, FLAG_HELD, PARKED, RUNNING, STARTING
 from loadersim.output.recording import read_recording
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "live.md"
@@ -179,3 +179,32 @@ def test_an_existing_recording_is_not_replaced(tmp_path, capsys):
     rec.write_text("mine\n")
     code, _, err = run_cli(capsys, "live", "--source", f"replay:{log}", "--record", rec)
     assert code == 2 and "--force" in err and rec.read_text() == "mine\n"
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_a_second_signal_stops_at_once_and_exits_standing_still(mech, tmp_path):
+    """Ctrl-C twice, mid-stream: the first starts the fade, the second an e-stop (each
+    actuator braked at its acceleration limit); the run ends once both stand still."""
+    port = _free_port()
+    rec = tmp_path / "rec.csv"
+    p = _start_live(tmp_path, "--source", f"udp:127.0.0.1:{port}", "--rate-hz", 500,
+                    "--record", rec, "--duration-s", 60)  # fmt: skip
+    try:
+        data = datagrams(ride(duration=3.0, fs=500.0, seed=52))
+        sender = threading.Thread(target=send, args=(("127.0.0.1", port), data, 500.0))
+        sender.start()
+        time.sleep(1.5)
+        p.send_signal(signal.SIGINT)
+        time.sleep(0.05)
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=DEADLINE_S)
+        sender.join(10)
+    finally:
+        p.kill()
+        p.wait(DEADLINE_S)
+    assert p.returncode == 0, err
+    assert "ended by: second signal (SIGINT)" in out
+    R = _rows(rec)
+    check_limits(mech, R, 500.0)
+    assert R[-1, COL["state"]] == ESTOP
+    assert np.all(R[-1, COL["sd1"] : COL["sd1"] + 2] == 0.0)

@@ -148,14 +148,19 @@ def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
         if len(hits) == 1:
             loop.request_stop(name)
         else:
-            loop.emergency_stop(f"second signal ({name})")
+            loop.halt(f"second signal ({name})")
 
     for s in signals:
         signal.signal(s, on_signal)
+    failed = None
     try:
         if not req.quiet:
             print(_banner(req, loop), file=sys.stderr, flush=True)
         summary = loop.run()
+    except BaseException as exc:  # keep what was recorded, then let it go on
+        failed = exc
+        summary = {**loop.summary(), "ended_by": f"error: {type(exc).__name__}"}
+        raise
     finally:
         for s, h in old.items():
             signal.signal(s, h)
@@ -165,6 +170,8 @@ def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
             status.close()
         if spool is not None:
             spool.finish()
+            if failed is not None:
+                _write_recording(spool, target, req, summary, partial=True)
     if spool is not None:
         summary["recording"] = str(_write_recording(spool, target, req, summary))
     if not req.quiet:
@@ -182,17 +189,24 @@ def _banner(req: LiveRequest, loop) -> str:
     )
 
 
-def _write_recording(spool, target: Path, req: LiveRequest, summary: dict) -> Path:
+def _write_recording(spool, target: Path, req: LiveRequest, summary: dict, partial=False):
+    """The spooled rows as the recording FILE (``partial``: a run that failed: as
+    FILE.partial.csv, the error not hidden by one of the recording's own)."""
     from ..live.recording import Recorder
 
     meta = {"source": req.source, "rate_hz": summary["rate_hz"], "f_gr_hz": req.f_gr}
-    rec = Recorder(target, summary["rate_hz"], meta, force=req.force)
     try:
-        for block in spool.blocks():
-            rec.write(block)
-        path = rec.close(summary)
-    except BaseException:
-        rec.abort()
+        rec = Recorder(target, summary["rate_hz"], meta, force=req.force)
+        try:
+            for block in spool.blocks():
+                rec.write(block)
+            path = rec.abort(summary) if partial else rec.close(summary)
+        except BaseException:
+            rec.abort()
+            raise
+    except Exception:
+        if partial:
+            return None
         raise
     spool.remove()
     return path

@@ -138,6 +138,7 @@ class LiveLoop:
         self._row = np.full(len(RECORD_COLUMNS), np.nan)
         self._stop_reason: str | None = None
         self._estop_reason: str | None = None
+        self._halt_reason: str | None = None
         self.ending: str | None = None
         self.counters = {"cycles": 0, "inputs_not_running": 0, "stop_requests": 0,
                          "deadline_misses": 0, "resyncs": 0, "input_lost": 0}  # fmt: skip
@@ -159,6 +160,11 @@ class LiveLoop:
         """End the run: fade, park, return (safe to call from a signal handler)."""
         if self._stop_reason is None:
             self._stop_reason = reason
+
+    def halt(self, reason: str = "halt") -> None:
+        """End the run with a controlled stop: e-stop (brake at the acceleration limit),
+        and return once every actuator stands still, without a fade (signal-safe)."""
+        self._halt_reason = reason
 
     def emergency_stop(self, reason: str = "e-stop") -> None:
         """Stop every actuator at its acceleration limit and hold (signal-safe)."""
@@ -198,6 +204,9 @@ class LiveLoop:
                 k += 1
                 if self.ending and self.sv.state == PARKED:
                     break
+                if self._halt_reason and self.sv.state == ESTOP and not self.sv.cmd[1].any():
+                    self.ending = self._halt_reason
+                    break
         finally:
             if was_enabled:
                 gc.enable()
@@ -227,7 +236,7 @@ class LiveLoop:
         waited = 0.0
         while not src.wait(0.01):
             waited += 0.01
-            if self._stop_reason or self._estop_reason:
+            if self._stop_reason or self._estop_reason or self._halt_reason:
                 return
             if waited >= self.settings.timeout_s and (self._active or sv.state == PARKED):
                 self._lost_wall = True
@@ -290,6 +299,10 @@ class LiveLoop:
         if self._estop_reason is not None:
             sv.emergency_stop(self._estop_reason)
             self._estop_reason = None
+        if self._halt_reason is not None:  # ends standing still, in ESTOP (see run)
+            sv.emergency_stop(self._halt_reason)
+            self._active = False
+            return
         if self.ending is None:
             if self._stop_reason is not None:
                 self.ending = self._stop_reason
