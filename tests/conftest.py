@@ -95,3 +95,16 @@ def load_tool(name: str):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+@pytest.fixture
+def src():
+    """A UDP live source on 127.0.0.1 (a free port), one datagram a poll, poll-time stamps."""
+    from loadersim.live.sources import UdpSource
+
+    s = UdpSource(max_per_poll=1, timestamps="poll")
+    s.open()
+    try:
+        yield s
+    finally:
+        s.close()

@@ -84,28 +84,35 @@ def _start_live(tmp_path, *args):
     return p
 
 
-@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_fades_parks_and_exits_0(mech, tmp_path, sig):
+def _signalled(tmp_path, signals, seed: int):
+    """A live server fed a 3 s ride in real time, sent ``signals`` mid-stream (50 ms
+    apart): (exit status, stdout, stderr, the recording's rows)."""
     port = _free_port()
     rec = tmp_path / "rec.csv"
     p = _start_live(tmp_path, "--source", f"udp:127.0.0.1:{port}", "--rate-hz", 500,
                     "--record", rec, "--duration-s", 60)  # fmt: skip
     try:
-        log = ride(duration=3.0, fs=500.0, seed=51)
-        data = datagrams(log)
+        data = datagrams(ride(duration=3.0, fs=500.0, seed=seed))
         sender = threading.Thread(target=send, args=(("127.0.0.1", port), data, 500.0))
         sender.start()
         time.sleep(1.5)  # in motion, mid-stream
-        p.send_signal(sig)
+        for sig in signals:
+            p.send_signal(sig)
+            time.sleep(0.05)
         out, err = p.communicate(timeout=DEADLINE_S)
         sender.join(10)
     finally:
         p.kill()
         p.wait(DEADLINE_S)
-    assert p.returncode == 0, err
+    return p.returncode, out, err, _rows(rec), rec
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_fades_parks_and_exits_0(mech, tmp_path, sig):
+    code, out, err, R, rec = _signalled(tmp_path, [sig], seed=51)
+    assert code == 0, err
     assert f"ended by: {signal.Signals(sig).name}" in out
-    R = _rows(rec)
     check_limits(mech, R, 500.0)
     st = R[:, COL["state"]]
     assert RUNNING in st and FADING in st and st[-1] == PARKED
@@ -185,26 +192,9 @@ def test_an_existing_recording_is_not_replaced(tmp_path, capsys):
 def test_a_second_signal_stops_at_once_and_exits_standing_still(mech, tmp_path):
     """Ctrl-C twice, mid-stream: the first starts the fade, the second an e-stop (each
     actuator braked at its acceleration limit); the run ends once both stand still."""
-    port = _free_port()
-    rec = tmp_path / "rec.csv"
-    p = _start_live(tmp_path, "--source", f"udp:127.0.0.1:{port}", "--rate-hz", 500,
-                    "--record", rec, "--duration-s", 60)  # fmt: skip
-    try:
-        data = datagrams(ride(duration=3.0, fs=500.0, seed=52))
-        sender = threading.Thread(target=send, args=(("127.0.0.1", port), data, 500.0))
-        sender.start()
-        time.sleep(1.5)
-        p.send_signal(signal.SIGINT)
-        time.sleep(0.05)
-        p.send_signal(signal.SIGINT)
-        out, err = p.communicate(timeout=DEADLINE_S)
-        sender.join(10)
-    finally:
-        p.kill()
-        p.wait(DEADLINE_S)
-    assert p.returncode == 0, err
+    code, out, err, R, _ = _signalled(tmp_path, [signal.SIGINT, signal.SIGINT], seed=52)
+    assert code == 0, err
     assert "ended by: second signal (SIGINT)" in out
-    R = _rows(rec)
     check_limits(mech, R, 500.0)
     assert R[-1, COL["state"]] == ESTOP
     assert np.all(R[-1, COL["sd1"] : COL["sd1"] + 2] == 0.0)

@@ -47,16 +47,6 @@ def check_rows(got, log, flags=0):
 
 
 @pytest.fixture
-def src():
-    s = UdpSource(max_per_poll=1, timestamps="poll")
-    s.open()
-    try:
-        yield s
-    finally:
-        s.close()
-
-
-@pytest.fixture
 def log_path(tmp_path):
     return write_sine_log(tmp_path / "ride.csv", 100)  # 0.5 s at 200 Hz
 

@@ -35,16 +35,6 @@ KEY = b"k3y"
 
 
 @pytest.fixture
-def src():
-    s = UdpSource(max_per_poll=1, timestamps="poll")
-    s.open()
-    try:
-        yield s
-    finally:
-        s.close()
-
-
-@pytest.fixture
 def tx():
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.settimeout(1.0)
