@@ -82,3 +82,44 @@ def test_setpoints_track_the_plan_on_the_real_clock(mech):
     assert np.abs(R[run, COL["s1"] : COL["s1"] + 2] - p.s[i]).max() < 5e-3
     assert lt.summary["source"]["accepted"] >= 0.9 * log.t.size
     check_limits(mech, R, 500.0)
+
+
+def test_operator_commands_go_through_the_supervisor(mech):
+    """The dashboard's buttons (LiveLoop.command): a fade parks and stays parked while
+    input goes on; start wakes it; e-stop brakes and holds; reset fades and parks."""
+    import threading
+    import time
+
+    from loadersim.live.supervisor import ESTOP, FADING
+
+    log = ride(duration=6.0, fs=500.0, seed=33)
+    lt = LiveThread(mech, fs=500.0, duration_s=12.0)
+    lt.start()
+    sender = threading.Thread(target=send, args=(lt.address, datagrams(log), 500.0))
+    sender.start()
+    states = []
+
+    def after(delay, name=None):
+        time.sleep(delay)
+        if name:
+            lt.loop.command(name)
+        time.sleep(0.02)
+        states.append(lt.loop.sv.state)
+
+    after(0.5, "fade")
+    after(1.5)  # input still coming, the platform stays parked
+    after(0.0, "start")
+    after(1.0)
+    after(0.0, "estop")
+    after(0.3)
+    after(0.0, "reset")
+    after(1.5)
+    sender.join(10)
+    R = lt.join()
+    check_limits(mech, R, 500.0)
+    assert states[0] == FADING and states[1] == PARKED
+    assert states[3] == RUNNING and states[4] == ESTOP and states[5] == ESTOP
+    assert states[7] == PARKED
+    c = lt.summary["counters"]
+    assert c["command_fade"] == c["command_start"] == c["command_estop"] == c["command_reset"] == 1
+    assert c["inputs_not_running"] > 0  # the input while held parked was not planned

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import gc
 import time
-from dataclasses import dataclass
+from collections import deque
 
 import numpy as np
 
@@ -30,6 +30,14 @@ from ..errors import InputError
 from ..planning.options import PlanOptions
 from .hold import InputHold
 from .online import OnlinePlanner
+from .settings import (
+    COMMANDS,
+    HOLD_MAX_S,
+    RECORD_COLUMNS,
+    RESYNC_PERIODS,
+    STATUS_HZ,
+    LiveSettings,
+)
 from .supervisor import (
     ESTOP,
     FLAG_HELD,
@@ -40,67 +48,10 @@ from .supervisor import (
 )
 from .timing import Histogram, wait_until
 
-__all__ = ["RECORD_COLUMNS", "LiveLoop", "LiveSettings"]
+__all__ = ["RECORD_COLUMNS", "LiveLoop", "LiveSettings"]  # the first and last from .settings
 
 #: Input flags (docs/live.md, "Input datagrams").
 _STOP, _ESTOP, _RESET = 1, 2, 4
-
-#: The columns of one recorded cycle (live.recording), in order.
-RECORD_COLUMNS = (
-    "t", "omega_x", "omega_y", "omega_z", "a_x", "a_y", "a_z",
-    "state", "input_seq", "flags",
-    "s1", "s4", "sd1", "sd4", "sdd1", "sdd4", "F1", "F4",
-    "s1_plan", "s4_plan", "s1_meas", "s4_meas",
-    "rejected", "compute_us", "latency_us", "late_us",
-)  # fmt: skip
-CLOCKS = ("real", "simulated")
-#: Status snapshots per second.
-STATUS_HZ = 20.0
-#: Longest time a sample is held [s]: beyond, the demanded rates are zero (a held rate
-#: would turn the platform on: 0.5 rad/s for a 0.25 s timeout is 7 degrees), until the
-#: input comes back or the timeout fades the platform. 50 ms: five samples of a 100 Hz source.
-HOLD_MAX_S = 0.05
-#: Periods behind schedule after which the loop starts its schedule afresh.
-RESYNC_PERIODS = 20
-
-
-@dataclass(frozen=True)
-class LiveSettings:
-    """Settings of a live run.
-
-    Attributes
-    ----------
-    fs : float [Hz]
-        The loop's rate (``--rate-hz``).
-    duration_s : float or None [s]
-        Loop time after which the run fades, parks and ends; None: until stopped.
-    timeout_s : float [s]
-        Input lost for longer than this in RUNNING: fade to neutral.
-    clock : {"real", "simulated"}
-    hold : {"hold", "linear"}
-        What the planner sees between samples of a slower source (sources.InputHold).
-    park : tuple of 2 floats or None [m]
-        The park lengths; None: neutral.
-    """
-
-    fs: float = 1000.0
-    duration_s: float | None = None
-    timeout_s: float = 0.25
-    clock: str = "real"
-    hold: str = "hold"
-    park: tuple | None = None
-
-    def check(self) -> None:
-        if not (np.isfinite(self.fs) and 1.0 <= self.fs <= 20000.0):
-            raise InputError(f"--rate-hz {self.fs:g}: give a rate in 1 ... 20000 Hz")
-        if self.duration_s is not None and not (
-            self.duration_s > 0 and np.isfinite(self.duration_s)
-        ):
-            raise InputError(f"--duration-s {self.duration_s:g}: give a positive duration")
-        if not (self.timeout_s > 0 and np.isfinite(self.timeout_s)):
-            raise InputError(f"--timeout-s {self.timeout_s:g}: give a positive time")
-        if self.clock not in CLOCKS:
-            raise InputError(f"clock {self.clock!r}: choose one of {', '.join(CLOCKS)}")
 
 
 class LiveLoop:
@@ -139,6 +90,8 @@ class LiveLoop:
         self._stop_reason: str | None = None
         self._estop_reason: str | None = None
         self._halt_reason: str | None = None
+        self._commands: deque[str] = deque()
+        self._held_parked = False  # an operator's fade: stay parked until "start"
         self.ending: str | None = None
         self.counters = {"cycles": 0, "inputs_not_running": 0, "stop_requests": 0,
                          "deadline_misses": 0, "resyncs": 0, "input_lost": 0}  # fmt: skip
@@ -160,6 +113,15 @@ class LiveLoop:
         """End the run: fade, park, return (safe to call from a signal handler)."""
         if self._stop_reason is None:
             self._stop_reason = reason
+
+    def command(self, name: str) -> None:
+        """An operator's command, from any thread (the dashboard's buttons): "start" (from
+        park, to neutral: RUNNING), "fade" (to neutral, then park, and stay parked until
+        "start": new input does not wake the platform), "estop", "reset" (leave the
+        e-stop by a fade, then stay parked until "start"). Taken at the next cycle."""
+        if name not in COMMANDS:
+            raise InputError(f"command {name!r}: choose one of {', '.join(COMMANDS)}")
+        self._commands.append(name)
 
     def halt(self, reason: str = "halt") -> None:
         """End the run with a controlled stop: e-stop (brake at the acceleration limit),
@@ -279,7 +241,7 @@ class LiveLoop:
             self.counters["stop_requests"] += 1
             sv.stop("stop datagram")
             return False
-        if sv.state == PARKED and not self.ending:
+        if sv.state == PARKED and not self.ending and not self._held_parked:
             sv.begin()
         if sv.state != RUNNING:
             self.counters["inputs_not_running"] += 1
@@ -296,6 +258,8 @@ class LiveLoop:
         """Requests, the end of the run and the input's timeout (a finished source ends
         the run the cycle after its last sample was planned)."""
         sv, s = self.sv, self.settings
+        while self._commands:
+            self._operator(self._commands.popleft())
         if self._estop_reason is not None:
             sv.emergency_stop(self._estop_reason)
             self._estop_reason = None
@@ -326,6 +290,24 @@ class LiveLoop:
         if self.ending is None and self.settings.clock == "simulated" and sv.state == PARKED:
             if self.counters["input_lost"] and not self._active:
                 self.ending = "input lost"
+
+    def _operator(self, name: str) -> None:
+        sv = self.sv
+        self.counters[f"command_{name}"] = self.counters.get(f"command_{name}", 0) + 1
+        if name == "start":
+            self._held_parked = False
+            if not self.ending:
+                sv.begin()
+        elif name == "fade":
+            self._held_parked = True
+            sv.stop("operator fade")
+            self._active = False
+        elif name == "estop":
+            sv.emergency_stop("operator e-stop")
+            self._active = False
+        else:  # reset
+            self._held_parked = True
+            sv.reset("operator reset")
 
     def _waiting_replay(self) -> bool:
         """A finished source whose last sample the planner has not yet been given."""
