@@ -105,6 +105,18 @@ def live_command(
         str | None,
         typer.Option("--status", help="Serve the status for a browser at http:HOST:PORT."),
     ] = None,
+    dashboard: Annotated[
+        bool,
+        typer.Option(
+            "--dashboard",
+            help="Serve the live dashboard (status, counters, latency, start / fade / "
+            "e-stop buttons) at --dashboard-at.",
+        ),
+    ] = False,
+    dashboard_at: Annotated[
+        str,
+        typer.Option("--dashboard-at", help="HOST:PORT of the dashboard (loopback by default)."),
+    ] = "127.0.0.1:8766",
     virtual: Annotated[
         bool,
         typer.Option("--virtual/--no-virtual", help="Run the virtual platform (servo and plant)."),
@@ -131,6 +143,7 @@ def live_command(
         record=record, f_gr=None if no_filter else fgr_hz, order=order, washout=washout,
         washout_hz=washout_hz, speed=speed, clock=clock, hold=hold, timeout_s=timeout_s,
         park=park, status=status, virtual=virtual, key=read_key_file(key_file),
+        dashboard=dashboard_at if dashboard else None,
         allow_remote=allow_remote, force=force,
     )  # fmt: skip
     run_live(load_design(design), req, signals=(signal.SIGINT, signal.SIGTERM))

@@ -41,6 +41,7 @@ class LiveRequest:
     timeout_s: float = 0.25
     park: str | None = None
     status: str | None = None
+    dashboard: str | None = None
     virtual: bool = True
     key: bytes | None = None
     allow_remote: bool = False
@@ -84,8 +85,22 @@ def loop_rate(req: LiveRequest, source) -> float:
     return DEFAULT_RATE_HZ
 
 
+def _dashboard(spec: str, loop, allow_remote: bool):
+    from ..live.dashboard import DashboardServer
+
+    host, _, port = spec.rpartition(":")
+    if not host or not port.isdigit() or int(port) > 65535:
+        raise InputError(f"--dashboard-at {spec}: give HOST:PORT, e.g. 127.0.0.1:8766")
+    try:
+        return DashboardServer(host, int(port), on_command=loop.command, allow_remote=allow_remote)
+    except OSError as exc:
+        raise InputError(
+            f"--dashboard-at {spec}: cannot listen there ({exc.strerror or exc})"
+        ) from None
+
+
 def build(mech, req: LiveRequest, on_row=None):
-    """The loop and what it drives: (loop, outputs, platform, status server)."""
+    """The loop and what it drives: (loop, outputs, platform, status and dashboard servers)."""
     from ..live.addresses import check_loopback, parse_udp
     from ..live.loop import LiveLoop, LiveSettings
     from ..live.outputs import UdpOutput
@@ -121,10 +136,14 @@ def build(mech, req: LiveRequest, on_row=None):
         platform.reset(loop.sv.park)
         platform.step(loop.sv.park, z, z)
         platform.reset(loop.sv.park)
-    status = _status_server(req.status, req.allow_remote) if req.status else None
+    servers = [_status_server(req.status, req.allow_remote)] if req.status else []
+    if req.dashboard:
+        servers.append(_dashboard(req.dashboard, loop, req.allow_remote))
     loop.outputs = [UdpOutput(host, port, key=req.key) for host, port in targets]
-    loop.set_status(status.publish if status else None)
-    return loop, loop.outputs, platform, status
+    if servers:
+        publish = [s.publish for s in servers]
+        loop.set_status(publish[0] if len(publish) == 1 else lambda st: [f(st) for f in publish])
+    return loop, loop.outputs, platform, servers
 
 
 def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
@@ -138,7 +157,7 @@ def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
 
         target = output_file(req.record, force=req.force, option="--record")
     spool = RowSpool(target.parent, len(RECORD_COLUMNS), target.name) if target else None
-    loop, outputs, _platform, status = build(mech, req, spool.add if spool else None)
+    loop, outputs, _platform, servers = build(mech, req, spool.add if spool else None)
     old = {s: signal.getsignal(s) for s in signals}
     hits = []
 
@@ -166,8 +185,8 @@ def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
             signal.signal(s, h)
         for o in outputs:
             o.close()
-        if status is not None:
-            status.close()
+        for server in servers:
+            server.close()
         if spool is not None:
             spool.finish()
             if failed is not None:
@@ -183,9 +202,10 @@ def _banner(req: LiveRequest, loop) -> str:
     where = getattr(loop.source, "address", None)
     src = f"udp:{where[0]}:{where[1]}" if where else req.source
     outs = ", ".join(req.outputs) or "the virtual platform only"
+    board = f"; dashboard at http://{req.dashboard}/" if req.dashboard else ""
     return (
         f"live: {src} -> {outs} at {loop.settings.fs:g} Hz; Ctrl-C fades to park and ends "
-        f"(a second Ctrl-C stops at once)"
+        f"(a second Ctrl-C stops at once){board}"
     )
 
 

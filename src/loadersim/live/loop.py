@@ -7,7 +7,7 @@ Each cycle k (period h = 1 / fs, loop time t = k h):
 2. in RUNNING, the online planner's sample of the held (or interpolated) input;
 3. the supervisor's command (every state's command passes its envelope);
 4. the setpoint to every output, then the virtual platform's step, the recording's row
-   and, 20 times a second, the status.
+   and, 50 times a second, the status.
 
 Timing (``clock="real"``): cycle k runs at its deadline D_k = t_0 + k h on the monotonic
 clock, or earlier, as soon as new input arrives after D_(k-1) (so that a datagram is
@@ -371,6 +371,7 @@ class LiveLoop:
             },
             "counters": {**self.counters, **self.source.counters, **sv.counters},
             "latency_p99_us": self.latency.quantile(0.99),
+            "latency_hist_50us": self.latency.coarse(50, 2000),
             "compute_p99_us": self.compute.quantile(0.99),
         }
 

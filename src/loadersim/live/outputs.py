@@ -4,7 +4,7 @@
   cycle to ``udp:HOST:PORT``; loopback only unless allowed.
 * :class:`StatusServer`: the status (state, pose, actuator use, counters, latency) over
   HTTP on the loopback address, for a browser: ``GET /status`` the latest as JSON,
-  ``GET /events`` a server-sent-event stream of every snapshot (20 a second). It runs in
+  ``GET /events`` a server-sent-event stream of every snapshot (50 a second). It runs in
   a daemon thread; the loop only swaps in the newest snapshot.
 """
 
@@ -20,7 +20,7 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from . import packets
 from .addresses import check_loopback
 
-__all__ = ["StatusServer", "UdpOutput"]
+__all__ = ["StatusServer", "UdpOutput", "status_json"]
 
 
 class UdpOutput:
@@ -88,7 +88,7 @@ class StatusServer:
 
     def publish(self, status: dict) -> None:
         """Swap in the newest snapshot (called by the loop)."""
-        data = json.dumps(_finite(status), allow_nan=False, default=_plain).encode()
+        data = status_json(status)
         with self._cond:
             self._latest = data
             self._version += 1
@@ -115,6 +115,11 @@ class StatusServer:
             self._cond.notify_all()
         self.httpd.shutdown()
         self.httpd.server_close()
+
+
+def status_json(status: dict) -> bytes:
+    """The status as JSON (NaN and infinities as null: JSON has neither)."""
+    return json.dumps(_finite(status), allow_nan=False, default=_plain).encode()
 
 
 def _finite(x):

@@ -22,7 +22,7 @@ CLOCKS = ("real", "simulated")
 #: The operator's commands (:meth:`LiveLoop.command`).
 COMMANDS = ("start", "fade", "estop", "reset")
 #: Status snapshots per second.
-STATUS_HZ = 20.0
+STATUS_HZ = 50.0
 #: Longest time a sample is held [s]: beyond, the demanded rates are zero (a held rate
 #: would turn the platform on: 0.5 rad/s for a 0.25 s timeout is 7 degrees), until the
 #: input comes back or the timeout fades the platform. 50 ms: five samples of a 100 Hz source.

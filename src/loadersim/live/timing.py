@@ -67,6 +67,12 @@ class Histogram:
         """How many values were at or above ``us`` (to the bin)."""
         return int(self.counts[min(int(us), self.BINS) :].sum())
 
+    def coarse(self, width_us: int = 50, up_to_us: int = 2000) -> list[int]:
+        """Counts in bins of ``width_us`` up to ``up_to_us``, and one beyond (for a view)."""
+        n = up_to_us // width_us
+        bins = self.counts[: n * width_us].reshape(n, width_us).sum(axis=1)
+        return [*bins.tolist(), int(self.counts[n * width_us :].sum())]
+
     def summary(self) -> dict:
         """n, p50, p99, p99.9 and max [us]."""
         return {
