@@ -85,18 +85,16 @@ def test_a_log_that_starts_in_motion_is_caught_up_within_the_limits(mech):
 
 
 def test_real_clock_replay_tracks_the_plan(mech, ride):
-    """On the real clock (a 500 Hz log replayed in real time by a 500 Hz loop) the planner
-    takes the log as the clock gives it: a sample is skipped or held when a cycle runs
-    late, so the setpoints track the plan rather than equal it."""
+    """On the real clock (a 500 Hz log replayed in real time by a 500 Hz loop): a loop
+    that runs a few cycles late catches up, and the replay gives it every sample in turn,
+    so the setpoints are the plan's; a stall of more than 50 ms (a loaded machine) skips
+    samples, each leaving its rate out of the planner's integral (<= 0.5 rad/s x 2 ms =
+    1 mrad, about 0.5 mm of stroke): within 1 mm per skipped sample then."""
     R, summary = run_replay(mech, ride, clock="real")
     assert summary["ended_by"] == "input ended"
     p = plan(mech, ride, zero_phase=False)
-    run = R[:, COL["state"]] == RUNNING
-    i = R[run, COL["input_seq"]].astype(int) - 1
-    # Against the plan at the sample the loop held: within 5 mm. A skipped sample's rate
-    # is missing from the planner's integral (<= 0.5 rad/s x 2 ms = 1 mrad, about 0.5 mm of
-    # stroke), a held one counted twice; the bound allows a handful per run on a loaded
-    # machine. An idle machine skips none (err about 1e-12 m).
-    err = np.abs(R[run, COL["s1"] : COL["s1"] + 2] - p.s[np.maximum(i, 0)])[i >= 0]
-    assert err.max() < 5e-3
-    assert summary["source"]["accepted"] + summary["source"]["lost"] == ride.t.size
+    fresh, idx = planned(R)
+    lost = summary["source"]["lost"]
+    err = np.abs(R[fresh, COL["s1"] : COL["s1"] + 2] - p.s[idx]).max()
+    assert err <= (RTOL * np.abs(p.s).max() if lost == 0 else 1e-3 * lost)
+    assert summary["source"]["accepted"] + lost == ride.t.size

@@ -159,14 +159,16 @@ def test_kernel_timestamps_give_the_arrival_before_the_poll(tx):
     """A datagram that waited 50 ms in the socket arrived ~50 ms before the poll."""
     if sys.platform != "linux":
         pytest.skip("kernel time stamps (SO_TIMESTAMPNS) are Linux's")
-    src = UdpSource(max_per_poll=1)
+    src = UdpSource(max_per_poll=1, resync_s=0.0)
     src.open()
     try:
-        tx.sendto(datagram(1), src.address)
+        tx.sendto(datagram(777), src.address)
         time.sleep(0.05)
         src.wait(DEADLINE_S)
         now = time.monotonic_ns()
         s = src.poll(now)
+        while s is not None and s.seq != 777:  # a stray datagram of an earlier test's sender
+            s = src.poll(now)
         # At least the 50 ms slept (the clocks' steps are 1 ns); at most the deadline.
         assert 0.05e9 <= now - s.arrival_ns <= DEADLINE_S * 1e9
     finally:
@@ -288,26 +290,31 @@ def sine_log(n=101, fs=100.0, acc=True):
 
 
 def test_replay_real_clock_at_speed_2_gives_the_log_times():
-    """At speed 2, sample k (t = k / 100 s) is due 5 ms x k after start: polled at
-    seeded times between those instants, each poll gives the newest sample due."""
+    """At speed 2, sample k (t = k / 100 s) is due 5 ms x k after start. Polled late by
+    less than MAX_REPLAY_LAG_S (50 ms of the clock, 10 samples here), the replay gives the
+    next sample in turn; later than that, the newest due, counting the skipped as lost."""
+    from loadersim.live.sources import MAX_REPLAY_LAG_S
+
     log = sine_log()
     src = ReplaySource(log, speed=2.0)
     assert src.poll(10**9) is None  # not started
     start = 7_000_000_000
     src.start(start)
-    rng = np.random.default_rng(5)
-    last = -1
-    # Query instants away from the boundaries k x 5 ms (where rounding could decide).
-    ks = np.sort(rng.choice(101, 60, replace=False))
-    for k in ks.tolist():
-        now = start + k * 5_000_000 + int(rng.integers(100_000, 4_900_000))
-        s = src.poll(now)
-        assert s.seq == k + 1 and s.t == log.t[k] and s.arrival_ns == now
-        assert s.omega == tuple(log.omega[k]) and s.accel == (0.0, 0.0, 9.81)
-        assert src.poll(now) is None  # nothing new at the same instant
-        assert src.counters["lost"] == k - len(ks[ks < k])  # the samples skipped
-        last = k
-    assert src.finished == (last == 100)
+    step = 5_000_000  # ns of the clock per sample
+    # Three polls 2.5 sample steps late each: in turn (samples 0, 1, 2), none lost.
+    for k in range(3):
+        s = src.poll(start + (k + 2) * step + step // 2)
+        assert s.seq == k + 1 and s.t == log.t[k] and s.omega == tuple(log.omega[k])
+        assert s.accel == (0.0, 0.0, 9.81)
+    assert src.counters["lost"] == 0
+    # Then 30 samples late (150 ms > 50 ms): the newest due, 27 skipped.
+    now = start + 32 * step + step // 2
+    s = src.poll(now)
+    assert s.seq == 33 and s.arrival_ns == now and src.counters["lost"] == 29
+    assert src.poll(now) is None  # nothing new at the same instant
+    assert MAX_REPLAY_LAG_S * 2.0 < 30 * 0.01  # (the lag is in clock time, x speed in log time)
+    s = src.poll(start + 100 * step + 1)
+    assert s.seq == 101 and src.finished
 
 
 def test_replay_simulated_clock_gives_every_sample_once():

@@ -117,6 +117,21 @@ def live_command(
         str,
         typer.Option("--dashboard-at", help="HOST:PORT of the dashboard (loopback by default)."),
     ] = "127.0.0.1:8766",
+    realtime: Annotated[
+        bool,
+        typer.Option(
+            "--realtime",
+            help="Run the loop under SCHED_FIFO (Linux; root or CAP_SYS_NICE): far fewer "
+            "late cycles on a busy machine.",
+        ),
+    ] = False,
+    spin: Annotated[
+        bool,
+        typer.Option(
+            "--spin",
+            help="Busy-wait through each period (one core busy): the lowest latency.",
+        ),
+    ] = False,
     virtual: Annotated[
         bool,
         typer.Option("--virtual/--no-virtual", help="Run the virtual platform (servo and plant)."),
@@ -143,7 +158,7 @@ def live_command(
         record=record, f_gr=None if no_filter else fgr_hz, order=order, washout=washout,
         washout_hz=washout_hz, speed=speed, clock=clock, hold=hold, timeout_s=timeout_s,
         park=park, status=status, virtual=virtual, key=read_key_file(key_file),
-        dashboard=dashboard_at if dashboard else None,
+        dashboard=dashboard_at if dashboard else None, realtime=realtime, spin=spin,
         allow_remote=allow_remote, force=force,
     )  # fmt: skip
     run_live(load_design(design), req, signals=(signal.SIGINT, signal.SIGTERM))

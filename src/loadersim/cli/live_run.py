@@ -42,6 +42,8 @@ class LiveRequest:
     park: str | None = None
     status: str | None = None
     dashboard: str | None = None
+    realtime: bool = False
+    spin: bool = False
     virtual: bool = True
     key: bytes | None = None
     allow_remote: bool = False
@@ -122,7 +124,8 @@ def build(mech, req: LiveRequest, on_row=None):
     fs = loop_rate(req, source)
     settings = LiveSettings(
         fs=fs, duration_s=req.duration_s, timeout_s=req.timeout_s, clock=req.clock,
-        hold=req.hold, park=_park(req.park),
+        hold=req.hold, park=_park(req.park), realtime=req.realtime,
+        spin=req.spin,
     )  # fmt: skip
     settings.check()
     platform = None

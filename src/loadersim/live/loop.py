@@ -46,7 +46,14 @@ from .supervisor import (
     STATE_NAMES,
     Supervisor,
 )
-from .timing import Histogram, wait_until
+from .timing import (
+    PHASE_GAIN,
+    Histogram,
+    realtime_begin,
+    realtime_end,
+    spin_time,
+    wait_until,
+)
 
 __all__ = ["RECORD_COLUMNS", "LiveLoop", "LiveSettings"]  # the first and last from .settings
 
@@ -139,6 +146,7 @@ class LiveLoop:
         s = self.settings
         period = round(1e9 * self.h)
         self.source.open()
+        policy = realtime_begin() if s.realtime else None
         was_enabled = gc.isenabled()
         gc.collect()
         gc.disable()  # no collector pauses inside the loop; nothing cyclic is made there
@@ -148,12 +156,13 @@ class LiveLoop:
             t0 = time.perf_counter_ns()
             k = 0
             ready = self.source.wait if getattr(self.source, "event_driven", False) else None
+            spin = spin_time(period, s.spin, s.realtime)
             while True:
                 if s.clock == "real":
                     deadline = t0 + k * period
                     if k:
-                        wait_until(deadline - period)
-                        wait_until(deadline, ready)
+                        wait_until(deadline - period, None, spin)
+                        wait_until(deadline, ready, spin)
                     start = time.perf_counter_ns()
                     if start - deadline > RESYNC_PERIODS * period:
                         t0 += start - deadline
@@ -162,7 +171,8 @@ class LiveLoop:
                 else:
                     self._wait_simulated()
                     start = deadline = time.perf_counter_ns()
-                self._cycle(k, start, deadline, period)
+                if self._cycle(k, start, deadline, period) and s.clock == "real":
+                    t0 -= self._phase_step(deadline, period)
                 k += 1
                 if self.ending and self.sv.state == PARKED:
                     break
@@ -172,8 +182,24 @@ class LiveLoop:
         finally:
             if was_enabled:
                 gc.enable()
+            if policy is not None:
+                realtime_end(policy)
             self.source.close()
         return self.summary()
+
+    def _phase_step(self, deadline: int, period: int) -> int:
+        """How far [ns] to move the schedule earlier so that datagrams arrive mid-period.
+
+        A datagram answered at once must arrive in its cycle's window (the period before
+        the deadline); near a window's edge, the sender's jitter puts two in one window and
+        the second waits a period. So the schedule follows the input's phase slowly (5 %
+        of the error a sample, at most 1 % of a period): the loop's rate stays the clock's.
+        """
+        offset = deadline - self._arrival  # how long before the deadline it came
+        if offset < 0:
+            return 0
+        err = min(offset, period) - period // 2
+        return max(-period // 100, min(period // 100, int(PHASE_GAIN * err)))
 
     def _warm_up(self) -> None:
         """Load the compiled kernels before the first cycle (a first call loads Numba's
@@ -204,7 +230,7 @@ class LiveLoop:
                 self._lost_wall = True
                 return
 
-    def _cycle(self, k: int, start: int, deadline: int, period: int) -> None:
+    def _cycle(self, k: int, start: int, deadline: int, period: int) -> bool:
         sv = self.sv
         sample = self.source.poll(start)
         fresh = self._take(sample, k) if sample is not None else False
@@ -229,6 +255,7 @@ class LiveLoop:
         if self.platform is not None:
             self.platform.step(sv.out[0:2], sv.out[2:4], sv.out[6:8])
         self._account(k, start, deadline, period, sent, fresh, target, flags, t)
+        return fresh
 
     def _take(self, sample, k: int) -> bool:
         """Act on a new sample; whether the planner takes it."""

@@ -48,6 +48,12 @@ class LiveSettings:
         What the planner sees between samples of a slower source (sources.InputHold).
     park : tuple of 2 floats or None [m]
         The park lengths; None: neutral.
+    realtime : bool
+        Run the loop's thread under SCHED_FIFO (``--realtime``; root or CAP_SYS_NICE).
+    spin : bool
+        Spin through each period but its first tenth instead of sleeping until 0.3 ms
+        before the deadline (``--spin``): one core busy, far less latency on a virtual
+        or busy machine (a CPU woken from sleep runs the next cycle several times slower).
     """
 
     fs: float = 1000.0
@@ -56,6 +62,8 @@ class LiveSettings:
     clock: str = "real"
     hold: str = "hold"
     park: tuple | None = None
+    realtime: bool = False
+    spin: bool = False
 
     def check(self) -> None:
         if not (np.isfinite(self.fs) and 1.0 <= self.fs <= 20000.0):

@@ -263,6 +263,12 @@ class UdpSource(Source):
             self._sock = None
 
 
+#: How far [s of the clock] a real-clock replay may fall behind before it skips to the
+#: newest sample: a loop that runs a few cycles late and catches up gets every sample in
+#: turn (the offline causal plan's), one stalled longer skips what it missed.
+MAX_REPLAY_LAG_S = 0.05
+
+
 class ReplaySource(Source):
     """A log's samples as input: on the real clock at ``speed``, or one per poll.
 
@@ -274,9 +280,11 @@ class ReplaySource(Source):
     speed : float
         Log seconds per second of the clock ("real" clock only), > 0.
     clock : {"real", "simulated"}
-        "real": ``poll(now)`` gives the newest sample with ``t - t[0] <= (now -
-        start_ns) * speed`` (the samples skipped count in "lost"); "simulated": each
-        poll gives the next sample. Before :meth:`start` nothing is given.
+        "real": ``poll(now)`` gives the next sample in turn once it is due (``t - t[0]
+        <= (now - start_ns) * speed``), or, when that one is more than
+        :data:`MAX_REPLAY_LAG_S` late, the newest due (the samples skipped count in
+        "lost"); "simulated": each poll gives the next sample. Before :meth:`start`
+        nothing is given.
 
     Notes
     -----
@@ -317,6 +325,8 @@ class ReplaySource(Source):
             i = int(np.searchsorted(self._rel, elapsed, side="right")) - 1
             if i < self._next:
                 return None
+            if elapsed - self._rel[self._next] <= MAX_REPLAY_LAG_S * self.speed:
+                i = self._next  # behind by a few cycles: every sample in turn, none skipped
             self.counters["lost"] += i - self._next
         self._next = i + 1
         self.counters["received"] += 1

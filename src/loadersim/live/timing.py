@@ -10,32 +10,81 @@
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
 
-__all__ = ["Histogram", "wait_until"]
+from ..errors import InputError
+
+__all__ = ["Histogram", "realtime_begin", "realtime_end", "spin_time", "wait_until"]
+
+#: Fraction of the input's phase error the schedule follows per datagram (loop.LiveLoop).
+PHASE_GAIN = 0.05
+#: SCHED_FIFO priority of the loop's thread with ``realtime`` (of 1-99: above ordinary
+#: real-time helpers, below the kernel's own threads at 99).
+REALTIME_PRIORITY = 50
 
 #: How long before a deadline the loop stops sleeping and spins [ns]: above the usual
 #: oversleep of ``time.sleep`` on an idle Linux machine (50-100 us), below a period.
 SPIN_NS = 300_000
 
 
-def wait_until(deadline_ns: int, ready=None) -> bool:
+def wait_until(deadline_ns: int, ready=None, spin_ns: int = SPIN_NS) -> bool:
     """Wait until ``deadline_ns`` (``time.perf_counter_ns``), or until ``ready(timeout_s)``
-    says input has come (then return True at once). Returns whether input came."""
+    says input has come (then return True at once): sleep (or wait on ``ready``) until
+    ``spin_ns`` before the deadline, then spin. Returns whether input came."""
     while True:
         left = deadline_ns - time.perf_counter_ns()
         if left <= 0:
             return False
-        if left > SPIN_NS:
+        if left > spin_ns:
             if ready is not None:
-                if ready((left - SPIN_NS) * 1e-9):
+                if ready((left - spin_ns) * 1e-9):
                     return True
             else:
-                time.sleep((left - SPIN_NS) * 1e-9)
+                time.sleep((left - spin_ns) * 1e-9)
         elif ready is not None and ready(0.0):
             return True
+
+
+#: Of each period, the fraction a spinning real-time loop (``spin`` with ``realtime``)
+#: still sleeps: more than the 5 % Linux keeps from real-time threads
+#: (sched_rt_runtime_us 950000 of 1000000), so that it is never throttled (a 50 ms stall).
+#: Without ``realtime`` a spinning loop does not sleep at all: a CPU woken from even a
+#: short sleep runs the next cycle several times slower on a virtual machine.
+SPIN_SLEEP_FRACTION = 0.06
+
+
+def spin_time(period_ns: int, spin: bool, realtime: bool = False) -> int:
+    """How long before each deadline the loop spins [ns]: :data:`SPIN_NS`; with ``spin``
+    the whole period, or with ``realtime`` too all of it but :data:`SPIN_SLEEP_FRACTION`."""
+    if not spin:
+        return SPIN_NS
+    return int(period_ns * (1.0 - SPIN_SLEEP_FRACTION)) if realtime else period_ns
+
+
+def realtime_begin():
+    """Run the calling thread under SCHED_FIFO at :data:`REALTIME_PRIORITY` (Linux; root or
+    CAP_SYS_NICE); the previous (policy, priority) to give back to :func:`realtime_end`.
+    The kernel keeps 5 % of each second for other tasks (sched_rt_runtime_us), and the
+    loop sleeps most of each period, so the rest of the machine goes on."""
+    if not hasattr(os, "SCHED_FIFO"):
+        raise InputError("--realtime: this system has no SCHED_FIFO; run without it")
+    before = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
+    except PermissionError:
+        raise InputError(
+            "--realtime: not permitted (SCHED_FIFO needs root or CAP_SYS_NICE); run as root "
+            "or without --realtime"
+        ) from None
+    return before
+
+
+def realtime_end(before) -> None:
+    """Give the thread back its scheduling policy and priority."""
+    os.sched_setscheduler(0, before[0], os.sched_param(before[1]))
 
 
 class Histogram:
