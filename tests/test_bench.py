@@ -22,7 +22,11 @@ def test_every_suite_runs_quick_and_reports_baselines(capsys):
     for suite, rows in results.items():
         assert rows, suite
         for r in rows:
-            assert r["value"] is not None and r["value"] > 0, (suite, r["name"])
+            assert r["value"] is not None, (suite, r["name"])
+            if r["unit"] == "%":  # a share of events (deadline misses): none is a result
+                assert 0 <= r["value"] <= 100, (suite, r["name"])
+            else:
+                assert r["value"] > 0, (suite, r["name"])
             if r["baseline"]:
                 assert r["baseline_value"] is not None and math.isfinite(r["baseline_value"])
                 assert r["baseline_value"] > 0, (suite, r["name"])

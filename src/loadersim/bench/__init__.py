@@ -19,4 +19,5 @@ SUITES = {
     "planning": "loadersim.bench.planning",
     "servo": "loadersim.bench.servo",
     "startup": "loadersim.bench.startup",
+    "live": "loadersim.bench.live",
 }

@@ -1,0 +1,450 @@
+"""Benchmark of live operation (issue 13): the cycle's compute, latency, deadlines, loss.
+
+* Compute: ``OnlinePlanner.step`` + ``Supervisor.step`` (RUNNING) called from Python as
+  the loop calls them, over a seeded 1 kHz ride, back to back (best-of-3 mean) and paced
+  at 1 kHz; beside the same cycle with NumPy per sample (:class:`NumpyCycle`). Also
+  ``VirtualPlatform.step`` alone (it has no other method to compare with).
+* Latency and deadline misses at 1 kHz over 60 s (``quick``: 3 s): a :class:`LiveLoop`
+  (UdpSource on 127.0.0.1, the virtual platform, one setpoint output to a socket nobody
+  reads), real clock, fed by a sender in its own process (the GIL is not shared);
+  beside a bare UDP echo loop here (receive with the kernel's time stamps as the
+  UdpSource does, send one reply) fed by the same sender as long: the transport's floor.
+* The same run with the sender dropping 10 % (seeded): the loop's rate (cycles / wall
+  time) beside the rate without loss, and its deadline misses.
+
+Numba's compilation is excluded (warmed up before each clock starts); the machine's
+load (``os.getloadavg``) is in the notes; no goal is asserted."""
+
+from __future__ import annotations
+
+import os
+import select
+import socket
+import struct
+import subprocess
+import sys
+import time
+
+import numpy as np
+from scipy import signal
+
+from ..control.virtual import VirtualPlatform
+from ..live.loop import LiveLoop, LiveSettings
+from ..live.online import OnlinePlanner
+from ..live.outputs import UdpOutput
+from ..live.sources import UdpSource
+from ..live.supervisor import RUNNING, Supervisor
+from ..live.timing import Histogram, wait_until
+from ..mechanism.differential import motion_from_angle_rates
+from ..mechanism.dynamics import inverse_dynamics
+from ..mechanism.geometry import Mechanism
+from ..mechanism.kinematics import pose_from_angles
+from ..motion.ride import generate
+from ..planning.filters import washout_design
+from ..planning.options import PlanOptions
+from ._common import Measurement
+
+__all__ = ["NumpyCycle", "echo_floor", "live_run", "run"]
+
+FS = 1000.0
+#: The share of datagrams the lossy sender drops.
+LOSS = 0.1
+#: The sender, a fresh interpreter with the standard library only (it starts in tens of
+#: milliseconds): version-1 input datagrams (docs/live.md) at argv rate [Hz] for argv
+#: seconds to argv host:port, each dropped with probability argv loss (seeded; the seq
+#: numbers count on, so the receiver sees the gaps), paced as ``send_log`` paces: sleep
+#: until 0.3 ms before each send, then spin on the monotonic clock.
+_SENDER = """
+import math, random, socket, struct, sys, time
+host, port, fs, seconds, loss, seed = sys.argv[1:7]
+rng, packet, fs = random.Random(int(seed)), struct.Struct("<4sHHIId6d"), float(fs)
+sock, to = socket.socket(socket.AF_INET, socket.SOCK_DGRAM), (host, int(port))
+clock, step, start = time.perf_counter_ns, round(1e9 / fs), time.perf_counter_ns()
+try:
+    for i in range(round(float(seconds) * fs)):
+        target = start + i * step
+        time.sleep(max(0.0, (target - clock()) * 1e-9 - 3e-4))
+        while clock() < target:
+            pass
+        if rng.random() >= float(loss):
+            t = i / fs
+            w = (0.1 * math.sin(math.pi * t), 0.08 * math.sin(1.3 * math.pi * t))
+            sock.sendto(packet.pack(b"LSIM", 1, 0, i + 1, 0, t, *w, 0.0, 0.0, 0.0, 9.81), to)
+except OSError:
+    pass
+"""
+#: Seconds the sender goes on after the measured time (the loop's fade and park take
+#: about 1 s more); it is stopped as soon as the measurement ends.
+_SENDER_EXTRA_S = 5.0
+#: Linux's SO_TIMESTAMPNS, as the UdpSource reads it (CLOCK_REALTIME, a timespec).
+_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform == "linux" else None)
+_TIMESPEC = struct.Struct("@ll")
+
+
+def _load() -> str:
+    return "load average {:.2f} / {:.2f} / {:.2f} (1 / 5 / 15 min)".format(*os.getloadavg())
+
+
+# ---------------------------------------------------------------------------- compute
+
+
+class NumpyCycle:
+    """Baseline: one cycle of the online planner and a clamp, with NumPy per sample.
+
+    The planner's formulas (loadersim.live.online) through the library's array
+    functions on shape (1, 2): the low-pass's ``sosfilt`` and the washouts' ``lfilter``
+    of one sample with their state carried, q_ddot by the same backward difference,
+    ``pose_from_angles``, ``motion_from_angle_rates`` (Eqs. 3.2-3.5),
+    ``inverse_dynamics`` (Eq. 3.7) and ``np.clip`` to the strokes, speeds and
+    accelerations. Needs the washout and the low-pass (the default options); a new
+    object starts a new stream.
+    """
+
+    def __init__(self, mech: Mechanism, fs: float, options: PlanOptions):
+        self.mech, self.fs = mech, fs
+        self.sos = signal.butter(options.order, options.f_gr, fs=fs, output="sos")
+        self.zi_unit = signal.sosfilt_zi(self.sos)[:, :, None]
+        self.wash = washout_design(fs, options.washout_hz, options.washout_damping)
+        st, v, a = mech.stroke, np.asarray(mech.speed_max), np.asarray(mech.accel_max)
+        self.lo, self.hi = np.concatenate([st[:, 0], -v, -a]), np.concatenate([st[:, 1], v, a])
+        self.zl = None  # the state: the low-pass's, the washouts', the last two rates
+        self.zw = [np.zeros(2) for _ in range(4)]  # angle and rate filter, roll then pitch
+        self.qd_hist = None
+
+    def _axis(self, i: int, rate: float) -> tuple[float, float]:
+        (ba, aa), (br, ar) = self.wash
+        angle, self.zw[2 * i] = signal.lfilter(ba, aa, [rate], zi=self.zw[2 * i])
+        rate_out, self.zw[2 * i + 1] = signal.lfilter(br, ar, [rate], zi=self.zw[2 * i + 1])
+        return angle[0], rate_out[0]
+
+    def step(self, wx: float, wy: float) -> tuple[np.ndarray, np.ndarray]:
+        """One sample: (the planner's s, sd, sdd, F (8,), the clamped s, sd, sdd (6,))."""
+        x = np.array([[wx, wy]])
+        if self.zl is None:
+            self.zl = self.zi_unit * x[0]
+        y, self.zl = signal.sosfilt(self.sos, x, axis=0, zi=self.zl)
+        roll, roll_d = self._axis(0, y[0, 0])
+        pitch, pitch_d = self._axis(1, y[0, 1] / np.cos(roll))
+        qd = np.array([[roll_d, pitch_d]])
+        if self.qd_hist is None:
+            self.qd_hist = [qd, qd]
+        qdd = (3.0 * qd - 4.0 * self.qd_hist[1] + self.qd_hist[0]) * (0.5 * self.fs)
+        self.qd_hist = [self.qd_hist[1], qd]
+        pose = pose_from_angles(self.mech, np.array([[roll, pitch]]))
+        m = motion_from_angle_rates(self.mech, pose, qd, qdd)
+        F = inverse_dynamics(self.mech, pose, m.sd, m.sdd)
+        clamped = np.clip(np.concatenate([pose.s[0], m.sd[0], m.sdd[0]]), self.lo, self.hi)
+        return np.concatenate([pose.s[0], m.sd[0], m.sdd[0], F[0]]), clamped
+
+
+def _running(mech: Mechanism) -> Supervisor:
+    """A supervisor ramped from park to neutral, now RUNNING (its ramp off the clock)."""
+    sv = Supervisor(mech, FS)
+    sv.begin()
+    while sv.state != RUNNING:
+        sv.step(None)
+    return sv
+
+
+def _loadersim_step(mech: Mechanism, planner: OnlinePlanner):
+    """One live cycle's compute as the loop calls it: planner, then supervisor."""
+    planner.reset()
+    sv = _running(mech)
+    return lambda wx, wy: sv.step(planner.step(wx, wy))
+
+
+def _best_mean(make_step, demand, repeat: int = 3) -> float:
+    """Best-of-``repeat`` mean time [s] per cycle of a fresh ``make_step()``, back to back."""
+    best = float("inf")
+    for _ in range(repeat):
+        step = make_step()
+        t0 = time.perf_counter()
+        for wx, wy in demand:
+            step(wx, wy)
+        best = min(best, (time.perf_counter() - t0) / len(demand))
+    return best
+
+
+def _paced(step, demand) -> np.ndarray:
+    """The time [us] of each cycle of ``step`` with one cycle per period 1 / FS, waiting
+    between cycles as the live loop waits (``wait_until``: sleep, then spin)."""
+    period = round(1e9 / FS)
+    times = np.empty(len(demand))
+    start = time.perf_counter_ns() + period
+    for i, (wx, wy) in enumerate(demand):
+        wait_until(start + i * period)
+        t0 = time.perf_counter_ns()
+        step(wx, wy)
+        times[i] = (time.perf_counter_ns() - t0) * 1e-3
+    return times
+
+
+def _commands(mech: Mechanism, demand):
+    """The planner's outputs (n, 15), the supervisor's commands (n, 8), cycles limited."""
+    planner, sv = OnlinePlanner(mech, FS, PlanOptions(zero_phase=False)), _running(mech)
+    plan, cmd = np.empty((len(demand), 15)), np.empty((len(demand), 8))
+    for i, (wx, wy) in enumerate(demand):
+        plan[i] = planner.step(wx, wy)
+        sv.step(plan[i])
+        cmd[i] = sv.out
+    return plan, cmd, sv.counters["limited"]
+
+
+def _platform_steps(mech: Mechanism, cmd, repeat: int = 3) -> float:
+    """Best-of-``repeat`` mean time [s] of ``VirtualPlatform.step`` following ``cmd``."""
+    vp = VirtualPlatform(mech, FS)
+    z = np.zeros(2)
+    vp.reset(cmd[0, 0:2])
+    vp.step(cmd[0, 0:2], z, z)  # load the compiled step
+    rows = list(cmd)
+    best = float("inf")
+    for _ in range(repeat):
+        vp.reset(cmd[0, 0:2])
+        t0 = time.perf_counter()
+        for r in rows:
+            vp.step(r[0:2], r[2:4], r[6:8])
+        best = min(best, (time.perf_counter() - t0) / len(rows))
+    return best
+
+
+def compute_rows(mech: Mechanism, seconds: float, paced_s: float) -> list[Measurement]:
+    """The compute figures over ``seconds`` of a seeded 1 kHz ride (``paced_s`` paced)."""
+    demand = generate(duration=seconds, fs=FS, seed=13).omega[:, :2].tolist()
+    opts = PlanOptions(zero_phase=False)
+    planner = OnlinePlanner(mech, FS, opts)
+    n_np = max(200, len(demand) // 20)
+    _best_mean(lambda: _loadersim_step(mech, planner), demand[:200], 1)  # warm up
+    t_ls = _best_mean(lambda: _loadersim_step(mech, planner), demand)
+    t_np = _best_mean(lambda: NumpyCycle(mech, FS, opts).step, demand[:n_np])
+    n_pace = min(len(demand), round(paced_s * FS))
+    p_ls = _paced(_loadersim_step(mech, planner), demand[:n_pace])
+    p_np = _paced(NumpyCycle(mech, FS, opts).step, demand[: n_pace // 10])
+    plan, cmd, limited = _commands(mech, demand)
+    cycle = NumpyCycle(mech, FS, opts)
+    ref = np.array([cycle.step(*w)[0] for w in demand[:n_np]])
+    agree = np.max(np.abs(ref - plan[:n_np, 6:14]) / np.max(np.abs(plan[:n_np, 6:14]), axis=0))
+    t_vp = _platform_steps(mech, cmd)
+    us = 1e6
+    return [
+        Measurement(
+            "planner + supervisor per cycle, back to back",
+            t_ls,
+            "s",
+            baseline=f"the same cycle with NumPy per sample ({n_np} cycles)",
+            baseline_value=t_np,
+            goal="<= 20 us per cycle",
+            note=f"{us * t_ls:.3g} us/cycle (NumPy {us * t_np:.3g} us/cycle) over "
+            f"{len(demand)} cycles of a seeded ride (seed 13), best of 3; {limited} cycles "
+            "limited by the supervisor; the NumPy cycle's s, sd, sdd, F agree with the "
+            f"planner's to {agree:.1e} of each one's peak; {_load()}",
+        ),
+        Measurement(
+            "planner + supervisor per cycle, paced at 1 kHz (p50)",
+            1e-6 * np.median(p_ls),
+            "s",
+            baseline=f"the NumPy cycle paced the same ({len(p_np)} cycles)",
+            baseline_value=1e-6 * np.median(p_np),
+            goal="<= 20 us per cycle",
+            note=f"{len(p_ls)} cycles waited for as the loop waits (sleep, then spin); "
+            f"p50 / p99 {np.median(p_ls):.3g} / {np.percentile(p_ls, 99):.3g} us (NumPy "
+            f"{np.median(p_np):.3g} / {np.percentile(p_np, 99):.3g} us): a cycle after a "
+            "wait runs slower than back to back on this machine",
+        ),
+        Measurement(
+            "VirtualPlatform.step per cycle, back to back",
+            t_vp,
+            "s",
+            note=f"{us * t_vp:.3g} us/cycle following the supervisor's commands above "
+            "(default controller, sub-steps and sensors); best of 3",
+        ),
+    ]
+
+
+# ---------------------------------------------------------------------------- transport
+
+
+def _sender(port: int, seconds: float, loss: float = 0.0, seed: int = 13) -> subprocess.Popen:
+    """The paced sender (:data:`_SENDER`) in its own process, to 127.0.0.1:port."""
+    args = ["127.0.0.1", port, FS, seconds + _SENDER_EXTRA_S, loss, seed]
+    return subprocess.Popen([sys.executable, "-c", _SENDER, *map(str, args)])
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """Stop the sender and reap it (killed if it does not end within a second)."""
+    proc.terminate()  # nothing if it has ended
+    try:
+        proc.wait(timeout=1.0)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def _sink() -> socket.socket:
+    """A bound UDP socket on 127.0.0.1 that nobody reads (where setpoints go)."""
+    sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sink.bind(("127.0.0.1", 0))
+    return sink
+
+
+def _arrival(anc, now_ns: int, wall_ns: int) -> int:
+    """A datagram's arrival on the perf_counter clock, as the UdpSource computes it."""
+    for level, kind, data in anc:
+        if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS:
+            sec, nsec = _TIMESPEC.unpack_from(data)
+            return now_ns - max(0, wall_ns - (sec * 1_000_000_000 + nsec))
+    return now_ns
+
+
+def echo_floor(seconds: float) -> Histogram:
+    """The bare echo loop fed by the sender for ``seconds``: arrival-to-send [us]."""
+    hist = Histogram()
+    sock, sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM), _sink()
+    proc = None
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+        sock.bind(("127.0.0.1", 0))
+        sock.setblocking(False)
+        buf, anc_size = bytearray(2048), socket.CMSG_SPACE(_TIMESPEC.size)
+        reply, to = bytes(96), sink.getsockname()
+        proc = _sender(sock.getsockname()[1], seconds)
+        end = time.perf_counter_ns() + round(seconds * 1e9)
+        while (now := time.perf_counter_ns()) < end:
+            if not select.select([sock], [], [], min(0.05, (end - now) * 1e-9))[0]:
+                continue
+            now, wall = time.perf_counter_ns(), time.time_ns()
+            _, anc, _, _ = sock.recvmsg_into((buf,), anc_size)
+            arrival = _arrival(anc, now, wall)
+            sock.sendto(reply, to)
+            hist.add((time.perf_counter_ns() - arrival) * 1e-3)
+    finally:
+        if proc is not None:
+            _stop(proc)
+        sock.close()
+        sink.close()
+    return hist
+
+
+class _FirstPoll(UdpSource):
+    """A UdpSource that notes the time of its first poll (the loop's first cycle)."""
+
+    first_ns = 0
+
+    def poll(self, now_ns):
+        if not self.first_ns:
+            self.first_ns = now_ns
+        return super().poll(now_ns)
+
+
+def live_run(mech: Mechanism, seconds: float, loss: float = 0.0) -> tuple[dict, float]:
+    """``seconds`` of ``loadersim live`` on the real clock at 1 kHz, fed by the sender:
+    (the loop's summary, its achieved rate [Hz] = cycles / wall time)."""
+    source = _FirstPoll("127.0.0.1", 0)
+    sink = _sink()
+    output = UdpOutput(*sink.getsockname())
+    proc = None
+    try:
+        platform = VirtualPlatform(mech, FS)
+        settings = LiveSettings(fs=FS, duration_s=seconds)
+        loop = LiveLoop(mech, source, settings, outputs=[output], platform=platform)
+        z = np.zeros(2)
+        platform.reset(loop.sv.park)
+        platform.step(loop.sv.park, z, z)  # the compiled step loaded before the run
+        platform.reset(loop.sv.park)
+        source.open()
+        proc = _sender(source.address[1], seconds, loss)
+        summary = loop.run()
+        rate = (summary["cycles"] - 1) / ((time.perf_counter_ns() - source.first_ns) * 1e-9)
+    finally:
+        if proc is not None:
+            _stop(proc)
+        source.close()
+        output.close()
+        sink.close()
+    return summary, rate
+
+
+def _misses(s: dict) -> str:
+    c = s["counters"]
+    return (
+        f"{c['deadline_misses']} deadline misses in {s['cycles']} cycles "
+        f"({100 * s['timing']['deadline_miss_fraction']:.3f} %), {c['resyncs']} resyncs"
+    )
+
+
+def _vs_echo(stat: str, where: str, lat: dict, echo: dict, goal: str, note: str):
+    """The loop's latency statistic ``stat`` beside the echo loop's."""
+    return Measurement(
+        f"input-to-setpoint latency {stat[:-3]} ({where})",
+        1e-6 * lat[stat],
+        "s",
+        baseline="bare UDP echo loop (kernel time stamps, one reply), the same sender",
+        baseline_value=1e-6 * echo[stat],
+        goal=goal,
+        note=note,
+    )
+
+
+def transport_rows(mech: Mechanism, seconds: float) -> list[Measurement]:
+    """Latency, deadline misses and the rate with 10 % loss, each over ``seconds``."""
+    load0 = _load()
+    echo = echo_floor(seconds).summary()
+    clean, rate = live_run(mech, seconds)
+    lossy, rate_lossy = live_run(mech, seconds, LOSS)
+    tm, src, where = clean["timing"], lossy["source"], f"{seconds:g} s at 1 kHz"
+    lat, comp = tm["latency"], tm["compute"]
+    echo_note = f"echo loop: {echo['n']} datagrams, p50 {echo['p50_us']:.0f} us"
+    return [
+        _vs_echo(
+            "p99_us",
+            where,
+            lat,
+            echo,
+            "<= 0.5 ms",
+            "the sender at 1 kHz in its own process, the loop as `loadersim live` builds it "
+            f"(UDP source, virtual platform, one output); loop p50 / p99 / p99.9 "
+            f"{lat['p50_us']:.0f} / {lat['p99_us']:.0f} / {lat['p999_us']:.0f} us over "
+            f"{lat['n']} inputs (echo p99 {echo['p99_us']:.0f} us; {echo_note}); cycle compute "
+            f"p50 / p99 / max {comp['p50_us']:.0f} / {comp['p99_us']:.0f} / "
+            f"{comp['max_us']:.0f} us; before: {load0}",
+        ),
+        _vs_echo(
+            "max_us",
+            where,
+            lat,
+            echo,
+            "<= 2 ms",
+            f"loop max {lat['max_us']:.0f} us, echo max {echo['max_us']:.0f} us",
+        ),
+        Measurement(
+            f"deadline misses ({where})",
+            100 * tm["deadline_miss_fraction"],
+            "%",
+            goal="<= 0.1 %",
+            note=f"{_misses(clean)}; after: {_load()}",
+        ),
+        Measurement(
+            f"loop rate, {100 * LOSS:g} % datagram loss ({where})",
+            rate_lossy,
+            "Hz",
+            baseline="the same run without loss",
+            baseline_value=rate,
+            goal="1 kHz held",
+            note=f"cycles / wall time from the first cycle; {src['lost']} of "
+            f"{src['lost'] + src['accepted']} datagrams lost, {src['accepted']} accepted; "
+            "latency p99 / max {p99_us:.0f} / {max_us:.0f} us".format(**lossy["timing"]["latency"]),
+        ),
+        Measurement(
+            f"deadline misses, {100 * LOSS:g} % datagram loss ({where})",
+            100 * lossy["timing"]["deadline_miss_fraction"],
+            "%",
+            goal="<= 0.1 %",
+            note=f"{_misses(lossy)} (without loss: {_misses(clean)})",
+        ),
+    ]
+
+
+def run(quick: bool = False) -> list[Measurement]:
+    """The compute, latency, deadline and loss figures (quick: 3 s runs, about 15 s)."""
+    mech = Mechanism.reference()
+    rows = compute_rows(mech, 3.0 if quick else 60.0, 0.5 if quick else 10.0)
+    return rows + transport_rows(mech, 3.0 if quick else 60.0)
