@@ -34,6 +34,7 @@ PIPELINE = (
     "live",
     "send",
     "report",
+    "view",
     "demo",
     "bench",
 )
