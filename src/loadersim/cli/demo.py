@@ -179,11 +179,13 @@ def demo(
         log = _write_ride(tmp)
         sw = _run_sweep(mech, log)
         plans, cutoffs, p7 = _write_plans(mech, log, sw, tmp, series)
-        _write_simulation(mech, p7, tmp, series)
+        sim7 = _write_simulation(mech, p7, tmp, series)
         comparison = comparison_rows(sw, plans[PAPER_F_GR])
         print("\n== beside the paper")
         for what, text in comparison:
             print(f"  {what}: {text}")
+        with Stage("view"):
+            _write_view(p7, sim7, tmp / "view.html")
         with Stage("report"):
             (tmp / "sweep").mkdir()
             sw.save(tmp / "sweep", comparison=comparison)
@@ -193,10 +195,12 @@ def demo(
                 title=REPORT_TITLE,
                 ride=tmp / "ride.json",
                 figures=[(tmp / "workspace.png", WORKSPACE_CAPTION)],
+                view="view.html",
             )
     sys.stdout.flush()
     print(
-        f"\nwritten to {output}/: report.html (open it in a browser), ride.csv, ride.json, "
+        f"\nwritten to {output}/: report.html (open it in a browser), view.html (the 3D view "
+        f"of the 7 Hz plan: {output / 'view.html'}), ride.csv, ride.json, "
         "sweep/, "
         + ", ".join(f"plan-{fg:g}hz/" for fg in cutoffs)
         + ", simulation/, workspace.png, design.toml"
@@ -281,7 +285,7 @@ def _write_plans(mech, log, sw, tmp: Path, series: bool):
     return plans, cutoffs, p7
 
 
-def _write_simulation(mech, p7, tmp: Path, series: bool) -> None:
+def _write_simulation(mech, p7, tmp: Path, series: bool):
     """Servo simulation of the 7 Hz plan ``p7`` with and without feed-forward -> tmp/simulation
     (simulation.csv, at the plan's sample times, only with ``series``)."""
     from .._core._progress import Stage
@@ -297,3 +301,13 @@ def _write_simulation(mech, p7, tmp: Path, series: bool) -> None:
             tmp / "simulation", without_ff, title="Servo simulation of plan-7hz", series=series
         )
     print_simulation(sim)
+    return with_ff
+
+
+def _write_view(p7, sim7, path: Path) -> None:
+    """The viewer page of the 7 Hz plan ``p7``, with the desired and actual lengths of its
+    simulation ``sim7`` (docs/view.md)."""
+    from ..output.view import write_view
+    from .view import view_of_plan
+
+    write_view(view_of_plan(p7, title="loadersim demo: the 7 Hz plan", sim=sim7), path)

@@ -317,13 +317,26 @@ def report_command(
         Path, typer.Option("-o", "--output", help="HTML file to write.", dir_okay=False)
     ] = Path("report.html"),
     force: ForceOption = False,
+    view: Annotated[
+        Path | None,
+        typer.Option(
+            "--view",
+            help="A viewer page (`loadersim view ... -o VIEW.html`) to link from the report.",
+            dir_okay=False,
+        ),
+    ] = None,
 ):
     """Write one self-contained HTML page (figures embedded) for result directories and
-    live recordings (``loadersim live --record FILE``)."""
+    live recordings (``loadersim live --record FILE``); ``--view`` links a 3D view."""
+    import os
+
     from ..output.report import write_report
 
     if output.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"--output {output}: the report is HTML; give a .html name")
+    if view is not None and not view.is_file():
+        raise InputError(f"--view {view}: no such file; write it with `loadersim view`")
     target = output_file(output, force=force, inputs=directories)
-    write_report(directories, target)
+    link = None if view is None else os.path.relpath(view.resolve(), target.parent)
+    write_report(directories, target, view=link)
     print(f"report written to {output}")

@@ -215,7 +215,20 @@ def _toc(heads: list[tuple[str, str]]) -> str:
     return f"<nav id='contents'><h2>Contents</h2><ul>{items}</ul></nav>"
 
 
-def render_page(directories, *, title: str | None = None, ride=None, figures=()) -> str:
+def _view_section(view: str) -> tuple[list[tuple[str, str]], list[str]]:
+    """The link to a viewer page (``loadersim view``), relative to the report."""
+    link = html.escape(view, quote=True)
+    return [("view", "3D view")], [
+        "<h2 id='view'>3D view</h2>",
+        f"<p><a href='{link}'>{html.escape(view)}</a>: the mechanism in 3D following the "
+        "plan, with play, a time slider and time-synchronised charts (its own page, "
+        "self-contained; docs/view.md).</p>",
+    ]
+
+
+def render_page(
+    directories, *, title: str | None = None, ride=None, figures=(), view: str | None = None
+) -> str:
     """One HTML page of result ``directories`` (plan, sweep, simulation), as a string.
 
     Parameters
@@ -230,6 +243,8 @@ def render_page(directories, *, title: str | None = None, ride=None, figures=())
         ``compare_with_paper``, ``note``) shown first as the ride against the paper.
     figures : sequence of (path-like, str)
         PNG files and captions shown after the ride (e.g. the demo's workspace.png).
+    view : str, optional
+        A viewer page to link to (its address relative to the report), after the ride.
     """
     from .recording import is_recording, read_recording
 
@@ -242,6 +257,10 @@ def render_page(directories, *, title: str | None = None, ride=None, figures=())
         )
     ride_data = json.loads(Path(ride).read_text()) if ride is not None else None
     heads, body = _ride_section(ride_data, figures)
+    if view is not None:
+        h, parts = _view_section(view)
+        heads += h
+        body += parts
     for i, (d, summary) in enumerate(zip(dirs, summaries, strict=True)):
         if not isinstance(summary, dict):
             h, parts = _recording_section(summary, f"r{i + 1}-recording")
@@ -266,9 +285,11 @@ def render_report(directory) -> str:
     return render_page([directory])
 
 
-def write_report(directories, out, *, title: str | None = None, ride=None, figures=()) -> Path:
+def write_report(
+    directories, out, *, title: str | None = None, ride=None, figures=(), view=None
+) -> Path:
     """Write one HTML page (:func:`render_page`) for one or more result directories,
     atomically; returns the path."""
     dirs = [directories] if isinstance(directories, str | Path) else list(directories)
-    page = render_page(dirs, title=title, ride=ride, figures=figures)
+    page = render_page(dirs, title=title, ride=ride, figures=figures, view=view)
     return write_atomic(out, lambda p: p.write_text(page, encoding="utf-8"))
