@@ -122,3 +122,18 @@ def test_report_links_the_view(capsys, plan_dir, tmp_path):
     assert code == 0 and "<a href='views/v.html'>" in (tmp_path / "r.html").read_text()
     code, _, err = run_cli(capsys, "report", plan_dir, "-o", tmp_path / "r2.html", "--view", "x")
     assert code == 2 and "--view x: no such file" in err
+
+
+def test_vendored_files_are_those_recorded():
+    # VENDORED.md's sha256 of each file, recomputed here from the packaged bytes
+    import hashlib
+    from importlib.resources import files
+
+    from loadersim.output.view import WEB_FILES
+
+    web = files("loadersim.output").joinpath("web")
+    table = web.joinpath("VENDORED.md").read_text()
+    recorded = dict(re.findall(r"^\| (\S+) \|.*\| ([0-9a-f]{64}) \|$", table, re.M))
+    assert set(recorded) == set(WEB_FILES) - {"viewer.js"}
+    for name, digest in recorded.items():
+        assert hashlib.sha256(web.joinpath(name).read_bytes()).hexdigest() == digest
