@@ -87,14 +87,47 @@ def loop_rate(req: LiveRequest, source) -> float:
     return DEFAULT_RATE_HZ
 
 
-def _dashboard(spec: str, loop, allow_remote: bool):
-    from ..live.dashboard import DashboardServer
+def dashboard_view(mech) -> tuple[str, object]:
+    """The dashboard's viewer page (the design's scene; its charts fed live) and the
+    function that turns a status snapshot into the scene's frame (in the server's thread:
+    the forward problem of the commanded lengths, the joint centres)."""
+    from ..mechanism.kinematics import forward, pose_from_angles
+    from ..output.view import render_view
+    from ..output.view_model import POINTS
+    from .view import view_model_of
+
+    z = np.zeros(2)
+    s0 = np.asarray(mech.s_reference, dtype=float)
+    cols = {"t": np.array([0.0, 1.0]), "roll": z, "pitch": z, "sd1": z, "sd4": z, "F1": z,
+            "F4": z, "s1": np.full(2, s0[0]), "s4": np.full(2, s0[1])}  # fmt: skip
+    page = render_view(view_model_of(mech, cols, title="loadersim live", kind="live"))
+
+    def scene(status: dict) -> dict:
+        s, sd, F = status["s"], status["sd"], status["F"]
+        pose = forward(mech, np.asarray(s, dtype=float), strict=False)
+        if not bool(np.all(pose.assembled)):
+            return {}
+        pts = pose_from_angles(mech, pose.q, strict=False).points
+        roll, pitch = (float(x) for x in pose.q)
+        frame = {"t": status["t"], "s1": s[0], "s4": s[1], "sd1": sd[0], "sd4": sd[1],
+                 "F1": F[0], "F4": F[1], "roll": roll, "pitch": pitch}  # fmt: skip
+        frame["points"] = {n: np.asarray(pts[n], dtype=float).tolist() for n in POINTS}
+        return {"frame": frame}
+
+    return page, scene
+
+
+def _dashboard(spec: str, loop, mech, allow_remote: bool):
+    from ..live.dashboard import DashboardServer, dashboard_page
 
     host, _, port = spec.rpartition(":")
     if not host or not port.isdigit() or int(port) > 65535:
         raise InputError(f"--dashboard-at {spec}: give HOST:PORT, e.g. 127.0.0.1:8766")
+    viewer, scene = dashboard_view(mech)
     try:
-        return DashboardServer(host, int(port), on_command=loop.command, allow_remote=allow_remote)
+        page = dashboard_page(viewer)
+        return DashboardServer(host, int(port), on_command=loop.command, page=page,
+                               scene=scene, allow_remote=allow_remote)  # fmt: skip
     except OSError as exc:
         raise InputError(
             f"--dashboard-at {spec}: cannot listen there ({exc.strerror or exc})"
@@ -141,7 +174,7 @@ def build(mech, req: LiveRequest, on_row=None):
         platform.reset(loop.sv.park)
     servers = [_status_server(req.status, req.allow_remote)] if req.status else []
     if req.dashboard:
-        servers.append(_dashboard(req.dashboard, loop, req.allow_remote))
+        servers.append(_dashboard(req.dashboard, loop, mech, req.allow_remote))
     loop.outputs = [UdpOutput(host, port, key=req.key) for host, port in targets]
     if servers:
         publish = [s.publish for s in servers]

@@ -24,9 +24,18 @@ from .outputs import status_json
 __all__ = ["DashboardServer", "dashboard_page"]
 
 
-def dashboard_page() -> bytes:
-    """The page (HTML with its script and style inside)."""
-    return resources.files(__package__).joinpath("dashboard.html").read_bytes()
+def dashboard_page(viewer: str | None = None) -> bytes:
+    """The page: the dashboard's panel (its style and script inside) in ``viewer`` (the
+    HTML of a viewer page, :func:`loadersim.output.view.render_view`, whose 3D scene the
+    panel feeds), before its ``</body>``; without one, in a bare page."""
+    panel = resources.files(__package__).joinpath("dashboard_panel.html").read_text("utf-8")
+    if viewer is None:
+        viewer = "<!DOCTYPE html><html><head><meta charset='utf-8'><title>loadersim live</title>"
+        viewer += "</head><body></body></html>"
+    head, sep, tail = viewer.rpartition("</body>")
+    if not sep:
+        raise ValueError("the viewer page has no </body>")
+    return (head + panel + sep + tail).encode("utf-8")
 
 
 class DashboardServer:
@@ -81,6 +90,8 @@ class DashboardServer:
                  ("Content-Length", str(len(self._page)))]
             )  # fmt: skip
             return self._response(200, "OK", headers, self._page)
+        if request.path == "/favicon.ico":  # asked for by every browser: none, no error
+            return self._response(204, "No Content", self._headers([("Content-Length", "0")]), b"")
         return connection.respond(404, "GET / or the WebSocket /ws\n")
 
     def _handler(self, ws) -> None:

@@ -389,6 +389,8 @@ class LiveLoop:
             "state": STATE_NAMES[sv.state],
             "reason": sv.reason,
             "s": out[:2].tolist(),
+            "sd": out[2:4].tolist(),
+            "F": out[6:8].tolist(),
             "q_plan": self.planner.out[:2].tolist() if self._active else None,
             "use": {
                 "stroke": (np.abs(out[:2] - mid) / half).tolist(),

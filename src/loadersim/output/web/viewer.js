@@ -169,6 +169,11 @@ function makeCharts() {
     cursors.push({ u, line });
   }
 }
+// New data for chart ``id`` (x and one array per series, in the chart's order): the live
+// dashboard's rolling window (loadersim.live.dashboard).
+function setChartData(id, x, series) {
+  for (const c of charts) if (c.id === id) c.u.setData([x, ...series]);
+}
 function moveCursors(t) {
   for (const { u, line } of cursors) line.style.left = `${u.valToPos(t, "x")}px`;
 }
@@ -271,7 +276,7 @@ slider.addEventListener("input", () => {
 });
 window.addEventListener("resize", resize);
 
-window.loadersimView = { show, seek, state, frameAt, play, pause, setSpeed,
+window.loadersimView = { show, seek, state, frameAt, play, pause, setSpeed, setChartData,
                          charts: chartData, scene: sceneState, model: M };
 resetCamera();
 makeCharts();

@@ -1,0 +1,96 @@
+"""The live dashboard in a real headless Chromium (Debian's ``chromium``, Playwright), during
+a live run from a replayed log: the page shows RUNNING, its counters move, the 3D scene
+follows the commanded lengths, and its emergency-stop button brings the supervisor to
+ESTOP. Skips without /usr/bin/chromium (the line says how to install it); fails under CI=true.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from _live import check_limits, ride
+from test_view_browser import ARGS, CHROMIUM, _need_browser
+
+FS = 500.0
+
+
+@pytest.fixture
+def live_run(mech):
+    """A real-clock live loop replaying a 20 s ride at 500 Hz, with the dashboard."""
+    from loadersim.cli.live_run import dashboard_view
+    from loadersim.live.dashboard import DashboardServer, dashboard_page
+    from loadersim.live.loop import LiveLoop, LiveSettings
+    from loadersim.live.sources import ReplaySource
+
+    rows = []
+    src = ReplaySource(ride(duration=20.0, fs=FS, seed=81))
+    loop = LiveLoop(
+        mech, src, LiveSettings(fs=FS, duration_s=30.0), rows=lambda r: rows.append(r.copy())
+    )
+    viewer, scene = dashboard_view(mech)
+    server = DashboardServer("127.0.0.1", 0, on_command=loop.command,
+                             page=dashboard_page(viewer), scene=scene)  # fmt: skip
+    loop.set_status(server.publish)
+    result = {}
+    thread = threading.Thread(target=lambda: result.update(summary=loop.run()), daemon=True)
+    thread.start()
+    try:
+        yield loop, server, rows
+    finally:
+        loop.request_stop("test end")
+        thread.join(30)
+        server.close()
+        assert not thread.is_alive(), "the loop did not end"
+        check_limits(mech, np.array(rows), FS)
+
+
+def test_the_dashboard_shows_the_run_and_its_estop_stops_it(live_run):
+    _need_browser()
+    from playwright.sync_api import sync_playwright
+
+    loop, server, _ = live_run
+    host, port = server.address
+    url = f"http://{host}:{port}/"
+    messages = []
+    with sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(
+            tempfile.mkdtemp(), executable_path=str(CHROMIUM), args=ARGS, headless=True,
+            viewport={"width": 1400, "height": 900},
+        )  # fmt: skip
+        try:
+            page = ctx.new_page()
+            page.on("console", lambda m: messages.append((m.type, m.text)))
+            page.on("pageerror", lambda e: messages.append(("pageerror", str(e))))
+            page.goto(url)
+            page.wait_for_function(
+                "document.getElementById('live-state').textContent === 'RUNNING'", timeout=30_000
+            )
+            first = page.evaluate("window.loadersimDashboard.state()")
+            t0 = time.monotonic()
+            time.sleep(2.0)
+            later = page.evaluate("window.loadersimDashboard.state()")
+            rate = (later["drawn"] - first["drawn"]) / (time.monotonic() - t0)
+            assert later["last"]["counters"]["accepted"] > first["last"]["counters"]["accepted"]
+            assert later["frames"] > first["frames"]
+            # The scene shows what was commanded: the viewer's state holds the frame's lengths.
+            view = page.evaluate("window.loadersimView.state()")
+            assert abs(view["s1"] - later["last"]["s"][0]) < 0.05  # within one frame's motion
+            page.click("#live-estop")
+            page.wait_for_function(
+                "document.getElementById('live-state').textContent === 'ESTOP'", timeout=10_000
+            )
+            assert loop.sv.state == 4  # ESTOP
+            assert loop.counters["command_estop"] == 1
+        finally:
+            ctx.close()
+    errors = [m for m in messages if m[0] in ("error", "pageerror")]
+    assert errors == []
+    # Headless Chromium renders WebGL in software here: the page draws each new snapshot
+    # on the next animation frame, dropping older ones; say the rate, require it is live.
+    print(f"dashboard frames drawn: {rate:.1f} per second")
+    assert rate > 5.0
