@@ -198,3 +198,16 @@ def test_a_second_signal_stops_at_once_and_exits_standing_still(mech, tmp_path):
     check_limits(mech, R, 500.0)
     assert R[-1, COL["state"]] == ESTOP
     assert np.all(R[-1, COL["sd1"] : COL["sd1"] + 2] == 0.0)
+
+
+def test_a_recording_is_viewed_in_3d(tmp_path, capsys):
+    """``loadersim view`` reads a live recording: the commanded and measured lengths."""
+    log = write_sine_log(tmp_path / "sine.csv", 200)
+    rec = tmp_path / "rec.csv"
+    code, _, err = run_cli(capsys, "live", "--source", f"replay:{log}", "--clock", "simulated",
+                           "--record", rec)  # fmt: skip
+    assert code == 0, err
+    code, _, err = run_cli(capsys, "view", rec, "-o", tmp_path / "v.html")
+    assert code == 0, err
+    text = (tmp_path / "v.html").read_text()
+    assert "recording" in text and "loadersimView" in text

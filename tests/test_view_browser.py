@@ -114,8 +114,9 @@ def test_seek_moves_the_mechanism_as_planned(viewed):
     p, page, _, _ = viewed
     pistons = []
     for t in (1.0, 6.5):
-        st = page.evaluate(f"loadersimView.seek({t})")
         i = round(t * 200)  # the sine log's 200 Hz: every sample is shown (n < 20 000)
+        page.locator("#slider").fill(str(i))  # the slider itself, as a user drags it
+        st = page.evaluate("loadersimView.state()")
         assert st["sample"] == i and st["t"] == pytest.approx(p.t[i], abs=1e-12)
         # s1, s4 are kept in the page as float64: the acceptance's 1e-6 m, met exactly
         np.testing.assert_allclose([st["s1"], st["s4"]], p.s[i], rtol=0, atol=1e-6)

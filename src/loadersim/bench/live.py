@@ -4,16 +4,15 @@
   the loop calls them, over a seeded 1 kHz ride, back to back (best-of-3 mean) and paced
   at 1 kHz; beside the same cycle with NumPy per sample (:class:`NumpyCycle`). Also
   ``VirtualPlatform.step`` alone (it has no other method to compare with).
-* Latency and deadline misses at 1 kHz over 60 s (``quick``: 3 s): a :class:`LiveLoop`
-  (UdpSource on 127.0.0.1, the virtual platform, one setpoint output to a socket nobody
-  reads), real clock, fed by a sender in its own process (the GIL is not shared);
-  beside a bare UDP echo loop here (receive with the kernel's time stamps as the
-  UdpSource does, send one reply) fed by the same sender as long: the transport's floor.
+* Latency and deadline misses at 1 kHz over 60 s, sleeping and with ``--spin`` (quick:
+  3 s, spinning): a :class:`LiveLoop` (UdpSource on 127.0.0.1, the virtual platform, one
+  output to a socket nobody reads), real clock, fed by a sender in its own process;
+  beside a bare UDP echo loop here (the UdpSource's kernel time stamps, one reply) fed by
+  the same sender as long: the transport's floor.
 * The same run with the sender dropping 10 % (seeded): the loop's rate (cycles / wall
   time) beside the rate without loss, and its deadline misses.
 
-Numba's compilation is excluded (warmed up before each clock starts); the machine's
-load (``os.getloadavg``) is in the notes; no goal is asserted."""
+Numba's compilation is excluded; the machine's load is in the notes; no goal is asserted."""
 
 from __future__ import annotations
 
@@ -49,11 +48,9 @@ __all__ = ["NumpyCycle", "echo_floor", "live_run", "run"]
 FS = 1000.0
 #: The share of datagrams the lossy sender drops.
 LOSS = 0.1
-#: The sender, a fresh interpreter with the standard library only (it starts in tens of
-#: milliseconds): version-1 input datagrams (docs/live.md) at argv rate [Hz] for argv
-#: seconds to argv host:port, each dropped with probability argv loss (seeded; the seq
-#: numbers count on, so the receiver sees the gaps), paced as ``send_log`` paces: sleep
-#: until 0.3 ms before each send, then spin on the monotonic clock.
+#: The sender (a fresh interpreter, standard library only): version-1 datagrams at argv
+#: rate for argv seconds, each dropped with probability loss (seeded; seq counts on),
+#: paced as ``send_log``: sleep until 0.3 ms before each send, then spin.
 _SENDER = """
 import math, random, socket, struct, sys, time
 host, port, fs, seconds, loss, seed = sys.argv[1:7]
@@ -73,8 +70,7 @@ try:
 except OSError:
     pass
 """
-#: Seconds the sender goes on after the measured time (the loop's fade and park take
-#: about 1 s more); it is stopped as soon as the measurement ends.
+#: Seconds the sender goes on after the measured time (stopped when the run ends).
 _SENDER_EXTRA_S = 5.0
 #: Linux's SO_TIMESTAMPNS, as the UdpSource reads it (CLOCK_REALTIME, a timespec).
 _SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform == "linux" else None)
@@ -91,13 +87,10 @@ def _load() -> str:
 class NumpyCycle:
     """Baseline: one cycle of the online planner and a clamp, with NumPy per sample.
 
-    The planner's formulas (loadersim.live.online) through the library's array
-    functions on shape (1, 2): the low-pass's ``sosfilt`` and the washouts' ``lfilter``
-    of one sample with their state carried, q_ddot by the same backward difference,
-    ``pose_from_angles``, ``motion_from_angle_rates`` (Eqs. 3.2-3.5),
-    ``inverse_dynamics`` (Eq. 3.7) and ``np.clip`` to the strokes, speeds and
-    accelerations. Needs the washout and the low-pass (the default options); a new
-    object starts a new stream.
+    The planner's formulas (loadersim.live.online) on shape (1, 2): ``sosfilt`` and
+    ``lfilter`` of one sample, state carried, the same backward difference,
+    ``pose_from_angles``, ``motion_from_angle_rates``, ``inverse_dynamics`` and
+    ``np.clip`` to the limits. Needs the default washout and low-pass.
     """
 
     def __init__(self, mech: Mechanism, fs: float, options: PlanOptions):
@@ -263,9 +256,9 @@ def compute_rows(mech: Mechanism, seconds: float, paced_s: float) -> list[Measur
 # ---------------------------------------------------------------------------- transport
 
 
-def _sender(port: int, seconds: float, loss: float = 0.0, seed: int = 13) -> subprocess.Popen:
+def _sender(port: int, seconds: float, loss: float = 0.0):
     """The paced sender (:data:`_SENDER`) in its own process, to 127.0.0.1:port."""
-    args = ["127.0.0.1", port, FS, seconds + _SENDER_EXTRA_S, loss, seed]
+    args = ["127.0.0.1", port, FS, seconds + _SENDER_EXTRA_S, loss, 13]
     return subprocess.Popen([sys.executable, "-c", _SENDER, *map(str, args)])
 
 
@@ -335,16 +328,16 @@ class _FirstPoll(UdpSource):
         return super().poll(now_ns)
 
 
-def live_run(mech: Mechanism, seconds: float, loss: float = 0.0) -> tuple[dict, float]:
-    """``seconds`` of ``loadersim live`` on the real clock at 1 kHz, fed by the sender:
-    (the loop's summary, its achieved rate [Hz] = cycles / wall time)."""
+def live_run(mech: Mechanism, seconds: float, loss: float = 0.0, spin: bool = False):
+    """``seconds`` of ``loadersim live`` on the real clock at 1 kHz (``spin``: ``--spin``),
+    fed by the sender: (the loop's summary, its achieved rate [Hz] = cycles / wall time)."""
     source = _FirstPoll("127.0.0.1", 0)
     sink = _sink()
     output = UdpOutput(*sink.getsockname())
     proc = None
     try:
         platform = VirtualPlatform(mech, FS)
-        settings = LiveSettings(fs=FS, duration_s=seconds)
+        settings = LiveSettings(fs=FS, duration_s=seconds, spin=spin)
         loop = LiveLoop(mech, source, settings, outputs=[output], platform=platform)
         z = np.zeros(2)
         platform.reset(loop.sv.park)
@@ -384,13 +377,16 @@ def _vs_echo(stat: str, where: str, lat: dict, echo: dict, goal: str, note: str)
     )
 
 
-def transport_rows(mech: Mechanism, seconds: float) -> list[Measurement]:
-    """Latency, deadline misses and the rate with 10 % loss, each over ``seconds``."""
+def transport_rows(mech: Mechanism, seconds: float, spin: bool = False) -> list[Measurement]:
+    """Latency, deadline misses and the rate with 10 % loss, each over ``seconds``, of the
+    loop as it waits by default (sleeping until 0.3 ms before each deadline) or with
+    ``--spin`` (busy-waiting through the period)."""
     load0 = _load()
     echo = echo_floor(seconds).summary()
-    clean, rate = live_run(mech, seconds)
-    lossy, rate_lossy = live_run(mech, seconds, LOSS)
-    tm, src, where = clean["timing"], lossy["source"], f"{seconds:g} s at 1 kHz"
+    clean, rate = live_run(mech, seconds, spin=spin)
+    lossy, rate_lossy = live_run(mech, seconds, LOSS, spin=spin)
+    mode = "--spin" if spin else "sleeping"
+    tm, src, where = clean["timing"], lossy["source"], f"{seconds:g} s at 1 kHz, {mode}"
     lat, comp = tm["latency"], tm["compute"]
     echo_note = f"echo loop: {echo['n']} datagrams, p50 {echo['p50_us']:.0f} us"
     return [
@@ -444,7 +440,10 @@ def transport_rows(mech: Mechanism, seconds: float) -> list[Measurement]:
 
 
 def run(quick: bool = False) -> list[Measurement]:
-    """The compute, latency, deadline and loss figures (quick: 3 s runs, about 15 s)."""
+    """The compute, latency, deadline and loss figures (quick: 3 s runs with --spin, about
+    15 s; full: 60 s runs sleeping and spinning, about 9 minutes)."""
     mech = Mechanism.reference()
     rows = compute_rows(mech, 3.0 if quick else 60.0, 0.5 if quick else 10.0)
-    return rows + transport_rows(mech, 3.0 if quick else 60.0)
+    if quick:  # the recommended way to run it (docs/live.md); both in the full suite
+        return rows + transport_rows(mech, 3.0, spin=True)
+    return rows + transport_rows(mech, 60.0) + transport_rows(mech, 60.0, spin=True)

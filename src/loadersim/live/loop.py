@@ -10,10 +10,12 @@ Each cycle k (period h = 1 / fs, loop time t = k h):
    and, 50 times a second, the status.
 
 Timing (``clock="real"``): cycle k runs at its deadline D_k = t_0 + k h on the monotonic
-clock, or earlier, as soon as new input arrives after D_(k-1) (so that a datagram is
-answered at once, not up to a period later); the loop never runs two cycles in one period
-and never skips one (more than 20 periods behind, it starts its schedule afresh: counted
-as a resync). A setpoint sent later than D_k + h / 2 is a deadline miss. With
+clock, or earlier, as soon as new input arrives, but not before D_(k-2) (the loop is never
+more than one cycle ahead of its schedule) nor within h / 2 of the cycle before (a flood
+cannot speed it up): a datagram is answered at once, even when its sender's jitter
+brings two within one period. It never skips a cycle (more than 20 periods behind, it
+starts its schedule afresh: counted as a resync). A setpoint sent later than
+D_k + h / 2 is a deadline miss. With
 ``clock="simulated"`` each cycle takes the next input sample (a replay gives one per
 cycle; a UDP source is waited for), so a replay gives exactly the offline causal plan.
 """
@@ -47,7 +49,6 @@ from .supervisor import (
     Supervisor,
 )
 from .timing import (
-    PHASE_GAIN,
     Histogram,
     realtime_begin,
     realtime_end,
@@ -153,17 +154,17 @@ class LiveLoop:
         try:
             self._warm_up()
             self.sv.begin()
-            t0 = time.perf_counter_ns()
+            t0 = last = time.perf_counter_ns()
             k = 0
             ready = self.source.wait if getattr(self.source, "event_driven", False) else None
             spin = spin_time(period, s.spin, s.realtime)
             while True:
                 if s.clock == "real":
                     deadline = t0 + k * period
-                    if k:
-                        wait_until(deadline - period, None, spin)
+                    if k:  # see the module's notes: at most one cycle ahead, h/2 apart
+                        wait_until(max(last + period // 2, deadline - 2 * period), None, spin)
                         wait_until(deadline, ready, spin)
-                    start = time.perf_counter_ns()
+                    start = last = time.perf_counter_ns()
                     if start - deadline > RESYNC_PERIODS * period:
                         t0 += start - deadline
                         deadline = start
@@ -171,8 +172,7 @@ class LiveLoop:
                 else:
                     self._wait_simulated()
                     start = deadline = time.perf_counter_ns()
-                if self._cycle(k, start, deadline, period) and s.clock == "real":
-                    t0 -= self._phase_step(deadline, period)
+                self._cycle(k, start, deadline, period)
                 k += 1
                 if self.ending and self.sv.state == PARKED:
                     break
@@ -186,20 +186,6 @@ class LiveLoop:
                 realtime_end(policy)
             self.source.close()
         return self.summary()
-
-    def _phase_step(self, deadline: int, period: int) -> int:
-        """How far [ns] to move the schedule earlier so that datagrams arrive mid-period.
-
-        A datagram answered at once must arrive in its cycle's window (the period before
-        the deadline); near a window's edge, the sender's jitter puts two in one window and
-        the second waits a period. So the schedule follows the input's phase slowly (5 %
-        of the error a sample, at most 1 % of a period): the loop's rate stays the clock's.
-        """
-        offset = deadline - self._arrival  # how long before the deadline it came
-        if offset < 0:
-            return 0
-        err = min(offset, period) - period // 2
-        return max(-period // 100, min(period // 100, int(PHASE_GAIN * err)))
 
     def _warm_up(self) -> None:
         """Load the compiled kernels before the first cycle (a first call loads Numba's

@@ -19,8 +19,6 @@ from ..errors import InputError
 
 __all__ = ["Histogram", "realtime_begin", "realtime_end", "spin_time", "wait_until"]
 
-#: Fraction of the input's phase error the schedule follows per datagram (loop.LiveLoop).
-PHASE_GAIN = 0.05
 #: SCHED_FIFO priority of the loop's thread with ``realtime`` (of 1-99: above ordinary
 #: real-time helpers, below the kernel's own threads at 99).
 REALTIME_PRIORITY = 50
@@ -61,7 +59,7 @@ def spin_time(period_ns: int, spin: bool, realtime: bool = False) -> int:
     the whole period, or with ``realtime`` too all of it but :data:`SPIN_SLEEP_FRACTION`."""
     if not spin:
         return SPIN_NS
-    return int(period_ns * (1.0 - SPIN_SLEEP_FRACTION)) if realtime else period_ns
+    return int(period_ns * (1.0 - SPIN_SLEEP_FRACTION)) if realtime else 2 * period_ns
 
 
 def realtime_begin():
