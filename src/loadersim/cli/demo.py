@@ -11,9 +11,9 @@
 6. one HTML report of all of it, and where it is.
 
 The time series (each plan's ``plan.csv``, ``simulation/simulation.csv``) are written
-only with ``--series``; without it the demo's folder is about 13 MB (summaries,
-figures, the report, ``ride.csv``, ``ride.json``: the ride against the paper, for the
-report) instead of about 62 MB.
+only with ``--series``; without it the demo's folder is about 19 MB (summaries,
+figures, the report, the 3D view ``view.html``, ``ride.csv``, ``ride.json``: the ride
+against the paper, for the report) instead of about 68 MB.
 
 Everything goes to one directory (``-o/--output``, default ``loadersim-demo``), written
 through :func:`loadersim.cli._output.output_dir`: a directory the user had is never
