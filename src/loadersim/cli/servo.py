@@ -152,15 +152,6 @@ FullRateOption = Annotated[
     ),
 ]
 
-FullRateOption = Annotated[
-    bool,
-    typer.Option(
-        "--full-rate",
-        help="Write every servo step to simulation.csv (default: the steps at the "
-        "plan's sample times).",
-    ),
-]
-
 
 @app.command("simulate", short_help="Closed-loop servo simulation of a plan.")
 def simulate_command(
