@@ -88,6 +88,16 @@ def _friction(sd, cv, cc, vs):
 friction_force = _friction
 
 
+def friction_vector(friction) -> np.ndarray:
+    """The friction of the compiled kernels, (5,): viscous 1, 4 [N s/m], Coulomb 1, 4 [N],
+    velocity scale [m/s] (0: the sign law); zeros for None (frictionless)."""
+    fr = np.zeros(5)
+    if friction is not None:
+        fr[0:2], fr[2:4] = friction.viscous, friction.coulomb
+        fr[4] = friction.velocity_scale or 0.0
+    return fr
+
+
 @jit
 def _desired(rows, t0, inv_dt, t, j):
     """Column j of the plan rows at t, interpolated as Controller.desired does."""

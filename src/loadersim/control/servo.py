@@ -174,10 +174,7 @@ def feedforward_forces(mech: Mechanism, s, sd, sdd, friction) -> np.ndarray:
     from . import _fast_servo as fs  # Numba loads only when a simulation runs
 
     friction = design_friction(mech, friction)
-    fr = np.zeros(5)
-    if friction is not None:
-        fr[0:2], fr[2:4] = friction.viscous, friction.coulomb
-        fr[4] = friction.velocity_scale or 0.0
+    fr = fs.friction_vector(friction)
     s, sd, sdd = (np.ascontiguousarray(np.reshape(a, (-1, 2)), dtype=float) for a in (s, sd, sdd))
     out = np.empty(s.shape)
     bad = fs.inverse_dynamics_s(fs.constants(mech), fs.fk_constants(mech), s, sd, sdd, fr, out)

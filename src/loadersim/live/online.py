@@ -27,7 +27,7 @@ import numpy as np
 from scipy import signal
 
 from .._core._checks import check_cutoff
-from ..control._fast_servo import friction_force
+from ..control._fast_servo import friction_force, friction_vector
 from ..errors import InputError
 from ..mechanism._design_vector import C_S1_MAX, C_S1_MIN, C_S4_MAX, C_S4_MIN, constants, jit
 from ..mechanism._kernels import forces_kernel, pose_ext, sdd_kernel
@@ -100,8 +100,8 @@ def _washout(wash, st, k, rate, inv_fs, first):
 def online_step(c, fr, sos, zi_unit, wash, fs, st, wx, wy, out):
     """One sample of the causal plan: demand (omega_x, omega_y) [rad/s] -> ``out`` (15,).
 
-    ``c``: the design vector; ``fr``: friction (viscous 1, 4, Coulomb 1, 4, velocity
-    scale, on); ``sos`` (nsec, 6) and ``zi_unit`` (nsec, 2): the low-pass (nsec 0: none);
+    ``c``: the design vector; ``fr``: friction (``_fast_servo.friction_vector``);
+    ``sos`` (nsec, 6) and ``zi_unit`` (nsec, 2): the low-pass (nsec 0: none);
     ``wash`` (4, 3): b, a of the angle and of the rate filter (0 rows: no washout);
     ``st``: the state (see :class:`OnlinePlanner`).
     """
@@ -134,9 +134,8 @@ def online_step(c, fr, sos, zi_unit, wash, fs, st, wx, wy, out):
     sd4 = P[5] * roll_d
     sdd1, sdd4 = sdd_kernel(c, P, roll_d, pitch_d, roll_dd, pitch_dd)
     F1, F4 = forces_kernel(c, P, roll_d, pitch_d, roll_dd, pitch_dd, 1.0)
-    if fr[5] != 0.0:
-        F1 += friction_force(sd1, fr[0], fr[2], fr[4])
-        F4 += friction_force(sd4, fr[1], fr[3], fr[4])
+    F1 += friction_force(sd1, fr[0], fr[2], fr[4])  # + 0 for a frictionless design
+    F4 += friction_force(sd4, fr[1], fr[3], fr[4])
     inside = (c[C_S1_MIN] <= s1 <= c[C_S1_MAX]) and (c[C_S4_MIN] <= s4 <= c[C_S4_MAX])
     out[6], out[7], out[8], out[9], out[10], out[11] = s1, s4, sd1, sd4, sdd1, sdd4
     out[12], out[13], out[14] = F1, F4, 1.0 if inside else 0.0
@@ -182,7 +181,7 @@ class OnlinePlanner:
             raise InputError(f"rate {fs!r} Hz: give a positive rate")
         self.mech, self.fs, self.options = mech, float(fs), opts
         self._c = constants(mech)
-        self._fr = _friction_vector(mech)
+        self._fr = friction_vector(mech.friction)
         if opts.f_gr is None:
             self._sos, self._zi = np.zeros((0, 6)), np.zeros((0, 2))
         else:
@@ -226,12 +225,3 @@ def _normalized(design) -> np.ndarray:
         b, a = np.asarray(b, dtype=float), np.asarray(a, dtype=float)
         rows += [b / a[0], a / a[0]]
     return np.ascontiguousarray(rows)
-
-
-def _friction_vector(mech) -> np.ndarray:
-    """(viscous 1, 4, Coulomb 1, 4, velocity scale (0: sign law), on) of the design."""
-    f = mech.friction
-    if f is None:
-        return np.zeros(6)
-    vs = 0.0 if f.velocity_scale is None else float(f.velocity_scale)
-    return np.array([*np.asarray(f.viscous, float), *np.asarray(f.coulomb, float), vs, 1.0])

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..control._fast_servo import fk_constants, inverse_dynamics_s
+from ..control._fast_servo import fk_constants, friction_vector, inverse_dynamics_s
 from ..errors import InputError
 from ..mechanism._design_vector import constants, jit
 from .envelope import envelope
@@ -213,19 +213,7 @@ class Supervisor:
             )
         self.park = park
         self._c, self._f = constants(mech), fk_constants(mech)
-        fric = mech.friction
-        self._fr = (
-            np.zeros(5)
-            if fric is None
-            else np.array(
-                [
-                    *fric.viscous,
-                    *fric.coulomb,
-                    0.0 if fric.velocity_scale is None else fric.velocity_scale,
-                ],
-                dtype=float,
-            )
-        )
+        self._fr = friction_vector(mech.friction)
         self.cmd = np.zeros((3, 2))
         self.cmd[0] = park
         self._wish = np.zeros((3, 2))
