@@ -339,10 +339,6 @@ def live_run(mech: Mechanism, seconds: float, loss: float = 0.0, spin: bool = Fa
         platform = VirtualPlatform(mech, FS)
         settings = LiveSettings(fs=FS, duration_s=seconds, spin=spin)
         loop = LiveLoop(mech, source, settings, outputs=[output], platform=platform)
-        z = np.zeros(2)
-        platform.reset(loop.sv.park)
-        platform.step(loop.sv.park, z, z)  # the compiled step loaded before the run
-        platform.reset(loop.sv.park)
         source.open()
         proc = _sender(source.address[1], seconds, loss)
         summary = loop.run()

@@ -167,11 +167,6 @@ def build(mech, req: LiveRequest, on_row=None):
 
         platform = VirtualPlatform(mech, fs)
     loop = LiveLoop(mech, source, settings, options, platform=platform, rows=on_row)
-    if platform is not None:  # one step first: the compiled step is loaded before the run
-        z = np.zeros(2)
-        platform.reset(loop.sv.park)
-        platform.step(loop.sv.park, z, z)
-        platform.reset(loop.sv.park)
     servers = [_status_server(req.status, req.allow_remote)] if req.status else []
     if req.dashboard:
         servers.append(_dashboard(req.dashboard, loop, mech, req.allow_remote))

@@ -76,7 +76,8 @@ class LiveLoop:
     outputs : sequence
         Objects with ``send(seq, input_seq, state, flags, t, out)`` (setpoint datagrams).
     platform : loadersim.control.virtual.VirtualPlatform, optional
-        Stepped with each setpoint; its measured lengths are recorded.
+        Stepped with each setpoint; its measured lengths are recorded. The run starts it
+        at rest at the park lengths.
     rows : callable, optional
         Called with each cycle's recorded row (shape (26,), :data:`RECORD_COLUMNS`).
     status : callable, optional
@@ -189,9 +190,14 @@ class LiveLoop:
 
     def _warm_up(self) -> None:
         """Load the compiled kernels before the first cycle (a first call loads Numba's
-        cache: milliseconds), on throwaway state."""
+        cache: milliseconds), on throwaway state; the platform at rest at park."""
         self.planner.step(0.0, 0.0)
         self.planner.reset()
+        if self.platform is not None:
+            park, z = self.sv.park, np.zeros(2)
+            self.platform.reset(park)
+            self.platform.step(park, z, z)
+            self.platform.reset(park)
         dummy = Supervisor(self.mech, self.settings.fs, park=self.sv.park)
         dummy.step(None)
         dummy.begin()  # a ramp
