@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import json
 import threading
-from functools import partial
 from importlib import resources
 
 from .addresses import check_loopback
-from .outputs import status_json
+from .outputs import Snapshots, status_json
 
 __all__ = ["DashboardServer", "dashboard_page"]
 
@@ -64,22 +63,13 @@ class DashboardServer:
         self._response, self._headers = Response, Headers
         self._page = dashboard_page() if page is None else page
         self._on_command, self._scene = on_command, scene
-        self._latest: dict = {}
-        self._version = 0
-        self._cond = threading.Condition()
-        self._closed = False
+        self.snapshots = Snapshots()
+        self.publish = self.snapshots.publish  # the loop's: no encoding, no copy
         self.rejected_commands = 0
         self.server = serve(self._handler, host, port, process_request=self._http)
         self.address = self.server.socket.getsockname()[:2]
         self._thread = threading.Thread(target=self.server.serve_forever, daemon=True)
         self._thread.start()
-
-    def publish(self, status: dict) -> None:
-        """Swap in the newest snapshot (called by the loop: no encoding here)."""
-        with self._cond:
-            self._latest = status
-            self._version += 1
-            self._cond.notify_all()
 
     def _http(self, connection, request):
         if request.path == "/ws":
@@ -99,18 +89,13 @@ class DashboardServer:
         reader.start()
         seen = -1
         try:
-            while not self._closed:
-                with self._cond:
-                    self._cond.wait_for(partial(self._changed, seen), 0.5)
-                    seen, status = self._version, self._latest
+            while not self.snapshots.closed:
+                seen, status = self.snapshots.newer(seen, 0.5)
                 if status:
                     extra = self._scene(status) if self._scene else {}
                     ws.send(status_json({**status, **extra}).decode())
         except Exception:  # the browser went away: nothing to do for the loop
             return
-
-    def _changed(self, seen: int) -> bool:
-        return self._version != seen or self._closed
 
     def _commands(self, ws) -> None:
         try:
@@ -126,7 +111,5 @@ class DashboardServer:
             return
 
     def close(self) -> None:
-        self._closed = True
-        with self._cond:
-            self._cond.notify_all()
+        self.snapshots.close()
         self.server.shutdown()

@@ -5,7 +5,8 @@
 * :class:`StatusServer`: the status (state, pose, actuator use, counters, latency) over
   HTTP on the loopback address, for a browser: ``GET /status`` the latest as JSON,
   ``GET /events`` a server-sent-event stream of every snapshot (50 a second). It runs in
-  a daemon thread; the loop only swaps in the newest snapshot.
+  a daemon thread; the loop only swaps in the newest snapshot (:class:`Snapshots`), which
+  the server's threads encode.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from . import packets
 from .addresses import check_loopback
 
-__all__ = ["StatusServer", "UdpOutput", "status_json"]
+__all__ = ["Snapshots", "StatusServer", "UdpOutput", "status_json"]
 
 
 class UdpOutput:
@@ -48,15 +49,45 @@ class UdpOutput:
         self.sock.close()
 
 
+class Snapshots:
+    """The newest status snapshot: swapped in by the loop (no copy, no encoding there),
+    waited for by the servers' threads (:class:`StatusServer`, the dashboard's)."""
+
+    def __init__(self) -> None:
+        self.latest: dict = {}
+        self.version = 0
+        self.closed = False
+        self._cond = threading.Condition()
+
+    def publish(self, status: dict) -> None:
+        with self._cond:
+            self.latest = status
+            self.version += 1
+            self._cond.notify_all()
+
+    def newer(self, seen: int, timeout: float) -> tuple[int, dict]:
+        """(version, snapshot) once the version is not ``seen`` (or after ``timeout`` [s],
+        or once closed: then the same)."""
+        with self._cond:
+            self._cond.wait_for(partial(self._changed, seen), timeout)
+            return self.version, self.latest
+
+    def _changed(self, seen: int) -> bool:
+        return self.version != seen or self.closed
+
+    def close(self) -> None:
+        with self._cond:
+            self.closed = True
+            self._cond.notify_all()
+
+
 class StatusServer:
     """The status over HTTP on (host, port) (port 0: any free port, see :attr:`address`)."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 0, *, allow_remote: bool = False):
         check_loopback(host, f"--status http:{host}:{port}", allow_remote)  # the view's too
-        self._latest = b"{}"
-        self._cond = threading.Condition()
-        self._version = 0
-        self._closed = False
+        self.snapshots = Snapshots()
+        self.publish = self.snapshots.publish
         server = self
 
         class Handler(BaseHTTPRequestHandler):
@@ -65,7 +96,7 @@ class StatusServer:
 
             def do_GET(self):
                 if self.path == "/status":
-                    body = server._latest
+                    body = status_json(server.snapshots.latest)
                     self.send_response(200)
                     self.send_header("Content-Type", "application/json")
                     self.send_header("Content-Length", str(len(body)))
@@ -86,33 +117,18 @@ class StatusServer:
         self._thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
         self._thread.start()
 
-    def publish(self, status: dict) -> None:
-        """Swap in the newest snapshot (called by the loop)."""
-        data = status_json(status)
-        with self._cond:
-            self._latest = data
-            self._version += 1
-            self._cond.notify_all()
-
     def _stream(self, wfile) -> None:
         seen = -1
-        while not self._closed:
-            with self._cond:
-                self._cond.wait_for(partial(self._changed, seen), timeout=1.0)
-                seen, data = self._version, self._latest
+        while not self.snapshots.closed:
+            seen, status = self.snapshots.newer(seen, 1.0)
             try:
-                wfile.write(b"data: " + data + b"\n\n")
+                wfile.write(b"data: " + status_json(status) + b"\n\n")
                 wfile.flush()
             except OSError:
                 return
 
-    def _changed(self, seen: int) -> bool:
-        return self._version != seen or self._closed
-
     def close(self) -> None:
-        self._closed = True
-        with self._cond:
-            self._cond.notify_all()
+        self.snapshots.close()
         self.httpd.shutdown()
         self.httpd.server_close()
 
