@@ -32,6 +32,7 @@ from ..errors import InputError
 from ..planning.options import PlanOptions
 from .hold import InputHold
 from .online import OnlinePlanner
+from .packets import FLAG_ESTOP, FLAG_RESET, FLAG_STOP
 from .settings import (
     COMMANDS,
     HOLD_MAX_S,
@@ -57,9 +58,6 @@ from .timing import (
 )
 
 __all__ = ["RECORD_COLUMNS", "LiveLoop", "LiveSettings"]  # the first and last from .settings
-
-#: Input flags (docs/live.md, "Input datagrams").
-_STOP, _ESTOP, _RESET = 1, 2, 4
 
 
 class LiveLoop:
@@ -252,11 +250,11 @@ class LiveLoop:
     def _take(self, sample, k: int) -> bool:
         """Act on a new sample; whether the planner takes it."""
         sv, f = self.sv, sample.flags
-        if f & _ESTOP:
+        if f & FLAG_ESTOP:
             sv.emergency_stop("e-stop datagram")
-        if f & _RESET:
+        if f & FLAG_RESET:
             sv.reset("reset datagram")
-        if f & _STOP:
+        if f & FLAG_STOP:
             self.counters["stop_requests"] += 1
             sv.stop("stop datagram")
             return False

@@ -32,6 +32,14 @@ from ..control._fast_servo import fk_constants, friction_vector, inverse_dynamic
 from ..errors import InputError
 from ..mechanism._design_vector import constants, jit
 from .envelope import envelope
+from .packets import (
+    SP_ESTOP_LATCHED,
+    SP_HELD,
+    SP_INTERPOLATED,
+    SP_LIMITED,
+    SP_NO_TARGET,
+    STATES,
+)
 
 __all__ = [
     "ESTOP",
@@ -47,10 +55,12 @@ __all__ = [
 ]
 
 PARKED, STARTING, RUNNING, FADING, ESTOP = range(5)
-STATE_NAMES = ("PARKED", "STARTING", "RUNNING", "FADING", "ESTOP")
+#: The states' names, by their numbers: those of the setpoint datagram (packets.STATES).
+STATE_NAMES = STATES
 
 #: Setpoint flags (the setpoint datagram's, docs/live.md).
-FLAG_LIMITED, FLAG_HELD, FLAG_NO_TARGET, FLAG_ESTOP_LATCHED, FLAG_INTERPOLATED = 1, 2, 4, 8, 16
+FLAG_LIMITED, FLAG_HELD, FLAG_NO_TARGET = SP_LIMITED, SP_HELD, SP_NO_TARGET
+FLAG_ESTOP_LATCHED, FLAG_INTERPOLATED = SP_ESTOP_LATCHED, SP_INTERPOLATED
 #: Envelope results (internal): a wish not passed unchanged, no velocity kept every limit,
 #: the command's forces could not be computed (not assembled).
 _LIMITED, _INFEASIBLE, _NO_FORCE = 1, 2, 4
