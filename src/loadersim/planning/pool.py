@@ -15,9 +15,10 @@ import signal
 import sys
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import InvalidStateError, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
+from functools import partial
 
 from ..errors import InputError, LoadersimError
 
@@ -105,11 +106,25 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     """End the pool now: cancel what is queued and SIGKILL the workers (they hold nothing
     worth cleaning up; each plans into its own memory)."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
-    for p in procs:
-        p.kill()
-    pool.shutdown(wait=True, cancel_futures=True)
+    previous = threading.excepthook
+    threading.excepthook = partial(_quiet_cancelled, previous)
+    try:
+        for p in procs:
+            p.kill()
+        pool.shutdown(wait=True, cancel_futures=True)  # joins the pool's manager thread
+    finally:
+        threading.excepthook = previous
     for p in procs:
         p.join(timeout=5.0)
+
+
+def _quiet_cancelled(previous, args) -> None:
+    """The threads' excepthook while the pool is ended: Python 3.11's pool manager, finding
+    its workers killed, fails every pending future, and raises InvalidStateError on the
+    ones ``Executor.map`` cancelled when the interrupt left it (CPython gh-94777, fixed
+    in 3.12): a traceback after Ctrl-C's one line. Anything else goes to ``previous``."""
+    if not issubclass(args.exc_type, InvalidStateError):
+        previous(args)
 
 
 def map_parallel(fn, n_workers: int, f: list[float], bar) -> list:
