@@ -1,7 +1,8 @@
 """The live dashboard in a real headless Chromium (Debian's ``chromium``, Playwright), during
 a live run from a replayed log: the page shows RUNNING, its counters move, the 3D scene
-follows the commanded lengths, and its emergency-stop button brings the supervisor to
-ESTOP. Skips without /usr/bin/chromium (the line says how to install it); fails under CI=true.
+follows the commanded lengths, a drive key is refused once (a replay takes no controls),
+and its emergency-stop button brings the supervisor to ESTOP. Skips without
+/usr/bin/chromium (the line says how to install it); fails under CI=true.
 """
 
 from __future__ import annotations
@@ -80,6 +81,17 @@ def test_the_dashboard_shows_the_run_and_its_estop_stops_it(live_run):
             # The scene shows what was commanded: the viewer's state holds the frame's lengths.
             view = page.evaluate("window.loadersimView.state()")
             assert abs(view["s1"] - later["last"]["s"][0]) < 0.05  # within one frame's motion
+            # A replay takes no controls: the Drive box stays hidden, a drive key is
+            # refused once (the page shows why) and the page sends no more.
+            page.keyboard.down("ArrowUp")
+            page.wait_for_function(
+                "document.getElementById('live-msg').textContent.includes('no controls')",
+                timeout=10_000,
+            )
+            time.sleep(0.5)  # five sending periods
+            page.keyboard.up("ArrowUp")
+            assert server.rejected_controls == 1 and server.controls == 0
+            assert not page.is_visible("#live-drive")
             page.click("#live-estop")
             page.wait_for_function(
                 "document.getElementById('live-state').textContent === 'ESTOP'", timeout=10_000

@@ -8,6 +8,7 @@ import json
 import time
 import urllib.request
 
+import numpy as np
 import pytest
 
 from _live import LiveThread, check_limits, datagrams, ride, send
@@ -50,3 +51,114 @@ def test_status_frames_and_an_emergency_stop_over_the_websocket(mech):
 def test_the_dashboard_stays_on_this_machine_unless_allowed():
     with pytest.raises(InputError, match="beyond this machine"):
         DashboardServer("192.0.2.1", 0, on_command=print)
+
+
+# ------------------------------------------------------------------ the driver's controls
+
+
+def _control(a=0.5, b=0.0, s=0.0, d=1, **extra) -> str:
+    return json.dumps({"control": {"accelerator": a, "brake": b, "steering": s, "direction": d,
+                                   **extra}})  # fmt: skip
+
+
+def _wait_for(cond, what: str, timeout_s: float = 5.0) -> None:
+    end = time.monotonic() + timeout_s
+    while not cond():
+        assert time.monotonic() < end, what
+        time.sleep(0.005)
+
+
+def test_valid_controls_reach_the_source_as_sent():
+    # Seeded random controls over the whole of each range, its ends included: each reaches
+    # on_control with the values sent (JSON carries the doubles exactly: repr round-trips).
+    rng = np.random.default_rng(151)
+    sent = [(0.0, 1.0, -1.0, -1), (1.0, 0.0, 1.0, 0)]
+    sent += [(float(rng.uniform(0, 1)), float(rng.uniform(0, 1)), float(rng.uniform(-1, 1)),
+              int(rng.integers(-1, 2))) for _ in range(30)]  # fmt: skip
+    got = []
+    server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=lambda *c: got.append(c))
+    try:
+        host, port = server.address
+        with websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws:
+            for c in sent:
+                ws.send(_control(*c))
+            _wait_for(lambda: len(got) == len(sent), "the controls did not all arrive")
+    finally:
+        server.close()
+    assert got == sent
+    assert all(type(c[3]) is int for c in got)  # direction as a whole number
+    assert server.controls == len(sent) and server.rejected_controls == 0
+
+
+BAD_CONTROLS = [
+    ({"a": 1.01}, "accelerator = 1.01"),
+    ({"a": -0.01}, "accelerator = -0.01"),
+    ({"b": 2}, "brake = 2"),
+    ({"s": -1.5}, "steering = -1.5"),
+    ({"s": float("nan")}, "steering = NaN"),
+    ({"a": float("inf")}, "accelerator = Infinity"),
+    ({"a": "0.5"}, 'accelerator = "0.5"'),
+    ({"a": True}, "accelerator = true"),
+    ({"b": None}, "brake = null"),
+    ({"d": 2}, "direction = 2"),
+    ({"d": 0.5}, "direction = 0.5"),
+    ({"d": "forward"}, 'direction = "forward"'),
+]
+
+
+def test_invalid_controls_are_answered_counted_and_not_passed_on():
+    got = []
+    server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=lambda *c: got.append(c))
+    messages = [(_control(**bad), want) for bad, want in BAD_CONTROLS]
+    missing = json.dumps({"control": {"accelerator": 0.5, "brake": 0.0, "steering": 0.0}})
+    messages += [
+        (missing, "direction is missing"),
+        (_control(gear=2), "unknown key 'gear'"),
+        (json.dumps({"control": [0.5, 0, 0, 1]}), "give an object"),
+    ]
+    try:
+        host, port = server.address
+        with websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws:
+            for text, want in messages:
+                ws.send(text)
+                reply = json.loads(ws.recv(timeout=5))
+                assert reply["refused"] == "control" and want in reply["error"], (text, reply)
+            ws.send(_control(0.25))  # the connection goes on: a valid one still passes
+            _wait_for(lambda: got, "a valid control after the bad ones did not arrive")
+    finally:
+        server.close()
+    assert got == [(0.25, 0.0, 0.0, 1)]
+    assert server.rejected_controls == len(messages) and server.rejected_commands == 0
+
+
+def test_a_source_that_is_not_driven_refuses_controls():
+    server = DashboardServer("127.0.0.1", 0, on_command=print)  # no on_control
+    try:
+        host, port = server.address
+        with websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws:
+            ws.send(_control())
+            reply = json.loads(ws.recv(timeout=5))
+    finally:
+        server.close()
+    assert reply == {"error": "this source takes no controls", "refused": "control"}
+    assert server.rejected_controls == 1 and server.controls == 0
+
+
+def test_a_source_that_refuses_controls_is_heard():
+    # set_controls raising (a source's own refusal) is answered and counted like a bad value;
+    # the connection goes on.
+    def refuse(*controls):
+        raise ValueError("the parking brake is on")
+
+    server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=refuse)
+    try:
+        host, port = server.address
+        with websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws:
+            replies = []
+            for _ in range(2):
+                ws.send(_control())
+                replies.append(json.loads(ws.recv(timeout=5)))
+    finally:
+        server.close()
+    assert replies == [{"error": "the parking brake is on", "refused": "control"}] * 2
+    assert server.rejected_controls == 2 and server.controls == 0

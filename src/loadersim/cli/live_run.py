@@ -124,10 +124,12 @@ def _dashboard(spec: str, loop, mech, allow_remote: bool):
     if not host or not port.isdigit() or int(port) > 65535:
         raise InputError(f"--dashboard-at {spec}: give HOST:PORT, e.g. 127.0.0.1:8766")
     viewer, scene = dashboard_view(mech)
+    # A driven source (--source loader) takes the page's keyboard and gamepad controls.
+    on_control = getattr(loop.source, "set_controls", None)
     try:
         page = dashboard_page(viewer)
-        return DashboardServer(host, int(port), on_command=loop.command, page=page,
-                               scene=scene, allow_remote=allow_remote)  # fmt: skip
+        return DashboardServer(host, int(port), on_command=loop.command, on_control=on_control,
+                               page=page, scene=scene, allow_remote=allow_remote)  # fmt: skip
     except OSError as exc:
         raise InputError(
             f"--dashboard-at {spec}: cannot listen there ({exc.strerror or exc})"
