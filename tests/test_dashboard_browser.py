@@ -10,6 +10,7 @@ from __future__ import annotations
 import tempfile
 import threading
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -50,56 +51,64 @@ def live_run(mech):
         check_limits(mech, np.array(rows), FS)
 
 
-def test_the_dashboard_shows_the_run_and_its_estop_stops_it(live_run):
+@contextmanager
+def dashboard_in_browser(server, messages: list, height: int = 900):
+    """The dashboard of ``server`` open in headless Chromium (the page; closed at the end),
+    its console messages and page errors appended to ``messages`` as (type, text)."""
     _need_browser()
     from playwright.sync_api import sync_playwright
 
-    loop, server, _ = live_run
     host, port = server.address
-    url = f"http://{host}:{port}/"
-    messages = []
     with sync_playwright() as pw:
         ctx = pw.chromium.launch_persistent_context(
             tempfile.mkdtemp(), executable_path=str(CHROMIUM), args=ARGS, headless=True,
-            viewport={"width": 1400, "height": 900},
+            viewport={"width": 1400, "height": height},
         )  # fmt: skip
         try:
             page = ctx.new_page()
             page.on("console", lambda m: messages.append((m.type, m.text)))
             page.on("pageerror", lambda e: messages.append(("pageerror", str(e))))
-            page.goto(url)
-            page.wait_for_function(
-                "document.getElementById('live-state').textContent === 'RUNNING'", timeout=30_000
-            )
-            first = page.evaluate("window.loadersimDashboard.state()")
-            t0 = time.monotonic()
-            time.sleep(2.0)
-            later = page.evaluate("window.loadersimDashboard.state()")
-            rate = (later["drawn"] - first["drawn"]) / (time.monotonic() - t0)
-            assert later["last"]["counters"]["accepted"] > first["last"]["counters"]["accepted"]
-            assert later["frames"] > first["frames"]
-            # The scene shows what was commanded: the viewer's state holds the frame's lengths.
-            view = page.evaluate("window.loadersimView.state()")
-            assert abs(view["s1"] - later["last"]["s"][0]) < 0.05  # within one frame's motion
-            # A replay takes no controls: the Drive box stays hidden, a drive key is
-            # refused once (the page shows why) and the page sends no more.
-            page.keyboard.down("ArrowUp")
-            page.wait_for_function(
-                "document.getElementById('live-msg').textContent.includes('no controls')",
-                timeout=10_000,
-            )
-            time.sleep(0.5)  # five sending periods
-            page.keyboard.up("ArrowUp")
-            assert server.rejected_controls == 1 and server.controls == 0
-            assert not page.is_visible("#live-drive")
-            page.click("#live-estop")
-            page.wait_for_function(
-                "document.getElementById('live-state').textContent === 'ESTOP'", timeout=10_000
-            )
-            assert loop.sv.state == 4  # ESTOP
-            assert loop.counters["command_estop"] == 1
+            page.goto(f"http://{host}:{port}/")
+            yield page
         finally:
             ctx.close()
+
+
+def test_the_dashboard_shows_the_run_and_its_estop_stops_it(live_run):
+
+    loop, server, _ = live_run
+    messages = []
+    with dashboard_in_browser(server, messages) as page:
+        page.wait_for_function(
+            "document.getElementById('live-state').textContent === 'RUNNING'", timeout=30_000
+        )
+        first = page.evaluate("window.loadersimDashboard.state()")
+        t0 = time.monotonic()
+        time.sleep(2.0)
+        later = page.evaluate("window.loadersimDashboard.state()")
+        rate = (later["drawn"] - first["drawn"]) / (time.monotonic() - t0)
+        assert later["last"]["counters"]["accepted"] > first["last"]["counters"]["accepted"]
+        assert later["frames"] > first["frames"]
+        # The scene shows what was commanded: the viewer's state holds the frame's lengths.
+        view = page.evaluate("window.loadersimView.state()")
+        assert abs(view["s1"] - later["last"]["s"][0]) < 0.05  # within one frame's motion
+        # A replay takes no controls: the Drive box stays hidden, a drive key is
+        # refused once (the page shows why) and the page sends no more.
+        page.keyboard.down("ArrowUp")
+        page.wait_for_function(
+            "document.getElementById('live-msg').textContent.includes('no controls')",
+            timeout=10_000,
+        )
+        time.sleep(0.5)  # five sending periods
+        page.keyboard.up("ArrowUp")
+        assert server.rejected_controls == 1 and server.controls == 0
+        assert not page.is_visible("#live-drive")
+        page.click("#live-estop")
+        page.wait_for_function(
+            "document.getElementById('live-state').textContent === 'ESTOP'", timeout=10_000
+        )
+        assert loop.sv.state == 4  # ESTOP
+        assert loop.counters["command_estop"] == 1
     errors = [m for m in messages if m[0] in ("error", "pageerror")]
     assert errors == []
     # Headless Chromium renders WebGL in software here: the page draws each new snapshot

@@ -7,7 +7,6 @@ speed rising and the heading turning, and the platform moves. Skips without
 from __future__ import annotations
 
 import math
-import tempfile
 import threading
 import time
 
@@ -17,7 +16,7 @@ import pytest
 from _live import check_limits
 from loadersim.live.packets import InputSample
 from loadersim.live.sources import Source
-from test_view_browser import ARGS, CHROMIUM, _need_browser
+from test_dashboard_browser import dashboard_in_browser
 
 FS = 200.0
 #: The source treats controls older than this as lost (the loader source's rule) [s].
@@ -112,52 +111,37 @@ def _hold(page, seconds: float, frames: list) -> None:
 
 
 def test_keys_on_the_page_drive_the_loader_and_move_the_platform(driven):
-    _need_browser()
-    from playwright.sync_api import sync_playwright
-
     loop, server = driven
-    host, port = server.address
     messages, frames = [], []
-    with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(
-            tempfile.mkdtemp(), executable_path=str(CHROMIUM), args=ARGS, headless=True,
-            viewport={"width": 1400, "height": 700},
-        )  # fmt: skip
-        try:
-            page = ctx.new_page()
-            page.on("console", lambda m: messages.append((m.type, m.text)))
-            page.on("pageerror", lambda e: messages.append(("pageerror", str(e))))
-            page.goto(f"http://{host}:{port}/")
-            page.wait_for_function(
-                "document.getElementById('live-state').textContent === 'RUNNING'"
-                " && document.getElementById('live-drive').className === 'on'",
-                timeout=30_000,
-            )
-            assert page.evaluate("document.documentElement.scrollHeight > innerHeight")
-            heading0 = _shown(page, "heading")
-            page.keyboard.down("ArrowUp")
-            _hold(page, 2.0, frames)
-            speed = _shown(page, "speed")
-            page.keyboard.down("ArrowLeft")
-            _hold(page, 2.0, frames)
-            heading = _shown(page, "heading")
-            page.keyboard.up("ArrowLeft")
-            page.keyboard.up("ArrowUp")
-            page.keyboard.down("ArrowDown")  # braking: also a key that would scroll the page
-            _hold(page, 0.5, frames)
-            page.keyboard.up("ArrowDown")
-            scrolled = page.evaluate("window.scrollY")
-            shown_origin = page.evaluate("window.loadersimDashboard.state().last.vehicle.controls")
-            # Losing focus lets go: accelerator 0 at once, then nothing more is sent.
-            page.keyboard.down("ArrowUp")
-            time.sleep(0.3)
-            page.evaluate("window.dispatchEvent(new Event('blur'))")
-            sent = page.evaluate("window.loadersimDashboard.state().drive.sent")
-            time.sleep(0.5)
-            after_blur = page.evaluate("window.loadersimDashboard.state().drive")
-            page.keyboard.up("ArrowUp")
-        finally:
-            ctx.close()
+    with dashboard_in_browser(server, messages, height=700) as page:
+        page.wait_for_function(
+            "document.getElementById('live-state').textContent === 'RUNNING'"
+            " && document.getElementById('live-drive').className === 'on'",
+            timeout=30_000,
+        )
+        assert page.evaluate("document.documentElement.scrollHeight > innerHeight")
+        heading0 = _shown(page, "heading")
+        page.keyboard.down("ArrowUp")
+        _hold(page, 2.0, frames)
+        speed = _shown(page, "speed")
+        page.keyboard.down("ArrowLeft")
+        _hold(page, 2.0, frames)
+        heading = _shown(page, "heading")
+        page.keyboard.up("ArrowLeft")
+        page.keyboard.up("ArrowUp")
+        page.keyboard.down("ArrowDown")  # braking: also a key that would scroll the page
+        _hold(page, 0.5, frames)
+        page.keyboard.up("ArrowDown")
+        scrolled = page.evaluate("window.scrollY")
+        shown_origin = page.evaluate("window.loadersimDashboard.state().last.vehicle.controls")
+        # Losing focus lets go: accelerator 0 at once, then nothing more is sent.
+        page.keyboard.down("ArrowUp")
+        time.sleep(0.3)
+        page.evaluate("window.dispatchEvent(new Event('blur'))")
+        sent = page.evaluate("window.loadersimDashboard.state().drive.sent")
+        time.sleep(0.5)
+        after_blur = page.evaluate("window.loadersimDashboard.state().drive")
+        page.keyboard.up("ArrowUp")
     # Full accelerator after a 0.3 s ramp for 2 s: the fake vehicle (2 m/s^2) reaches about
     # 3.4 m/s = 12 km/h, the loader some km/h; 1 km/h is plainly moving.
     assert speed > 1.0, f"speed shown {speed} km/h after 2 s of accelerator"
