@@ -38,17 +38,24 @@ def live_run(mech):
     server = DashboardServer("127.0.0.1", 0, on_command=loop.command,
                              page=dashboard_page(viewer), scene=scene)  # fmt: skip
     loop.set_status(server.publish)
-    result = {}
-    thread = threading.Thread(target=lambda: result.update(summary=loop.run()), daemon=True)
+    with running(loop, server, rows):
+        yield loop, server, rows
+
+
+@contextmanager
+def running(loop, server, rows: list):
+    """``loop`` run in a thread; at the end stopped (a fade to park), its dashboard
+    ``server`` closed and the recorded commands ``rows`` checked against the limits."""
+    thread = threading.Thread(target=loop.run, daemon=True)
     thread.start()
     try:
-        yield loop, server, rows
+        yield
     finally:
         loop.request_stop("test end")
         thread.join(30)
         server.close()
         assert not thread.is_alive(), "the loop did not end"
-        check_limits(mech, np.array(rows), FS)
+        check_limits(loop.mech, np.array(rows), loop.settings.fs)
 
 
 @contextmanager

@@ -13,10 +13,9 @@ import time
 import numpy as np
 import pytest
 
-from _live import check_limits
 from loadersim.live.packets import InputSample
 from loadersim.live.sources import Source
-from test_dashboard_browser import dashboard_in_browser
+from test_dashboard_browser import dashboard_in_browser, running
 
 FS = 200.0
 #: The source treats controls older than this as lost (the loader source's rule) [s].
@@ -79,17 +78,8 @@ def driven(mech):
     server = servers[0]
     src = loop.source
     loop.set_status(lambda st: server.publish({**st, "vehicle": src.vehicle()}))
-    result = {}
-    thread = threading.Thread(target=lambda: result.update(summary=loop.run()), daemon=True)
-    thread.start()
-    try:
+    with running(loop, server, rows):
         yield loop, server
-    finally:
-        loop.request_stop("test end")
-        thread.join(30)
-        server.close()
-        assert not thread.is_alive(), "the loop did not end"
-        check_limits(mech, np.array(rows), FS)
 
 
 def _shown(page, name: str) -> float:
@@ -110,6 +100,18 @@ def _hold(page, seconds: float, frames: list) -> None:
         time.sleep(0.05)
 
 
+def _gaps(server, seconds: float) -> np.ndarray:
+    """The times between the control messages the server passed on, seen by polling its
+    count every 5 ms for ``seconds`` [s]."""
+    seen, count, end = [], server.controls, time.monotonic() + seconds
+    while time.monotonic() < end:
+        if server.controls != count:
+            count = server.controls
+            seen.append(time.monotonic())
+        time.sleep(0.005)
+    return np.diff(seen)
+
+
 def test_keys_on_the_page_drive_the_loader_and_move_the_platform(driven):
     loop, server = driven
     messages, frames = [], []
@@ -127,6 +129,8 @@ def test_keys_on_the_page_drive_the_loader_and_move_the_platform(driven):
         page.keyboard.down("ArrowLeft")
         _hold(page, 2.0, frames)
         heading = _shown(page, "heading")
+        gaps = _gaps(server, 1.0)  # both keys held, the values steady: the repeats only
+        page_gap_ms = page.evaluate("window.loadersimDashboard.state().drive.gapMs")
         page.keyboard.up("ArrowLeft")
         page.keyboard.up("ArrowUp")
         page.keyboard.down("ArrowDown")  # braking: also a key that would scroll the page
@@ -161,6 +165,12 @@ def test_keys_on_the_page_drive_the_loader_and_move_the_platform(driven):
         f"{1e3 * moved:.1f} mm, turned {turned:.4f} rad; {server.controls} controls"
     )
     assert moved > 1e-3 or turned > 1e-3, (moved, turned)
-    assert server.controls > 40 and server.rejected_controls == 0  # >= 10 a second for 4.5 s
+    # Held keys: the page sends at least every 100 ms, so the controls never go stale at
+    # the source (lost after 0.25 s): the page's own longest gap between two sends, and
+    # those the server saw (this test's polling adds up to 5 ms, a busy machine more).
+    print(f"controls passed on: {server.controls}; longest gap between sends "
+          f"{page_gap_ms:.0f} ms (page), {1e3 * gaps.max():.0f} ms (server)")  # fmt: skip
+    assert page_gap_ms < 1e3 * CONTROLS_LOST_S and gaps.max() < CONTROLS_LOST_S
+    assert len(gaps) >= 5 and server.rejected_controls == 0
     errors = [m for m in messages if m[0] in ("error", "pageerror")]
     assert errors == []

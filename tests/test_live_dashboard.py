@@ -162,3 +162,25 @@ def test_a_source_that_refuses_controls_is_heard():
         server.close()
     assert replies == [{"error": "the parking brake is on", "refused": "control"}] * 2
     assert server.rejected_controls == 2 and server.controls == 0
+
+
+def test_the_control_socket_takes_controls_and_sends_no_snapshots():
+    # /ws/controls (the page's sender worker): the same messages as /ws, but the snapshots
+    # go only to /ws. A snapshot published before both connect: /ws gets it at once.
+    got = []
+    server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=lambda *c: got.append(c))
+    server.publish({"t": 1.5, "state": "RUNNING"})
+    try:
+        host, port = server.address
+        with (
+            websockets.connect(f"ws://{host}:{port}/ws/controls", open_timeout=5) as ctl,
+            websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws,
+        ):
+            assert json.loads(ws.recv(timeout=5)) == {"t": 1.5, "state": "RUNNING"}
+            ctl.send(_control(0.75))
+            ctl.send(_control(a=7))
+            first = json.loads(ctl.recv(timeout=5))  # the refusal, not a snapshot
+    finally:
+        server.close()
+    assert got == [(0.75, 0.0, 0.0, 1)]
+    assert first["refused"] == "control" and "accelerator = 7" in first["error"]

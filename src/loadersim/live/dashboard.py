@@ -34,6 +34,9 @@ CONTROL_RANGES = {
     "steering": (-1.0, 1.0),
     "direction": (-1, 1),
 }
+#: The WebSocket of the page's control sender (a worker): messages as on ``/ws``, no
+#: snapshots sent.
+CONTROLS_PATH = "/ws/controls"
 #: The answer to a control message when the source takes none (the page shows it once).
 NO_CONTROLS = "this source takes no controls"
 
@@ -135,7 +138,7 @@ class DashboardServer:
         self._thread.start()
 
     def _http(self, connection, request):
-        if request.path == "/ws":
+        if request.path in ("/ws", CONTROLS_PATH):
             return None  # the WebSocket handshake goes on
         if request.path in ("/", "/index.html"):
             headers = self._headers(
@@ -145,9 +148,12 @@ class DashboardServer:
             return self._response(200, "OK", headers, self._page)
         if request.path == "/favicon.ico":  # asked for by every browser: none, no error
             return self._response(204, "No Content", self._headers([("Content-Length", "0")]), b"")
-        return connection.respond(404, "GET / or the WebSocket /ws\n")
+        return connection.respond(404, "GET / or the WebSocket /ws (or /ws/controls)\n")
 
     def _handler(self, ws) -> None:
+        if ws.request.path == CONTROLS_PATH:  # the page's control sender: no snapshots
+            self._commands(ws)
+            return
         reader = threading.Thread(target=self._commands, args=(ws,), daemon=True)
         reader.start()
         seen = -1
