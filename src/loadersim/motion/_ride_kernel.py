@@ -13,7 +13,7 @@ _inline = numba.njit(cache=True, nogil=True, inline="always")
 
 
 @_inline
-def _configuration(g, k, c, load, x, u, j):  # pragma: no cover
+def configuration(g, k, c, load, x, u, j):  # pragma: no cover
     """Bit mask of the contacts in touch at state ``x`` and input ``u[:, j]``."""
     nq = x.shape[0] // 2
     conf = 0
@@ -30,7 +30,7 @@ def _configuration(g, k, c, load, x, u, j):  # pragma: no cover
 
 
 @_inline
-def _affine(A, B, e, conf, x, u, j, out):  # pragma: no cover
+def affine(A, B, e, conf, x, u, j, out):  # pragma: no cover
     """out = A[conf] x + B[conf] u[:, j] + e[conf] (a step of the state or an output)."""
     nx, nu = x.shape[0], u.shape[0]
     for r in range(A.shape[1]):
@@ -60,10 +60,7 @@ def contact_loop(
     (states 1, 2) exceeds ``limit`` [rad] in magnitude (or is not finite), the loop
     stops there and ``stop`` gets (sample, 1 or 2).
     """
-    Ad, Bd, ed = step
-    As, Bs, es = sub
-    Cy, Dy, cy = out
-    nx = Ad.shape[1]
+    nx = step[0].shape[1]
     keep = xs.shape[1] == u.shape[1]
     xn = np.empty(nx)
     xt = np.empty(nx)
@@ -75,16 +72,28 @@ def contact_loop(
                 stop[0] = j
                 stop[1] = i
                 return
-        conf = _configuration(g, k, c, load, x, u, j)
+        conf = switched_step(step, sub, n_sub, out, g, k, c, load, x, u, j, y[:, j], xn, xt)
         for i in range(3):
             if not (conf >> i) & 1:
                 off[i] += 1
-        _affine(Cy, Dy, cy, conf, x, u, j, y[:, j])
-        _affine(Ad, Bd, ed, conf, x, u, j, xn)
-        if _configuration(g, k, c, load, xn, u, j) != conf:
-            xt[:] = x
-            for _ in range(n_sub):
-                cs = _configuration(g, k, c, load, xt, u, j)
-                _affine(As, Bs, es, cs, xt, u, j, xn)
-                xt[:] = xn
-        x[:] = xn
+
+
+@_inline
+def switched_step(step, sub, n_sub, out, g, k, c, load, x, u, j, y, xn, xt):  # pragma: no cover
+    """One sample of the switched recursion: the output ``y`` (5,) at state ``x``, then ``x``
+    advanced in place (``xn``, ``xt``: scratch of the state's size); returns the
+    configuration at the sample's start (see :func:`contact_loop`)."""
+    Ad, Bd, ed = step
+    As, Bs, es = sub
+    Cy, Dy, cy = out
+    conf = configuration(g, k, c, load, x, u, j)
+    affine(Cy, Dy, cy, conf, x, u, j, y)
+    affine(Ad, Bd, ed, conf, x, u, j, xn)
+    if configuration(g, k, c, load, xn, u, j) != conf:
+        xt[:] = x
+        for _ in range(n_sub):
+            cs = configuration(g, k, c, load, xt, u, j)
+            affine(As, Bs, es, cs, xt, u, j, xn)
+            xt[:] = xn
+    x[:] = xn
+    return conf

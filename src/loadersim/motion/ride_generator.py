@@ -15,11 +15,18 @@ from scipy.signal import lfilter
 
 from .logs import CabLog
 from .ride_model import RideModel, RideRangeError
-from .ride_params import G
+from .ride_params import G, RideParameters
 from .scenario import Scenario, check_scenario, ride_source, scenario_from
 from .terrain import TrackGenerator
 
-__all__ = ["generate", "generate_chunks", "road_chunks", "run_ride", "scenario_log"]
+__all__ = [
+    "RoadInput",
+    "generate",
+    "generate_chunks",
+    "road_chunks",
+    "run_ride",
+    "scenario_log",
+]
 
 
 def generate_chunks(
@@ -125,38 +132,55 @@ def road_chunks(s: Scenario, chunk: int = 65536):
     """The road at the contacts for the ride of ``s``, chunk by chunk: yields ``(u, start)``.
 
     ``u`` (6, m) is the height under the front-left, front-right wheels and the mean
-    under the rear axle [m], then their rates [m/s]; ``start`` is the index of the
-    chunk's first sample in the record, negative for the warm-up that precedes it:
-    the terrain over the wheel base, so that the rear axle has a road, plus 20 s of
-    settling, so that the record starts in steady state.
+    under the rear axle [m], then their rates [m/s] (:class:`RoadInput`); ``start`` is
+    the index of the chunk's first sample in the record, negative for the warm-up that
+    precedes it: the terrain over the wheel base, so that the rear axle has a road, plus
+    20 s of settling, so that the record starts in steady state.
     """
     p, fs = s.params, float(s.fs)
     n_total = round(s.duration * fs)
     ds = s.speed / fs
     tracks = TrackGenerator(s.terrain_class, ds, p.track, s.seed, beta=p.coherence_beta)
-    # Rear wheels run over the same tracks one wheel base later.
-    delay = round(p.wheel_base / ds)
-    # Tyre enveloping: first-order low-pass in distance, corner 0.443 / l_c.
-    ne = 0.443 / p.tyre_contact_length
-    ae = float(np.exp(-2 * np.pi * ne * ds))
-    zi_env = np.zeros((2, 1))
-    warm = delay + round(20.0 * fs)
-    # The last `delay` samples of the road the front wheels have run over (flat
-    # before the start): the rear wheels are on them now.
-    history = np.zeros((2, delay))
-    prev = None
+    road = RoadInput(p, ds, fs)
+    warm = road.delay + round(20.0 * fs)
     produced = -warm
     while produced < n_total:
         m = min(chunk, n_total - produced) if produced >= 0 else min(chunk, -produced)
-        raw = tracks.next(m)
-        front, zi_env = lfilter([1.0 - ae], [1.0, -ae], raw, axis=1, zi=zi_env)
-        # The rear wheels run `delay` samples behind the front ones.
-        road = np.concatenate([history, front], axis=1)
-        rear = road[:, :m]
-        history = road[:, m:]
-        r = np.vstack([front, rear.mean(axis=0, keepdims=True)])
-        last = r[:, :1] if prev is None else prev
-        rdot = np.diff(np.concatenate([last, r], axis=1), axis=1) * fs
-        prev = r[:, -1:]
-        yield np.vstack([r, rdot]), produced
+        yield road.next(tracks.next(m)), produced
         produced += m
+
+
+class RoadInput:
+    """The model's road input from the two tracks under the front wheels, at constant speed.
+
+    Each chunk of the raw tracks (2, m) (left, right; one sample per ``ds`` [m] of travel)
+    becomes the input ``u`` (6, m) of :class:`~loadersim.motion.ride_model.RideModel`:
+    the tyres' enveloping of short waves (a first-order low-pass in distance, corner
+    0.443 / contact length, the -3 dB point of the contact-patch moving average), the
+    rear wheels on the same tracks ``delay = round(wheel_base / ds)`` samples later (flat
+    before the start), the rear axle's mean, and each height's rate by the backward
+    difference (zero at the first sample). The state carries over from chunk to chunk.
+    """
+
+    def __init__(self, p: RideParameters, ds: float, fs: float) -> None:
+        self.fs = float(fs)
+        self.delay = round(p.wheel_base / ds)
+        ne = 0.443 / p.tyre_contact_length
+        self._a = float(np.exp(-2 * np.pi * ne * ds))
+        self._zi = np.zeros((2, 1))
+        # The last `delay` samples of the road the front wheels have run over (flat
+        # before the start): the rear wheels are on them now.
+        self._history = np.zeros((2, self.delay))
+        self._prev = None
+
+    def next(self, raw: np.ndarray) -> np.ndarray:
+        """The input (6, m) for the next ``m`` samples of the raw tracks ``raw`` (2, m) [m]."""
+        a, m = self._a, raw.shape[1]
+        front, self._zi = lfilter([1.0 - a], [1.0, -a], raw, axis=1, zi=self._zi)
+        road = np.concatenate([self._history, front], axis=1)
+        rear, self._history = road[:, :m], road[:, m:]
+        r = np.vstack([front, rear.mean(axis=0, keepdims=True)])
+        last = r[:, :1] if self._prev is None else self._prev
+        rdot = np.diff(np.concatenate([last, r], axis=1), axis=1) * self.fs
+        self._prev = r[:, -1:]
+        return np.vstack([r, rdot])

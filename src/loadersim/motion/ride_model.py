@@ -55,11 +55,13 @@ __all__ = [
     "MAX_MACHINE_ANGLE",
     "NQ",
     "NU",
+    "NU_DRIVING",
     "N_CONFIG",
     "N_SUB",
     "RideModel",
     "RideRangeError",
     "contact_configuration",
+    "inertial_forces",
     "natural_frequencies",
     "reference_loop",
     "ride_matrices",
@@ -68,6 +70,10 @@ __all__ = [
 
 NQ = 6  # z, theta, phi, z_c, theta_c, phi_c
 NU = 6  # road at FL, FR, rear mean; and their rates
+#: Inputs of a driven model (:class:`RideModel` with ``driving=True``): the road's six,
+#: then the horizontal acceleration (a_x, a_y) [m/s^2] of the frame at the machine's mass
+#: centre (driving: braking, accelerating, turning), in machine axes.
+NU_DRIVING = NU + 2
 
 
 def _jac_machine(p: RideParameters, x, y, z) -> np.ndarray:
@@ -164,6 +170,20 @@ def _add_gravity(p: RideParameters, K: np.ndarray) -> None:
         K[np.ix_([i, j], [i, j])] -= mc * G * dc * np.ones((2, 2))
 
 
+def inertial_forces(p: RideParameters) -> np.ndarray:
+    """Generalized forces (6, 2) of a horizontal acceleration (a_x, a_y) of the frame.
+
+    In the frame that moves with the machine's planar motion every mass feels the
+    d'Alembert force -m a; on the machine (at its mass centre) and on the cab (at its
+    own) it does the virtual work of the velocity Jacobians: Q = -(m J_m + m_c J_c)^T
+    (a_x, a_y, 0). Braking (a_x < 0) gives a positive pitch moment (nose down); a left
+    turn (a_y > 0) a positive roll moment (the body leans out of the turn, to the right).
+    """
+    jm = _jac_machine(p, 0.0, 0.0, p.cg_height)
+    jc, _ = _jac_cab(p, 0.0, 0.0, p.cab_cg_height)
+    return -(p.machine_mass * jm[:2].T + p.cab_mass * jc[:2].T)
+
+
 def ride_matrices(p: RideParameters):
     """Equations of motion M q'' + C q' + K q = Bk r + Bc r' of all tyres in touch.
 
@@ -246,16 +266,24 @@ class RideModel:
     configuration is chosen at the start of each step, and a step in which it
     changes is taken again in ``N_SUB`` sub-steps.
 
+    With ``driving=True`` (the operator-driven loader, :mod:`loadersim.motion.loader_model`)
+    the input has two more rows, the frame's horizontal acceleration (a_x, a_y) at the
+    machine's mass centre (:data:`NU_DRIVING`, :func:`inertial_forces`): the load transfer
+    of braking and cornering. The outputs' specific force is then relative to the frame
+    (the driver adds the frame's own acceleration at the sensor).
+
     Attributes
     ----------
     A, B : ndarray
         Continuous state model x' = A x + B u of all contacts in touch, x = (q, q'),
-        u = (r, r').
-    Ad, Bd : ndarray, shape (12, 12), (12, 6)
-        Its exact discretization.
+        u = (r, r') (and the frame's (a_x, a_y) when driving).
+    Ad, Bd : ndarray, shape (12, 12), (12, nu)
+        Its exact discretization (nu = 6, or 8 when driving).
+    nu : int
+        Rows of the input.
     """
 
-    def __init__(self, params: RideParameters, fs: float) -> None:
+    def __init__(self, params: RideParameters, fs: float, *, driving: bool = False) -> None:
         if not (np.isfinite(fs) and fs > 0):
             raise InputError(f"sample rate must be > 0 Hz, got {fs!r}")
         self.params = params
@@ -265,10 +293,11 @@ class RideModel:
         self._g = g
         Mi = np.linalg.inv(M)
         n = 2 * NQ
+        nu = self.nu = NU_DRIVING if driving else NU
         dt = 1.0 / self.fs
-        self._step = tuple(np.empty((N_CONFIG, *shape)) for shape in ((n, n), (n, NU), (n,)))
-        self._sub = tuple(np.empty((N_CONFIG, *shape)) for shape in ((n, n), (n, NU), (n,)))
-        self._out = tuple(np.empty((N_CONFIG, *shape)) for shape in ((5, n), (5, NU), (5,)))
+        self._step = tuple(np.empty((N_CONFIG, *shape)) for shape in ((n, n), (n, nu), (n,)))
+        self._sub = tuple(np.empty((N_CONFIG, *shape)) for shape in ((n, n), (n, nu), (n,)))
+        self._out = tuple(np.empty((N_CONFIG, *shape)) for shape in ((5, n), (5, nu), (5,)))
         for conf in range(N_CONFIG):
             Ks, Cs, Bks, Bcs = K.copy(), C.copy(), Bk.copy(), Bc.copy()
             force = np.zeros(NQ)  # constant generalized force
@@ -286,10 +315,12 @@ class RideModel:
             A[:NQ, NQ:] = np.eye(NQ)
             A[NQ:, :NQ] = -Mi @ Ks
             A[NQ:, NQ:] = -Mi @ Cs
-            B = np.zeros((n, NU + 1))
+            B = np.zeros((n, nu + 1))
             B[NQ:, :3] = Mi @ Bks
             B[NQ:, 3:NU] = Mi @ Bcs
-            B[NQ:, NU] = Mi @ force
+            if driving:
+                B[NQ:, NU:nu] = Mi @ inertial_forces(params)
+            B[NQ:, nu] = Mi @ force
             # Outputs: omega_x, omega_y (cab), specific force at the sensor (3):
             # acceleration = js q'' = js (A[NQ:] x + B[NQ:] (u, 1)).
             Cy = np.zeros((5, n))
@@ -301,17 +332,17 @@ class RideModel:
             Cy[2, 4] -= G  # a_x - g theta_tot
             Cy[3, 2] += G
             Cy[3, 5] += G  # a_y + g phi_tot
-            D = np.zeros((5, NU + 1))
+            D = np.zeros((5, nu + 1))
             D[2:5] = js @ B[NQ:]
             for mats, h in ((self._step, dt), (self._sub, dt / N_SUB)):
-                aug = np.zeros((n + NU + 1, n + NU + 1))
+                aug = np.zeros((n + nu + 1, n + nu + 1))
                 aug[:n, :n] = A * h
                 aug[:n, n:] = B * h
                 e = expm(aug)
                 mats[0][conf], mats[1][conf], mats[2][conf] = e[:n, :n], e[:n, n:-1], e[:n, -1]
-            self._out[0][conf], self._out[1][conf], self._out[2][conf] = Cy, D[:, :NU], D[:, NU]
+            self._out[0][conf], self._out[1][conf], self._out[2][conf] = Cy, D[:, :nu], D[:, nu]
             if conf == N_CONFIG - 1:
-                self.A, self.B = A, B[:, :NU]
+                self.A, self.B = A, B[:, :nu]
         self.Ad, self.Bd = self._step[0][-1], self._step[1][-1]
 
     def natural_frequencies(self) -> np.ndarray:
