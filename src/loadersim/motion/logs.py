@@ -193,9 +193,14 @@ class LogWriter:
         Replace an existing ``path``; without it an existing file is an error.
     fmt : {"csv", "parquet"}, optional
         Format; default from the suffix.
+    extra : sequence of str
+        Names of more columns after the seven (a driven log's speed and heading, say);
+        every reader of logs ignores them.
     """
 
-    def __init__(self, path, *, source: str = "", overwrite: bool = False, fmt=None) -> None:
+    def __init__(
+        self, path, *, source: str = "", overwrite: bool = False, fmt=None, extra=()
+    ) -> None:
         self.path = output_target(path)  # a symbolic link is followed: its target is written
         self.fmt = _fmt(self.path, fmt)
         if self.path.is_dir():
@@ -215,35 +220,39 @@ class LogWriter:
         self._writer = None
         self._rows = RowWriter(self._f, arrow=_have_arrow())
         self.rows = 0
+        self.columns = (*COLUMNS, *extra)
         if self.fmt == "csv":
-            head = f"# loadersim cab-motion log v1; source: {source}\n" + ",".join(COLUMNS) + "\n"
-            self._f.write(head.encode())
+            head = f"# loadersim cab-motion log v1; source: {source}\n"
+            self._f.write((head + ",".join(self.columns) + "\n").encode())
         else:
             import pyarrow as pa
             import pyarrow.parquet as pq
 
-            schema = pa.schema([(c, pa.float64()) for c in COLUMNS])
+            schema = pa.schema([(c, pa.float64()) for c in self.columns])
             schema = schema.with_metadata({"loadersim": f"cab-motion log v1; source: {source}"})
             self._writer = pq.ParquetWriter(self._f, schema)
 
-    def write(self, t, omega, acc) -> None:
-        """Append samples: ``t`` (m,) [s], ``omega`` (m, 3) [rad/s], ``acc`` (m, 3) [m/s^2]."""
+    def write(self, t, omega, acc, extra=None) -> None:
+        """Append samples: ``t`` (m,) [s], ``omega`` (m, 3) [rad/s], ``acc`` (m, 3) [m/s^2]
+        and, with extra columns, ``extra`` (m, k)."""
         t = np.asarray(t, dtype=float)
         omega = np.asarray(omega, dtype=float)
         acc = np.asarray(acc, dtype=float)
-        m = t.shape[0]
-        if t.ndim != 1 or omega.shape != (m, 3) or acc.shape != (m, 3):
+        m, k = t.shape[0], len(self.columns) - len(COLUMNS)
+        more = np.zeros((m, 0)) if extra is None and not k else np.asarray(extra, dtype=float)
+        if t.ndim != 1 or omega.shape != (m, 3) or acc.shape != (m, 3) or more.shape != (m, k):
             raise InputError(
-                f"LogWriter.write needs t (m,), omega (m, 3), acc (m, 3); got "
-                f"{t.shape}, {omega.shape}, {acc.shape}"
+                f"LogWriter.write needs t (m,), omega (m, 3), acc (m, 3), extra (m, {k}); got "
+                f"{t.shape}, {omega.shape}, {acc.shape}, {more.shape}"
             )
         cols = [t, omega[:, 0], omega[:, 1], omega[:, 2], acc[:, 0], acc[:, 1], acc[:, 2]]
+        table = dict(zip(self.columns, [*cols, *more.T], strict=True))
         if self.fmt == "parquet":
             import pyarrow as pa
 
-            self._writer.write_table(pa.table(dict(zip(COLUMNS, cols, strict=True))))
+            self._writer.write_table(pa.table(table))
         else:
-            self._rows.write(dict(zip(COLUMNS, cols, strict=True)))
+            self._rows.write(table)
         self.rows += m
 
     def close(self) -> Path:

@@ -345,6 +345,11 @@ class RideModel:
                 self.A, self.B = A, B[:, :nu]
         self.Ad, self.Bd = self._step[0][-1], self._step[1][-1]
 
+    def kernel_args(self) -> tuple:
+        """What a compiled step of the model takes (:func:`~loadersim.motion._ride_kernel.
+        switched_step`): ``(step, sub, n_sub, out, g, k, c, load)``."""
+        return self._step, self._sub, N_SUB, self._out, self._g, self._k, self._c, self._load
+
     def natural_frequencies(self) -> np.ndarray:
         """Undamped natural frequencies [Hz] with all tyres on the ground, sorted."""
         M, _, K, *_ = ride_matrices(self.params)
@@ -393,11 +398,7 @@ class RideModel:
             from ._ride_kernel import contact_loop as loop  # compiled; imported on first use
         else:
             loop = reference_loop
-        loop(
-            self._step, self._sub, N_SUB, self._out,
-            self._g, self._k, self._c, self._load, u, x, y, off, xs,
-            MAX_MACHINE_ANGLE, stop,
-        )  # fmt: skip
+        loop(*self.kernel_args(), u, x, y, off, xs, MAX_MACHINE_ANGLE, stop)
         if stop[0] >= 0:
             # The ride leaves the model's range (MAX_MACHINE_ANGLE): refuse it.
             motion = "pitches" if stop[1] == 1 else "rolls"
@@ -419,10 +420,11 @@ METHODS = ("compiled", "reference")
 def contact_configuration(g, k, c, load, x: np.ndarray, u: np.ndarray) -> int:
     """Which contacts touch the ground at state ``x`` (12,) and input ``u`` (6,) (bit mask).
 
-    ``g`` (6, 3), ``k``, ``c``, ``load`` (3,) are the contacts of :func:`tyre_contacts`.
+    ``g`` (6, 3), ``k``, ``c``, ``load`` (3,) are the contacts of :func:`tyre_contacts`;
+    a driven model's two more inputs (the frame's acceleration) do not enter.
     """
     d = u[:3] - g.T @ x[:NQ]
-    dd = u[3:] - g.T @ x[NQ:]
+    dd = u[3:6] - g.T @ x[NQ:]
     spring = load + k * d
     # In touch: compressed beyond its free length, and pushing (a wheel that
     # springs back faster than its damper allows carries nothing either).
