@@ -18,7 +18,8 @@ SourceOption = Annotated[
     typer.Option(
         "--source",
         help="Cab motion: udp:ADDR:PORT (datagrams, docs/live.md), replay:LOG (a log, in "
-        "real time or at --speed) or the NAME of a plug-in source.",
+        "real time or at --speed), loader (the wheel loader, driven from the dashboard or "
+        "--controls: docs/drive.md) or the NAME of a plug-in source.",
     ),
 ]
 
@@ -143,6 +144,20 @@ def live_command(
     allow_remote: Annotated[
         bool, typer.Option("--allow-remote", help="Listen and send beyond the loopback address.")
     ] = False,
+    site: Annotated[
+        Path | None,
+        typer.Option(
+            "--site", help="--source loader: the site file (docs/site.md).", dir_okay=False
+        ),
+    ] = None,
+    controls: Annotated[
+        str | None,
+        typer.Option(
+            "--controls",
+            help="--source loader: receive control datagrams (pedals, steering) on "
+            "udp:HOST:PORT (docs/live.md).",
+        ),
+    ] = None,
     design: DesignOption = None,
     force: ForceOption = False,
 ):
@@ -159,6 +174,6 @@ def live_command(
         washout_hz=washout_hz, speed=speed, clock=clock, hold=hold, timeout_s=timeout_s,
         park=park, status=status, virtual=virtual, key=read_key_file(key_file),
         dashboard=dashboard_at if dashboard else None, realtime=realtime, spin=spin,
-        allow_remote=allow_remote, force=force,
+        allow_remote=allow_remote, force=force, site=site, controls=controls,
     )  # fmt: skip
     run_live(load_design(design), req, signals=(signal.SIGINT, signal.SIGTERM))

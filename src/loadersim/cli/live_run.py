@@ -49,6 +49,8 @@ class LiveRequest:
     allow_remote: bool = False
     force: bool = False
     quiet: bool = False
+    site: Path | None = None
+    controls: str | None = None
 
 
 def _park(text: str | None):
@@ -134,6 +136,19 @@ def _dashboard(spec: str, loop, mech, allow_remote: bool):
         ) from None
 
 
+def _source_options(req: LiveRequest) -> dict:
+    """The options of a plug-in source: ``--site`` and ``--controls`` (the loader's)."""
+    options = {}
+    if req.site is not None:
+        options["site"] = req.site
+    if req.controls is not None:
+        options.update(controls=req.controls, key=req.key, allow_remote=req.allow_remote)
+    if options and req.source.partition(":")[0] in ("udp", "replay"):
+        given = " and ".join(f"--{k}" for k in ("site", "controls") if k in options)
+        raise InputError(f"{given}: for a driven source (--source loader), not {req.source}")
+    return options
+
+
 def build(mech, req: LiveRequest, on_row=None):
     """The loop and what it drives: (loop, outputs, platform, status and dashboard servers)."""
     from ..live.addresses import check_loopback, parse_udp
@@ -152,8 +167,9 @@ def build(mech, req: LiveRequest, on_row=None):
         check_loopback(host, f"--output {spec}", req.allow_remote, verb="sends")
         targets.append((host, port))
     source = open_source(
-        req.source, key=req.key, speed=req.speed, clock=req.clock, allow_remote=req.allow_remote
-    )
+        req.source, key=req.key, speed=req.speed, clock=req.clock, allow_remote=req.allow_remote,
+        **_source_options(req),
+    )  # fmt: skip
     fs = loop_rate(req, source)
     settings = LiveSettings(
         fs=fs, duration_s=req.duration_s, timeout_s=req.timeout_s, clock=req.clock,
@@ -187,8 +203,10 @@ def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
         from ._output import output_file
 
         target = output_file(req.record, force=req.force, option="--record")
-    spool = RowSpool(target.parent, len(RECORD_COLUMNS), target.name) if target else None
-    loop, outputs, _platform, servers = build(mech, req, spool.add if spool else None)
+    loop, outputs, _platform, servers = build(mech, req)
+    spool = RowSpool(target.parent, len(loop.columns), target.name) if target else None
+    loop.set_rows(spool.add if spool else None)
+    extra = loop.columns[len(RECORD_COLUMNS) :]
     old = {s: signal.getsignal(s) for s in signals}
     hits = []
 
@@ -221,9 +239,9 @@ def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
         if spool is not None:
             spool.finish()
             if failed is not None:
-                _write_recording(spool, target, req, summary, partial=True)
+                _write_recording(spool, target, req, summary, partial=True, extra=extra)
     if spool is not None:
-        summary["recording"] = str(_write_recording(spool, target, req, summary))
+        summary["recording"] = str(_write_recording(spool, target, req, summary, extra=extra))
     if not req.quiet:
         print_summary(summary)
     return summary
@@ -240,14 +258,16 @@ def _banner(req: LiveRequest, loop) -> str:
     )
 
 
-def _write_recording(spool, target: Path, req: LiveRequest, summary: dict, partial=False):
+def _write_recording(spool, target: Path, req: LiveRequest, summary: dict, partial=False,
+                     extra=()):  # fmt: skip
     """The spooled rows as the recording FILE (``partial``: a run that failed: as
-    FILE.partial.csv, the error not hidden by one of the recording's own)."""
+    FILE.partial.csv, the error not hidden by one of the recording's own); ``extra``: the
+    source's own columns after the 26."""
     from ..live.recording import Recorder
 
     meta = {"source": req.source, "rate_hz": summary["rate_hz"], "f_gr_hz": req.f_gr}
     try:
-        rec = Recorder(target, summary["rate_hz"], meta, force=req.force)
+        rec = Recorder(target, summary["rate_hz"], meta, force=req.force, extra=extra)
         try:
             for block in spool.blocks():
                 rec.write(block)

@@ -77,7 +77,8 @@ class LiveLoop:
         Stepped with each setpoint; its measured lengths are recorded. The run starts it
         at rest at the park lengths.
     rows : callable, optional
-        Called with each cycle's recorded row (shape (26,), :data:`RECORD_COLUMNS`).
+        Called with each cycle's recorded row (:attr:`columns`: the 26 of
+        :data:`RECORD_COLUMNS`, then the source's ``record_columns`` if it has them).
     status : callable, optional
         Called :data:`STATUS_HZ` times a second with the status (a dict).
     """
@@ -88,12 +89,16 @@ class LiveLoop:
         self.settings.check()
         s = self.settings
         self.mech, self.source, self.outputs, self.platform = mech, source, list(outputs), platform
+        if callable(getattr(source, "bind", None)):
+            source.bind(s.fs, s.clock)  # a source that steps a model at the loop's rate
         self.h = 1.0 / s.fs
         self.planner = OnlinePlanner(mech, s.fs, options or PlanOptions(zero_phase=False))
         self.sv = Supervisor(mech, s.fs, park=s.park)
         self.hold = InputHold(s.hold, speed=getattr(source, "speed", 1.0))
         self._rows, self._status = rows, status
-        self._row = np.full(len(RECORD_COLUMNS), np.nan)
+        self._extra = tuple(getattr(source, "record_columns", ()))
+        self.columns = (*RECORD_COLUMNS, *self._extra)
+        self._row = np.full(len(self.columns), np.nan)
         self._stop_reason: str | None = None
         self._estop_reason: str | None = None
         self._halt_reason: str | None = None
@@ -113,6 +118,10 @@ class LiveLoop:
     def set_status(self, status) -> None:
         """Where the status goes (a callable taking the dict, or None)."""
         self._status = status
+
+    def set_rows(self, rows) -> None:
+        """Where each cycle's recorded row goes (a callable taking it, or None)."""
+        self._rows = rows
 
     # ------------------------------------------------------------------ requests
 
@@ -354,6 +363,8 @@ class LiveLoop:
                 r[20:22] = self.platform.s
             r[22] = self._rejected_since_last()
             r[23], r[24], r[25] = compute_us, latency_us, late_us
+            if self._extra:
+                self.source.record_values(r[len(RECORD_COLUMNS) :])
             self._rows(r)
         if self._status is not None and k % max(1, round(self.settings.fs / STATUS_HZ)) == 0:
             self._status(self.status(t))
@@ -374,7 +385,10 @@ class LiveLoop:
         out = sv.out
         st = m.stroke
         mid, half = st.mean(axis=1), 0.5 * (st[:, 1] - st[:, 0])
+        vehicle = getattr(self.source, "status", None)
+        extra = {"vehicle": vehicle()} if callable(vehicle) else {}
         return {
+            **extra,
             "t": t,
             "state": STATE_NAMES[sv.state],
             "reason": sv.reason,

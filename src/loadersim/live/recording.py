@@ -82,6 +82,9 @@ class Recorder:
         refused here.
     option : str, optional
         The option that gave ``path``, for the messages (e.g. ``"--record"``).
+    extra : sequence of str
+        The source's own columns after the 26 (the loader's controls and state:
+        ``LoaderSource.record_columns``); readers of recordings keep them.
 
     Raises
     ------
@@ -90,7 +93,8 @@ class Recorder:
         too large.
     """
 
-    def __init__(self, path, fs: float, meta: dict, *, force: bool = False, option=None):
+    def __init__(self, path, fs: float, meta: dict, *, force: bool = False, option=None,
+                 extra=()):  # fmt: skip
         shown = Path(path)
         target = output_target(shown, option)
         if target.is_dir():
@@ -114,7 +118,8 @@ class Recorder:
         self._f.write(f"{FORMAT_LINE}\n".encode() + meta_line + b"\n")
         self._summary_at = self._f.tell()
         self._f.write(_summary_line({"complete": False}, SUMMARY_BYTES))
-        write_header(self._f, RECORDING_COLUMNS)
+        self.columns = (*RECORDING_COLUMNS, *extra)  # a source's own after the 26
+        write_header(self._f, self.columns)
         self._rows = RowWriter(self._f)
         # The rows go to the file on a thread of the recorder's: write() only copies
         # and queues (the loop's thread never waits for the formatting or the disk).
@@ -127,17 +132,16 @@ class Recorder:
         self._done = False
 
     def write(self, rows) -> None:
-        """Append ``rows`` (m, 26) in the order of :data:`RECORDING_COLUMNS`.
+        """Append ``rows`` (m, 26 + extra) in the order of :attr:`columns`.
 
         The rows are copied and queued (a few tens of microseconds for 1000 rows);
         the recorder's thread formats and writes them. The caller may refill its
         block at once. An error of the writing thread is raised here or at close.
         """
         rows = np.asarray(rows, dtype=float)
-        if rows.ndim != 2 or rows.shape[1] != len(RECORDING_COLUMNS):
+        if rows.ndim != 2 or rows.shape[1] != len(self.columns):
             raise InputError(
-                f"Recorder.write takes rows of shape (m, {len(RECORDING_COLUMNS)}), "
-                f"got {rows.shape}"
+                f"Recorder.write takes rows of shape (m, {len(self.columns)}), got {rows.shape}"
             )
         if self._done:
             raise InputError("the recording is closed")
@@ -153,7 +157,7 @@ class Recorder:
         while (cols := self._queue.get()) is not None:
             if self._error is None:
                 try:
-                    self._rows.write(dict(zip(RECORDING_COLUMNS, cols, strict=True)))
+                    self._rows.write(dict(zip(self.columns, cols, strict=True)))
                 except BaseException as exc:  # kept for the caller's thread
                     self._error = exc
 

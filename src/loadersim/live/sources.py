@@ -418,7 +418,10 @@ def open_source(
         if not path:
             raise InputError(f"{where}: give replay:LOG, the path of a log")
         return ReplaySource(read_log(path, **(read_options or {})), speed, clock=clock)
-    source = _plugin(spec, where)(**options)
+    try:
+        source = _plugin(spec, where)(**options)
+    except TypeError as exc:  # options it does not take
+        raise InputError(f"{where}: the plug-in refused {', '.join(options)} ({exc})") from None
     if not callable(getattr(source, "poll", None)):
         raise InputError(f"{where}: the plug-in gave {type(source).__name__}, not a source")
     return source

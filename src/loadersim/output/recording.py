@@ -65,11 +65,11 @@ def is_recording(path) -> bool:
 def recording_note(path, header) -> str | None:
     """The note a cab-log reader gives for a live recording (None for any other file):
     which of its columns it reads."""
-    if tuple(header) != RECORDING_COLUMNS or not is_recording(path):
+    if tuple(header[: len(RECORDING_COLUMNS)]) != RECORDING_COLUMNS or not is_recording(path):
         return None
     return (
         "a loadersim live recording: t, omega_x ... a_z (the input the planner used each "
-        f"cycle, held) are read as the log, its other {len(RECORDING_COLUMNS) - 7} columns "
+        f"cycle, held) are read as the log, its other {len(header) - 7} columns "
         "are not"
     )
 
@@ -210,7 +210,7 @@ def read_recording(path) -> Recording:
             summary = _comment_json(line.rstrip(), SUMMARY_PREFIX, path) or summary
         else:
             header = []
-    if tuple(header) != RECORDING_COLUMNS:
+    if tuple(header[: len(RECORDING_COLUMNS)]) != RECORDING_COLUMNS:
         raise InputError(
             f"{path}: the header is not that of a live recording, format 1 "
             f"({','.join(RECORDING_COLUMNS)})"

@@ -1,0 +1,221 @@
+"""The operator-driven loader as a live source: ``loadersim live --source loader``.
+
+:class:`LoaderSource` is a plug-in of the live loop (entry point ``loader`` of the group
+``loadersim.live_sources``): at each cycle it steps the wheel-loader model
+(:class:`~loadersim.motion.loader_model.LoaderModel`) by the time elapsed, with the
+operator's controls, and gives the cab's motion at the sensor as the cycle's input.
+The controls come from the browser dashboard (:meth:`LoaderSource.set_controls`, its
+keyboard and gamepad) or from control datagrams (:mod:`loadersim.live.controls`, a cab's
+real pedals and joystick, ``--controls udp:HOST:PORT``). docs/drive.md.
+
+Safety: until the platform runs, and before any control has come, the machine stands
+with its brake on. Controls older than :data:`CONTROL_TIMEOUT_S` are lost: the
+accelerator goes to 0 and the brake to :data:`LOST_BRAKE` (the machine stops), the
+steering stays. A control datagram with its e-stop bit e-stops the platform. A machine
+that leaves the ride model's range (tipping, 15 deg) stops the model and fades the
+platform (a STOP flag), and the run goes on parked.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import InputError
+from .packets import FLAG_ESTOP, FLAG_STOP, InputSample
+from .sources import Source
+
+__all__ = ["CONTROL_TIMEOUT_S", "LOST_BRAKE", "MAX_STEPS_PER_POLL", "LoaderSource"]
+
+#: Age [s] beyond which the last control is lost (as the live loop's input timeout).
+CONTROL_TIMEOUT_S = 0.25
+#: Brake pedal when the controls are lost: a firm stop (0.5 x 4.5 m/s^2 + rolling
+#: resistance, about 2.5 m/s^2), not the full brake's jolt.
+LOST_BRAKE = 0.5
+#: Steps one poll takes at most; a loop further behind skips the rest (counted).
+MAX_STEPS_PER_POLL = 50
+#: The controls before the platform runs or any control came: brake on, neutral.
+_PARKED = (0.0, 1.0, 0.0, 0.0)
+
+
+class LoaderSource(Source):
+    """The wheel loader, driven by an operator, as the live loop's source.
+
+    Parameters
+    ----------
+    site : path-like or Site, optional
+        The site file (``--site FILE``, docs/site.md) or a Site; default the built-in.
+    controls : str, optional
+        ``udp:HOST:PORT`` to receive control datagrams on (loopback unless
+        ``allow_remote``); the dashboard's controls work either way.
+    key : bytes, optional
+        Shared key of the control datagrams.
+    allow_remote : bool
+        Let the control socket listen beyond the loopback address.
+    params : LoaderParameters, optional
+        The machine (default: the site file's ``[machine]`` table).
+    """
+
+    name = "loader"
+    event_driven = False
+    #: The columns this source adds to each recorded row.
+    record_columns = (
+        "accelerator", "brake", "steering", "direction",
+        "speed_m_s", "heading_rad", "x_m", "y_m", "articulation_rad",
+    )  # fmt: skip
+
+    def __init__(self, site=None, controls=None, key=None, allow_remote=False, params=None):
+        super().__init__()
+        from ..motion.loader_params import loader_parameters_from
+        from ..motion.site import default_site, load_site
+
+        if site is None:
+            site = default_site()
+        elif not hasattr(site, "heights"):
+            site = load_site(site)
+        self.site = site
+        where = f"{site.source or site.name}: [machine]"
+        self.params = params or loader_parameters_from(site.machine, where)
+        self.receiver = None
+        if controls is not None:
+            from .addresses import parse_udp
+            from .controls import ControlReceiver
+
+            host, port = parse_udp(controls, f"--controls {controls}")
+            self.receiver = ControlReceiver(host, port, key, allow_remote=allow_remote,
+                                            where=f"--controls {controls}")  # fmt: skip
+        self.model = None
+        self.counters.update(
+            {"skipped_steps": 0, "controls_lost": 0, "control_estops": 0, "model_stops": 0}
+        )
+        self._fs, self._clock = 1000.0, "real"
+        self._controls = (_PARKED, 0, "none")  # (values, when [ns], origin): swapped whole
+        self._running = False
+        self._t0 = self._steps = self._seq = 0
+        self._flags = 0
+        self._lost = False
+
+    # -------------------------------------------------------------- the loop's side
+
+    def bind(self, fs: float, clock: str) -> None:
+        """The loop's rate and clock: one model step per cycle at ``fs``."""
+        from ..motion.loader_model import LoaderModel
+
+        self._fs, self._clock = float(fs), clock
+        self.model = LoaderModel(self.params, self.site, self._fs)
+
+    def open(self) -> None:
+        if self.model is None:
+            self.bind(self._fs, self._clock)
+        self.model.step(*_PARKED)  # loads the compiled step; the machine stands
+        self.model.reset()
+        if self.receiver is not None:
+            self.receiver.open()
+        self._t0 = time.perf_counter_ns()
+        self._steps = 0
+
+    def start(self, now_ns: int) -> None:
+        """The platform runs: the operator's controls drive from now on."""
+        self._running = True
+
+    def poll(self, now_ns: int) -> InputSample | None:
+        """Step the model to ``now_ns`` (the simulated clock: one step per poll); the cab's
+        motion at the last step, or None when no step was due."""
+        self._receive(now_ns)
+        if self._clock == "simulated":
+            due = 1
+        else:
+            due = (now_ns - self._t0) * self._fs // 1_000_000_000 - self._steps
+            if due > MAX_STEPS_PER_POLL:
+                self.counters["skipped_steps"] += int(due - MAX_STEPS_PER_POLL)
+                self._steps += int(due - MAX_STEPS_PER_POLL)
+                due = MAX_STEPS_PER_POLL
+        if due <= 0:
+            return None
+        values = self._effective(now_ns)
+        out = self.model.out
+        for _ in range(int(due)):
+            if self.model.stopped:
+                break
+            try:
+                out = self.model.step(*values)
+            except InputError:  # the machine left the model's range: fade, end the run
+                self.counters["model_stops"] += 1
+                self._flags |= FLAG_STOP
+                break
+        self._steps += int(due)
+        self._seq = (self._seq + 1) & 0xFFFFFFFF
+        self.counters["received"] += 1
+        self.counters["accepted"] += 1
+        flags, self._flags = self._flags, 0
+        return InputSample(self._seq, self._steps / self._fs, (out[0], out[1], out[2]),
+                           (out[3], out[4], out[5]), flags, now_ns)  # fmt: skip
+
+    @property
+    def finished(self) -> bool:
+        """The machine left the ride model's range: the run fades and ends."""
+        return self.model is not None and self.model.stopped
+
+    def close(self) -> None:
+        if self.receiver is not None:
+            self.receiver.close()
+
+    def record_values(self, row) -> None:
+        """This cycle's controls and the machine's state into ``row`` (9,)."""
+        o = self.model.out
+        row[0:4] = self._effective_values
+        row[4:9] = o[6], o[7], o[8], o[9], o[10]
+
+    def status(self) -> dict:
+        """The machine's state for the dashboard (``status["vehicle"]``)."""
+        o = self.model.out if self.model is not None else np.zeros(13)
+        a, b, s, d = self._effective_values
+        return {
+            "speed_m_s": float(o[6]), "heading_deg": float(np.rad2deg(o[7])),
+            "x_m": float(o[8]), "y_m": float(o[9]), "articulation_deg": float(np.rad2deg(o[10])),
+            "accelerator": a, "brake": b, "steering": s, "direction": d,
+            "controls": "lost" if self._lost else self._controls[2],
+            "running": self._running, "stopped": self.finished,
+        }  # fmt: skip
+
+    # -------------------------------------------------------------- the operator's side
+
+    def set_controls(self, accelerator, brake, steering, direction=1, origin="dashboard") -> None:
+        """The operator's controls, from any thread: pedals 0..1, steering -1 (full right)
+        .. 1 (full left), direction 1 forward, 0 neutral, -1 reverse (clipped)."""
+        values = (
+            float(np.clip(accelerator, 0.0, 1.0)), float(np.clip(brake, 0.0, 1.0)),
+            float(np.clip(steering, -1.0, 1.0)), float(np.sign(direction)),
+        )  # fmt: skip
+        if not all(np.isfinite(values)):
+            return
+        self._controls = (values, time.perf_counter_ns(), origin)
+
+    _effective_values = _PARKED
+
+    def _effective(self, now_ns: int):
+        """The controls the model takes now: parked before the platform runs or before
+        any control; lost (no accelerator, :data:`LOST_BRAKE`) when too old."""
+        values, when, origin = self._controls
+        lost = origin != "none" and (now_ns - when) > CONTROL_TIMEOUT_S * 1e9
+        if lost and not self._lost:
+            self.counters["controls_lost"] += 1
+        self._lost = lost
+        if not self._running or origin == "none":
+            values = _PARKED
+        elif lost:
+            values = (0.0, LOST_BRAKE, values[2], values[3])
+        self._effective_values = values
+        return values
+
+    def _receive(self, now_ns: int) -> None:
+        if self.receiver is None:
+            return
+        c = self.receiver.poll(now_ns)
+        if c is None:
+            return
+        if c.flags & 1:
+            self.counters["control_estops"] += 1
+            self._flags |= FLAG_ESTOP
+        self.set_controls(c.accelerator, c.brake, c.steering, c.direction, origin="udp")
