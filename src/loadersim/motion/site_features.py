@@ -32,6 +32,7 @@ other, everywhere (also outside the terrain grid):
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -56,45 +57,37 @@ FEATURE_KINDS = ("bump", "pothole", "kerb", "ramp")
 #: Columns of the feature table.
 FEATURE_WIDTH = 10
 
-_REQUIRED = None
-#: The keys of each kind's TOML table: (key, default (None: required), smallest value
-#: taken (None: any finite number), whether that bound is itself refused). The keys
-#: after x_m, y_m and angle_deg fill columns 4, 5, ... in this order.
-FEATURE_KEYS: dict[str, tuple[tuple[str, float | None, float | None, bool], ...]] = {
-    "bump": (
-        ("x_m", _REQUIRED, None, False),
-        ("y_m", _REQUIRED, None, False),
-        ("angle_deg", 0.0, None, False),
-        ("length_m", _REQUIRED, 0.0, True),
-        ("width_m", _REQUIRED, 0.0, True),
-        ("height_m", _REQUIRED, 0.0, True),
-    ),
-    "pothole": (
-        ("x_m", _REQUIRED, None, False),
-        ("y_m", _REQUIRED, None, False),
-        ("diameter_m", _REQUIRED, 0.0, True),
-        ("depth_m", _REQUIRED, 0.0, True),
-    ),
-    "kerb": (
-        ("x_m", _REQUIRED, None, False),
-        ("y_m", _REQUIRED, None, False),
-        ("angle_deg", 0.0, None, False),
-        ("length_m", _REQUIRED, 0.0, True),
-        ("height_m", _REQUIRED, 0.0, True),
-        ("transition_m", 0.03, 0.0, True),
-    ),
-    "ramp": (
-        ("x_m", _REQUIRED, None, False),
-        ("y_m", _REQUIRED, None, False),
-        ("angle_deg", 0.0, None, False),
-        ("length_m", _REQUIRED, 0.0, True),
-        ("rise_m", _REQUIRED, 0.0, True),
-        ("width_m", _REQUIRED, 0.0, True),
-        ("top_m", 0.0, 0.0, False),
-        ("down_m", 0.0, 0.0, False),
-        ("blend_m", 0.5, 0.0, True),
-    ),
+#: Each kind's keys in its TOML table, in the order of the table's columns: ``key``
+#: (required), ``key=D`` (optional, default D), then ``>0`` (the value must be > 0) or
+#: ``>=0``. The keys after x_m, y_m and angle_deg fill columns 4, 5, ... in this order.
+_KEY_SPECS = {
+    "bump": "x_m y_m angle_deg=0 length_m>0 width_m>0 height_m>0",
+    "pothole": "x_m y_m diameter_m>0 depth_m>0",
+    "kerb": "x_m y_m angle_deg=0 length_m>0 height_m>0 transition_m=0.03>0",
+    "ramp": "x_m y_m angle_deg=0 length_m>0 rise_m>0 width_m>0 top_m=0>=0 down_m=0>=0 "
+    "blend_m=0.5>0",
 }
+
+
+def _parse_keys(spec: str) -> tuple[tuple[str, float | None, float | None, bool], ...]:
+    keys = []
+    for word in spec.split():
+        m = re.fullmatch(r"([a-z_]+)(?:=([0-9.]+))?(>=0|>0)?", word)
+        name, default, bound = m.groups()
+        keys.append(
+            (
+                name,
+                None if default is None else float(default),
+                0.0 if bound else None,
+                bound == ">0",
+            )
+        )
+    return tuple(keys)
+
+
+#: The keys of each kind: (key, default (None: required), smallest value taken (None:
+#: any finite number), whether that bound itself is refused).
+FEATURE_KEYS = {kind: _parse_keys(spec) for kind, spec in _KEY_SPECS.items()}
 
 #: The keys that place a feature (columns 1-3).
 _PLACE = ("x_m", "y_m", "angle_deg")

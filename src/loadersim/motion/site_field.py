@@ -51,16 +51,9 @@ def _positive(value, name: str) -> float:
 
 
 def iso8608_field(
-    road_class: str,
-    nx: int,
-    ny: int,
-    dx: float,
-    dy: float,
-    *,
-    track: float = 2.2,
-    beta: float = 0.25,
-    seed: int = 0,
-) -> np.ndarray:
+    road_class: str, nx: int, ny: int, dx: float, dy: float,
+    *, track: float = 2.2, beta: float = 0.25, seed: int = 0,
+) -> np.ndarray:  # fmt: skip
     """A seeded ISO 8608 height field, shape (nx, ny) [m] (module docstring).
 
     Node (i, j) lies at (i dx, j dy) from the grid's origin. The field is periodic
