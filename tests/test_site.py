@@ -386,6 +386,8 @@ def test_every_refusal_is_one_line_naming_file_table_key_value(
 def test_missing_file_is_one_line(tmp_path):
     with pytest.raises(InputError, match=r"^nowhere/site\.toml: no such site file$"):
         load_site("nowhere/site.toml")
+    with pytest.raises(InputError, match=r": is a directory; give a site file \(TOML\)$"):
+        load_site(tmp_path)
 
 
 def test_every_feature_key_is_documented():
@@ -419,3 +421,24 @@ def test_docs_figure_script_draws_the_features(tmp_path):
     size = draw(tmp_path / "f.png").stat().st_size
     assert 10_000 < size < 150_000  # a real figure, small enough for the docs
     assert (ROOT / "docs" / "site-features.png").stat().st_size < 150_000
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"heights": np.zeros(5)}, "shape \\(nx, ny\\)"),
+        ({"heights": np.zeros((1, 4))}, "nx, ny >= 2"),
+        ({"heights": np.full((2, 2), np.nan)}, "finite"),
+        ({"dx": 0.0}, "dx must be > 0"),
+        ({"x0": np.inf}, "x0 must be finite"),
+        ({"features": np.zeros((1, 9))}, "shape \\(k, 10\\)"),
+        ({"features": np.full((1, 10), 7.0)}, "code 0-3"),
+        ({"start": (0.0, 0.0)}, "start must be"),
+        ({"machine": 3}, "machine must be a dict"),
+    ],
+)
+def test_site_refuses_bad_fields(change, message):
+    fields = {"heights": np.zeros((2, 2)), "x0": 0.0, "y0": 0.0, "dx": 1.0, "dy": 1.0}
+    fields["features"] = np.zeros((0, FEATURE_WIDTH))
+    with pytest.raises(InputError, match=message):
+        Site(**(fields | change))

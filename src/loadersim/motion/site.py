@@ -277,6 +277,8 @@ def load_site(path) -> Site:
         text = Path(path).read_text("utf-8")
     except FileNotFoundError:
         raise InputError(f"{where}: no such site file") from None
+    except IsADirectoryError:
+        raise InputError(f"{where}: is a directory; give a site file (TOML)") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{where}: cannot read it ({type(exc).__name__})") from None
     return _site_from_text(text, where)
