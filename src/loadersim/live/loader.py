@@ -92,7 +92,7 @@ class LoaderSource(Source):
         self._fs, self._clock = 1000.0, "real"
         self._controls = (_PARKED, 0, "none")  # (values, when [ns], origin): swapped whole
         self._running = False
-        self._t0 = self._steps = self._seq = 0
+        self._t0, self._steps, self._seq = None, 0, 0
         self._flags = 0
         self._lost = False
 
@@ -112,8 +112,7 @@ class LoaderSource(Source):
         self.model.reset()
         if self.receiver is not None:
             self.receiver.open()
-        self._t0 = time.perf_counter_ns()
-        self._steps = 0
+        self._t0, self._steps = None, 0  # the clock starts at the first poll
 
     def start(self, now_ns: int) -> None:
         """The platform runs: the operator's controls drive from now on."""
@@ -123,6 +122,8 @@ class LoaderSource(Source):
         """Step the model to ``now_ns`` (the simulated clock: one step per poll); the cab's
         motion at the last step, or None when no step was due."""
         self._receive(now_ns)
+        if self._t0 is None:
+            self._t0 = now_ns - round(1e9 / self._fs)  # one step due at the first poll
         if self._clock == "simulated":
             due = 1
         else:
@@ -196,9 +197,12 @@ class LoaderSource(Source):
 
     def _effective(self, now_ns: int):
         """The controls the model takes now: parked before the platform runs or before
-        any control; lost (no accelerator, :data:`LOST_BRAKE`) when too old."""
+        any control; lost (no accelerator, :data:`LOST_BRAKE`) when too old (on the real
+        clock; the simulated clock's tests set them once)."""
         values, when, origin = self._controls
-        lost = origin != "none" and (now_ns - when) > CONTROL_TIMEOUT_S * 1e9
+        lost = (
+            self._clock == "real" and origin != "none" and now_ns - when > CONTROL_TIMEOUT_S * 1e9
+        )
         if lost and not self._lost:
             self.counters["controls_lost"] += 1
         self._lost = lost
