@@ -50,7 +50,7 @@ def test_entry_point_names_the_loader():
 def test_simulated_clock_gives_the_offline_model_step_for_step(mech):
     """On the simulated clock the source takes one model step per cycle: the recorded
     machine state equals LoaderModel.run on the same controls (parked, brake on, until
-    the platform runs; then the operator's), bit for bit."""  # noqa: D205
+    the platform runs; then the operator's), bit for bit."""
     fs = 200.0
     src = LoaderSource(site=_site())
     src.set_controls(0.6, 0.0, 0.3, 1)
