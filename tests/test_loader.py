@@ -45,12 +45,13 @@ def test_compiled_step_equals_the_numpy_reference():
     got, want = [], []
     for j in range(3000):
         if j % 300 == 0:
-            ctl = [rng.uniform(0, 1), rng.uniform(0, 0.3), rng.uniform(-1, 1),
+            # Pedals that keep it below about 4 m/s: faster, full-lock turns tip it.
+            ctl = [rng.uniform(0, 0.4), rng.uniform(0, 0.3), rng.uniform(-1, 1),
                    rng.choice([1.0, 1.0, -1.0, 0.0]), np.nan]  # fmt: skip
         got.append(a.step(*ctl).copy())
         want.append(reference_step(b, ctl))
     got, want = np.array(got), np.array(want)
-    assert np.ptp(got[:, K.O_X]) > 5.0  # it went somewhere
+    assert np.ptp(got[:, K.O_X]) > 2.0  # it went somewhere
     peak = np.max(np.abs(want), axis=0) + 1e-300
     assert np.all(np.max(np.abs(got - want), axis=0) <= 1e-9 * peak)
 
@@ -268,3 +269,39 @@ def test_machine_table_of_a_site_file():
         loader_parameters_from({"speed_forward_km_h": 0}, "x")
     with pytest.raises(Exception, match="give a number"):
         loader_parameters_from({"wheel_power_w": "lots"}, "x")
+
+
+def test_a_fast_turn_lifts_the_inner_front_wheel_where_the_statics_say():
+    """The rear axle oscillates, so the front axle carries the whole lateral load
+    transfer M a_y h / T (h: the mass centre of machine and cab, 1.361 m): the inner
+    front wheel lifts, and the machine tips, at a_y = W_FL T / (M h) = 3.55 m/s^2 (its
+    static load, tyre_contacts). Turning at steering 0.5 (R = 9.56 m) with the speed
+    raised slowly (0.1 m/s^2, quasi-static): at 0.9 of that every wheel stays down;
+    above 1.1 of it the machine rolls over (beyond the model's 15 deg)."""
+    from loadersim.motion.ride_model import RideRangeError, tyre_contacts
+
+    rp = RideParameters()
+    _, _, _, load = tyre_contacts(rp)
+    m = rp.machine_mass + rp.cab_mass
+    h = (
+        rp.machine_mass * rp.cg_height + rp.cab_mass * (rp.cab_floor_height + rp.cab_cg_height)
+    ) / m
+    a_lift = load[0] * rp.track / (m * h)
+    np.testing.assert_allclose(a_lift, 3.55, atol=0.01)
+    gamma = 0.5 * P.articulation_max
+    radius = (LF + LR * np.cos(gamma)) / np.sin(gamma)
+    fs = 200.0
+
+    def turn(a_y):
+        v_end = np.sqrt(a_y * radius)
+        v = np.minimum(1.0 + 0.1 * np.arange(round(60 * fs)) / fs, v_end)
+        ctl = pedals(len(v), steering=0.5)
+        ctl[:, 4] = v
+        model = LoaderModel(site=flat_site(length=400, width=400), fs=fs)
+        model.reset(speed=1.0)
+        return model.run(ctl)
+
+    out = turn(0.9 * a_lift)
+    assert np.all(out[-round(10 * fs) :, K.O_CONTACTS] == 7)
+    with pytest.raises(RideRangeError, match="rolls"):
+        turn(1.1 * a_lift)

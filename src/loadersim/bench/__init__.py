@@ -20,4 +20,5 @@ SUITES = {
     "servo": "loadersim.bench.servo",
     "startup": "loadersim.bench.startup",
     "live": "loadersim.bench.live",
+    "loader": "loadersim.bench.loader",
 }

@@ -173,5 +173,6 @@ class LoaderModel:
         i = int(self.state[K.S_STOP])
         motion = "pitches" if i == 1 else "rolls"
         raise RideRangeError(
-            motion, float(abs(self.ride_state[i])), round(t * self.fs), f" at t = {t:.3f} s"
-        )
+            motion, float(abs(self.ride_state[i])), round(t * self.fs), f" at t = {t:.3f} s",
+            "drive slower there (a fast turn tips it over) or give a smoother site",
+        )  # fmt: skip

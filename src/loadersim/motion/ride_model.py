@@ -173,15 +173,22 @@ def _add_gravity(p: RideParameters, K: np.ndarray) -> None:
 def inertial_forces(p: RideParameters) -> np.ndarray:
     """Generalized forces (6, 2) of a horizontal acceleration (a_x, a_y) of the frame.
 
-    In the frame that moves with the machine's planar motion every mass feels the
-    d'Alembert force -m a; on the machine (at its mass centre) and on the cab (at its
-    own) it does the virtual work of the velocity Jacobians: Q = -(m J_m + m_c J_c)^T
-    (a_x, a_y, 0). Braking (a_x < 0) gives a positive pitch moment (nose down); a left
-    turn (a_y > 0) a positive roll moment (the body leans out of the turn, to the right).
+    Two parts. In the frame that moves with the machine's planar motion every mass feels
+    the d'Alembert force -m a, on the machine at its mass centre and on the cab at its
+    own: -(m J_m + m_c J_c)^T (a_x, a_y, 0), with the velocity Jacobians of the points.
+    And the ground's horizontal forces that make the acceleration, (m + m_c) (a_x, a_y),
+    act on the tyres at ground level, below the pitch and roll centres:
+    (m + m_c) J_g^T (a_x, a_y, 0), J_g the Jacobian of a point on the ground. Together
+    the moments about the centres are those about the ground, (m + m_c) a h: the load
+    transfer between the tyres that tips a machine in a fast turn. Braking (a_x < 0)
+    gives a positive pitch moment (nose down); a left turn (a_y > 0) a positive roll
+    moment (the body leans out of the turn, to the right).
     """
     jm = _jac_machine(p, 0.0, 0.0, p.cg_height)
     jc, _ = _jac_cab(p, 0.0, 0.0, p.cab_cg_height)
-    return -(p.machine_mass * jm[:2].T + p.cab_mass * jc[:2].T)
+    jg = _jac_machine(p, 0.0, 0.0, 0.0)
+    total = p.machine_mass + p.cab_mass
+    return total * jg[:2].T - (p.machine_mass * jm[:2].T + p.cab_mass * jc[:2].T)
 
 
 def ride_matrices(p: RideParameters):
@@ -243,14 +250,20 @@ MAX_MACHINE_ANGLE = np.deg2rad(15.0)
 class RideRangeError(InputError):
     """A ride so rough that the machine leaves the range of the model."""
 
-    def __init__(self, motion: str, angle: float, sample: int, when: str = "") -> None:
+    def __init__(
+        self,
+        motion: str,
+        angle: float,
+        sample: int,
+        when: str = "",
+        advice: str = "choose a smoother --terrain-class or a lower --speed-m-s",
+    ) -> None:
         self.motion, self.angle, self.sample = motion, angle, sample
         super().__init__(
             f"the ride leaves the model's range: the machine {motion} by "
             f"{np.rad2deg(angle):.3g} deg{when} (the model holds to "
             f"{np.rad2deg(MAX_MACHINE_ANGLE):.0f} deg: small angles, the rear axle "
-            "against its stops, a machine tipping over); choose a smoother "
-            "--terrain-class or a lower --speed-m-s"
+            f"against its stops, a machine tipping over); {advice}"
         )
 
 

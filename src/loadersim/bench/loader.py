@@ -1,0 +1,162 @@
+"""Benchmark of the operator-driven loader (issue 15): a model step, and the live loop with it.
+
+* One model step from Python (:meth:`LoaderModel.step`, the compiled kernel) on the default
+  site, per call (p50, p99, max), beside the model's NumPy reference step
+  (:func:`~loadersim.motion.loader_reference.reference_step`) in the same run. Goal: at
+  most 30 us, so that a 1 kHz loop has room for it.
+* The source's poll (the step plus what the source does around it: the controls, the
+  sample), per call, as the live loop pays it.
+* The live loop at 1 kHz on the real clock with ``--spin`` and the virtual platform, the
+  loader as its source and an operator's controls every 50 ms, beside the same loop with
+  a replay of the default ride (the loop without a model to step): the cycle's compute
+  p99, deadline misses and the rate.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+from ..mechanism.geometry import Mechanism
+from ._common import Measurement
+
+__all__ = ["run"]
+
+FS = 1000.0
+
+
+def _drive(n: int, seed: int = 15) -> np.ndarray:
+    """Seeded controls (n, 5): pedals and steering changing every second, forward."""
+    rng = np.random.default_rng(seed)
+    k = -(-n // 1000)
+    ctl = np.column_stack([rng.uniform(0.2, 1.0, k), rng.uniform(0.0, 0.2, k),
+                           rng.uniform(-1.0, 1.0, k), np.ones(k), np.full(k, np.nan)])  # fmt: skip
+    return np.repeat(ctl, 1000, axis=0)[:n]
+
+
+def _per_call(fn, controls) -> np.ndarray:
+    """Each call's time [us]."""
+    times = np.empty(len(controls))
+    clock = time.perf_counter_ns
+    for i, c in enumerate(controls):
+        t0 = clock()
+        fn(c)
+        times[i] = clock() - t0
+    return times * 1e-3
+
+
+def step_rows(n: int, n_ref: int) -> list[Measurement]:
+    """The compiled step and the source's poll per call, beside the NumPy reference step."""
+    from ..live.loader import LoaderSource
+    from ..motion.loader_model import LoaderModel
+    from ..motion.loader_reference import reference_step
+
+    ctl = _drive(n)
+    model = LoaderModel(fs=FS)
+    model.step(*ctl[0])  # load the compiled kernel
+    model.reset()
+    fast = _per_call(lambda c: model.step(*c), ctl)
+    ref_model = LoaderModel(model.params, model.site, FS)
+    ref = _per_call(lambda c: reference_step(ref_model, c), ctl[:n_ref])
+    src = LoaderSource(site=model.site)
+    src.bind(FS, "simulated")
+    src.open()
+    src.start(0)
+    src.set_controls(0.6, 0.0, 0.3, 1)
+    poll = _per_call(lambda c: src.poll(time.perf_counter_ns()), ctl)
+    src.close()
+    q = np.percentile(fast, [50, 99])
+    return [
+        Measurement(
+            name="loader model step from Python (compiled)",
+            value=1e6 / float(fast.mean()),
+            unit="steps/s",
+            baseline="the model's NumPy reference step (reference_step), same site and controls",
+            baseline_value=1e6 / float(ref.mean()),
+            goal="<= 30 us per step (p99)",
+            note=f"mean {fast.mean():.1f} us, p50 {q[0]:.1f} us, p99 {q[1]:.1f} us, max "
+            f"{fast.max():.0f} us over {n} steps; reference mean {ref.mean():.0f} us, p99 "
+            f"{np.percentile(ref, 99):.0f} us over {n_ref}",
+        ),
+        Measurement(
+            name="loader source poll, p99 (step + controls + sample)",
+            value=float(np.percentile(poll, 99)) * 1e-6,
+            unit="s",
+            baseline="the compiled step alone, p99",
+            baseline_value=float(q[1]) * 1e-6,
+            goal="<= 30 us",
+            note=f"p50 {np.percentile(poll, 50):.1f} us, max {poll.max():.0f} us over {n} polls",
+        ),
+    ]
+
+
+def _loop(mech: Mechanism, source, seconds: float, controls=None) -> dict:
+    """``seconds`` of the live loop at 1 kHz (real clock, --spin, virtual platform)."""
+    from ..control.virtual import VirtualPlatform
+    from ..live.loop import LiveLoop, LiveSettings
+
+    settings = LiveSettings(fs=FS, duration_s=seconds, spin=True)
+    loop = LiveLoop(mech, source, settings, platform=VirtualPlatform(mech, FS))
+    done = threading.Event()
+
+    def operator():  # the dashboard's pace: every 50 ms
+        while not done.wait(0.05):
+            controls(0.8, 0.0, 0.5 * np.sin(time.monotonic()), 1)
+
+    thread = threading.Thread(target=operator, daemon=True) if controls else None
+    if thread:
+        thread.start()
+    t0 = time.perf_counter()
+    try:
+        summary = loop.run()
+    finally:
+        done.set()
+    summary["wall_s"] = time.perf_counter() - t0
+    return summary
+
+
+def loop_rows(mech: Mechanism, seconds: float) -> list[Measurement]:
+    """The loop with the loader beside the loop with a replay, ``seconds`` each."""
+    from ..live.loader import LoaderSource
+    from ..live.sources import ReplaySource
+    from ..motion.ride import generate
+
+    src = LoaderSource()
+    drive = _loop(mech, src, seconds, src.set_controls)
+    replay = _loop(mech, ReplaySource(generate(duration=seconds + 5, fs=FS)), seconds)
+    rows = [
+        Measurement(
+            name="live loop 1 kHz with the loader: cycle compute p99 (--spin)",
+            value=drive["timing"]["compute"]["p99_us"] * 1e-6,
+            unit="s",
+            baseline="the same loop replaying the default ride (no model to step)",
+            baseline_value=replay["timing"]["compute"]["p99_us"] * 1e-6,
+            note="a ratio below 1 is the model's cost in the cycle",
+        )
+    ]
+    moved = f"; the machine drove {src.model.out[11]:.0f} m"
+    for name, s in (("loader", drive), ("replay", replay)):
+        c = s["counters"]
+        rows.append(
+            Measurement(
+                name=f"live loop 1 kHz, {name}: deadline misses (--spin)",
+                value=100 * s["timing"]["deadline_miss_fraction"],
+                unit="%",
+                goal="the loop holds 1 kHz: misses well under 1 %" if name == "loader" else "",
+                note=f"{c['deadline_misses']} of {s['cycles']} cycles, {c['resyncs']} resyncs, "
+                f"{s['cycles'] / s['wall_s']:.1f} cycles per wall second (with start-up and "
+                f"fade)" + (moved if name == "loader" else ""),
+            )
+        )
+    return rows
+
+
+def run(quick: bool = False) -> list[Measurement]:
+    """The step and poll figures and the loop's (quick: 3000 steps, a 3 s loop; full:
+    60 000 steps, 30 s loops, about a minute and a half)."""
+    mech = Mechanism.reference()
+    if quick:
+        return step_rows(3000, 100) + loop_rows(mech, 3.0)
+    return step_rows(60000, 1000) + loop_rows(mech, 30.0)

@@ -1,0 +1,101 @@
+"""``loadersim drive``: a scripted drive of the wheel loader -> a cab-motion log (docs/drive.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._app import ForceOption, JsonOption, app, echo_json
+from ._output import output_file
+from ._types import Number
+
+
+@app.command(short_help="Drive the wheel loader by a script -> a cab-motion log.")
+def drive(
+    script: Annotated[
+        Path,
+        typer.Argument(
+            help="Drive script (CSV: t, accelerator, brake, steering[, direction, speed_m_s]; "
+            "docs/drive.md).",
+            dir_okay=False,
+        ),
+    ],
+    output: Annotated[
+        Path,
+        typer.Option(
+            "-o", "--output", help="Log file to write (.csv or .parquet).", dir_okay=False
+        ),
+    ] = Path("drive.csv"),
+    site: Annotated[
+        Path | None,
+        typer.Option(
+            "--site", help="Site file (docs/site.md); default: the built-in yard.", dir_okay=False
+        ),
+    ] = None,
+    rate_hz: Annotated[
+        float,
+        typer.Option(
+            "--rate-hz",
+            click_type=Number(
+                unit="Hz", min=20.0, max=10000.0, hint="the model's modes reach about 12 Hz"
+            ),
+            help="Sample rate of the model and the log [Hz].",
+        ),
+    ] = 200.0,
+    plot: Annotated[
+        Path | None,
+        typer.Option(
+            "--plot", help="Also draw the drive (path, speed, rates) to this image.", dir_okay=False
+        ),
+    ] = None,
+    force: ForceOption = False,
+    json: JsonOption = False,
+):
+    """Run the loader over SITE by SCRIPT, faster than real time, and write the log.
+
+    The log has the seven columns of every cab-motion log (plan, sweep, report take it)
+    and the machine's speed, heading, position, articulation and the controls after them.
+    """
+    from .._core._progress import Stage
+    from ..errors import InputError
+    from ..motion.drive import drive as run_drive
+    from ..motion.drive_script import read_drive_script
+    from ..motion.loader_params import loader_parameters_from
+    from ..motion.ride_model import RideRangeError
+    from ..motion.site import default_site, load_site
+
+    target = output_file(output, force=force)
+    figure = output_file(plot, force=force, option="--plot") if plot is not None else None
+    drive_script = read_drive_script(script)
+    the_site = default_site() if site is None else load_site(site)
+    where = f"{site if site is not None else 'the built-in site'}: [machine]"
+    params = loader_parameters_from(the_site.machine, where)
+    n = round(drive_script.duration * rate_hz) + 1
+    try:
+        with Stage("drive", total=n, unit="sample", unit_scale=True) as stage:
+            result = run_drive(drive_script, the_site, params, fs=rate_hz, progress=stage.update)
+    except RideRangeError as exc:
+        raise InputError(f"{script}: {exc}") from None
+    result.write(target, overwrite=force)
+    if figure is not None:
+        from ..output.figures import close
+
+        fig = result.plot()
+        fig.savefig(figure, dpi=110)
+        close(fig)
+    summary = {"output": str(output), "samples": len(result.t), "rate_hz": rate_hz,
+               **result.summary()}  # fmt: skip
+    if json:
+        echo_json(summary)
+        return
+    print(f"wrote {len(result.t)} samples ({summary['duration_s']:g} s at {rate_hz:g} Hz) "
+          f"to {output}")  # fmt: skip
+    print(
+        f"drove {summary['distance_m']:.1f} m, top speed {3.6 * summary['top_speed_m_s']:.1f} "
+        f"km/h, heading changed {summary['heading_change_deg']:+.0f} deg; "
+        f"{summary['samples_wheel_off_ground']} samples with a wheel off the ground"
+    )
+    if figure is not None:
+        print(f"figure: {plot}")
