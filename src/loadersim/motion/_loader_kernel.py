@@ -20,12 +20,12 @@ from ._site_kernel import site_height
 P_LF, P_LR, P_TRACK, P_MASS, P_G = 0, 1, 2, 3, 4
 P_GAMMA_MAX, P_GAMMA_RATE, P_FORCE, P_POWER, P_V_FORWARD, P_V_REVERSE = 5, 6, 7, 8, 9, 10
 P_BRAKE, P_ROLLING, P_ENVELOPE, P_H, P_SENSOR_X, P_SENSOR_Y, P_CG_X = 11, 12, 13, 14, 15, 16, 17
-P_TILT, P_LIMIT = 18, 19
-N_PARAM = 20
+P_TILT, P_LIMIT, P_GAMMA_ACCEL = 18, 19, 20
+N_PARAM = 21
 # State (float64 vector); the ride model's state is a vector of its own.
 S_X, S_Y, S_PSI, S_GAMMA, S_V, S_T, S_PSI_DOT, S_STARTED, S_STOP = 0, 1, 2, 3, 4, 5, 6, 7, 8
-S_ENV, S_ROAD, S_WHEELS, S_ODOMETER = 9, 13, 16, 24
-N_STATE = 25
+S_ENV, S_ROAD, S_WHEELS, S_ODOMETER, S_GAMMA_DOT = 9, 13, 16, 24, 25
+N_STATE = 26
 # Outputs of a step (float64 vector), at the step's start.
 O_OMEGA, O_ACC, O_SPEED, O_HEADING, O_X, O_Y, O_GAMMA, O_ODOMETER, O_CONTACTS = (
     0,
@@ -76,6 +76,21 @@ def tractive_force(pp, accelerator, direction, v):  # pragma: no cover
         f = min(f, pp[P_POWER] / u)
     f *= min(max((top - u) / (TAPER * top), 0.0), 1.0)
     return direction * accelerator * f
+
+
+@_inline
+def articulate(pp, target, gamma, rate):  # pragma: no cover
+    """The articulation angle and rate after a step towards ``target`` [rad]: at most its
+    rate and acceleration limits, slowing down in time to stop on the target (the
+    time-optimal approach, rate sqrt(2 a |error|)); within one step's reach it lands."""
+    h, acc = pp[P_H], pp[P_GAMMA_ACCEL]
+    e = target - gamma
+    if abs(e) <= acc * h * h and abs(rate) <= acc * h:
+        return target, 0.0
+    want = math.copysign(min(math.sqrt(2.0 * acc * abs(e)), pp[P_GAMMA_RATE]), e)
+    rate1 = rate + min(max(want - rate, -acc * h), acc * h)
+    limit = pp[P_GAMMA_MAX]
+    return min(max(gamma + 0.5 * h * (rate + rate1), -limit), limit), rate1
 
 
 @_inline
@@ -132,10 +147,9 @@ def loader_step(
     dxa = 0.5 * (w[0] + w[2] - w[4] - w[6])
     dya = 0.5 * (w[1] + w[3] - w[5] - w[7])
     grade = -m * G * 0.5 * (z[0] + z[1] - z[2] - z[3]) / math.sqrt(dxa * dxa + dya * dya)
-    # Articulation: towards steering times its largest angle, at most its rate.
-    rate = pp[P_GAMMA_RATE] * h
+    # Articulation: towards steering times its largest angle.
     target = min(max(ctl[2], -1.0), 1.0) * pp[P_GAMMA_MAX]
-    gamma1 = gamma + min(max(target - gamma, -rate), rate)
+    gamma1, st[S_GAMMA_DOT] = articulate(pp, target, gamma, st[S_GAMMA_DOT])
     gamma_dot = (gamma1 - gamma) / h
     v1 = new_speed(pp, ctl, v, grade)
     # No side slip at either axle (docs/drive.md): the rear frame's yaw rate.

@@ -91,6 +91,7 @@ class LoaderModel:
         )
         pp[K.P_MASS], pp[K.P_G] = p.mass, G
         pp[K.P_GAMMA_MAX], pp[K.P_GAMMA_RATE] = p.articulation_max, p.articulation_rate
+        pp[K.P_GAMMA_ACCEL] = p.articulation_accel
         pp[K.P_FORCE], pp[K.P_POWER] = p.tractive_force, p.wheel_power
         pp[K.P_V_FORWARD], pp[K.P_V_REVERSE] = p.speed_forward, p.speed_reverse
         pp[K.P_BRAKE], pp[K.P_ROLLING] = p.brake_deceleration, p.rolling_resistance

@@ -39,6 +39,10 @@ class LoaderParameters:
     articulation_rate : float [rad/s]
         Largest articulation rate, 15 deg/s: lock to lock (76 deg) in about 5 s, the
         steering cycle of the class at rated engine speed.
+    articulation_accel : float [rad/s^2]
+        Largest articulation acceleration, 1 rad/s^2: the full rate within a quarter
+        of a second, as a steering valve opens. (Without it a step of the rate would
+        step the yaw rate, and the cab's lateral acceleration would spike in one sample.)
     tractive_force : float [N]
         Largest tractive effort at the wheels, 150 kN (the class: 145-165 kN at stall of
         the torque converter, about 0.9 of the machine's weight).
@@ -70,6 +74,7 @@ class LoaderParameters:
     rear_axle_to_joint: float = 1.6
     articulation_max: float = float(np.deg2rad(38.0))
     articulation_rate: float = float(np.deg2rad(15.0))
+    articulation_accel: float = 1.0
     tractive_force: float = 150e3
     wheel_power: float = 120e3
     speed_forward: float = 38.0 / 3.6
@@ -158,6 +163,7 @@ _FILE_KEYS = {
     "rear_axle_to_joint_m": ("rear_axle_to_joint", 1.0),
     "articulation_max_deg": ("articulation_max", np.pi / 180),
     "articulation_rate_deg_s": ("articulation_rate", np.pi / 180),
+    "articulation_accel_deg_s2": ("articulation_accel", np.pi / 180),
     "tractive_force_n": ("tractive_force", 1.0),
     "wheel_power_w": ("wheel_power", 1.0),
     "speed_forward_km_h": ("speed_forward", 1 / 3.6),

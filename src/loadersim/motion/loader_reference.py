@@ -33,6 +33,19 @@ def _wheels(pp, pose) -> np.ndarray:
     return np.array([front + side_f, front - side_f, rear + side_r, rear - side_r])
 
 
+def _articulate(pp, target: float, gamma: float, rate: float) -> tuple[float, float]:
+    """Articulation angle and rate after a step (see the kernel's ``articulate``)."""
+    h, acc = pp[K.P_H], pp[K.P_GAMMA_ACCEL]
+    e = target - gamma
+    if abs(e) <= acc * h**2 and abs(rate) <= acc * h:
+        return target, 0.0
+    want = np.sign(e) * min(np.sqrt(2 * acc * abs(e)), pp[K.P_GAMMA_RATE])
+    rate1 = rate + np.clip(want - rate, -acc * h, acc * h)
+    return float(
+        np.clip(gamma + h * (rate + rate1) / 2, -pp[K.P_GAMMA_MAX], pp[K.P_GAMMA_MAX])
+    ), rate1
+
+
 def _speed(pp, ctl, v: float, grade: float) -> float:
     """The rear axle's speed after a step (see the kernel's ``new_speed``)."""
     h, m, g = pp[K.P_H], pp[K.P_MASS], pp[K.P_G]
@@ -69,8 +82,8 @@ def reference_step(model, controls) -> np.ndarray:
     axles = wheels[:2].mean(axis=0) - wheels[2:].mean(axis=0)
     grade = -m * G * (z[:2].mean() - z[2:].mean()) / np.linalg.norm(axles)
     gamma = pose[3]
-    target = np.clip(ctl[2], -1, 1) * pp[K.P_GAMMA_MAX]
-    gamma1 = gamma + np.clip(target - gamma, -pp[K.P_GAMMA_RATE] * h, pp[K.P_GAMMA_RATE] * h)
+    gamma1, st[K.S_GAMMA_DOT] = _articulate(pp, np.clip(ctl[2], -1, 1) * pp[K.P_GAMMA_MAX],
+                                            gamma, st[K.S_GAMMA_DOT])  # fmt: skip
     gamma_dot = (gamma1 - gamma) / h
     v1 = _speed(pp, ctl, v, grade)
     vm, gm = (v + v1) / 2, (gamma + gamma1) / 2
