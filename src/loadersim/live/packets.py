@@ -20,13 +20,22 @@ key followed by HMAC-SHA256(key, bytes 0..95).
 
 from __future__ import annotations
 
-import hmac
 import json
 import math
 import struct
 from typing import NamedTuple
 
 from ..errors import InputError
+from .framing import (
+    MAX_JSON,
+    TAG_SIZE,
+    VERSION,
+    hmac_tag,
+    json_object,
+    newer,
+    tag_matches,
+    unpack_checked,
+)
 
 __all__ = [
     "ACCEL_MAX",
@@ -60,11 +69,8 @@ __all__ = [
 
 MAGIC_INPUT = b"LSIM"
 MAGIC_SETPOINT = b"LSSP"
-VERSION = 1
 INPUT_SIZE = 72
 SETPOINT_SIZE = 96
-TAG_SIZE = 32
-MAX_JSON = 1024
 
 #: Input flags: fade to neutral; emergency stop (hold position at once); leave e-stop.
 FLAG_STOP, FLAG_ESTOP, FLAG_RESET = 1, 2, 4
@@ -137,21 +143,6 @@ class InputSample(NamedTuple):
     arrival_ns: int
 
 
-def _tag(key: bytes, msg) -> bytes:
-    return hmac.digest(key, msg, "sha256")
-
-
-def newer(seq: int, last: int) -> bool:
-    """Whether ``seq`` comes after ``last`` in serial-number arithmetic (RFC 1982).
-
-    On uint32: ``seq`` is newer when ``0 < (seq - last) mod 2^32 < 2^31``, so that the
-    order survives the wrap at 2^32 (``newer(0, 2**32 - 1)`` is True); a distance of
-    exactly 2^31 is undefined in RFC 1982 and counts as not newer.
-    """
-    d = (seq - last) & _U32
-    return 0 < d < 0x80000000
-
-
 def _pack_error(what: str, exc: Exception) -> InputError:
     return InputError(
         f"{what}: cannot be packed ({exc}); give seq as a whole number, "
@@ -190,7 +181,7 @@ def encode_input(seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = None)
         data = _INPUT.pack(MAGIC_INPUT, VERSION, flags, seq & _U32, 0, t, wx, wy, wz, ax, ay, az)
     except (struct.error, TypeError, ValueError) as exc:
         raise _pack_error("input datagram", exc) from None
-    return data if key is None else data + _tag(key, data)
+    return data if key is None else data + hmac_tag(key, data)
 
 
 def encode_input_json(seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = None) -> bytes:
@@ -209,17 +200,7 @@ def encode_input_json(seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = 
         "flags": int(flags),
     }
     data = json.dumps(obj, separators=(",", ":")).encode()
-    return data if key is None else data + _tag(key, data)
-
-
-def _binary_size(n: int, key) -> str | None:
-    """The reason a binary datagram of ``n`` bytes is refused by its size, or None."""
-    want = INPUT_SIZE if key is None else INPUT_SIZE + TAG_SIZE
-    if n == want:
-        return None
-    if key is not None and n == INPUT_SIZE:
-        return "auth"  # no tag where one is required
-    return "truncated" if n < want else "oversize"
+    return data if key is None else data + hmac_tag(key, data)
 
 
 def _out_of_range(t, values) -> str:
@@ -255,21 +236,11 @@ def decode_input(data, arrival_ns: int, key: bytes | None = None):
     """
     n = len(data)
     if n and data[0] == 0x7B:  # "{"
-        return _decode_json(data, n, arrival_ns, key)
-    bad = _binary_size(n, key)
-    if bad is not None:
-        return bad
-    magic, version, flags, seq, reserved, t, wx, wy, wz, ax, ay, az = _INPUT.unpack_from(data)
-    if magic != MAGIC_INPUT:
-        return "magic"
-    if version != VERSION:
-        return "version"
-    if key is not None and not hmac.compare_digest(
-        _tag(key, data[:INPUT_SIZE]), bytes(data[INPUT_SIZE:])
-    ):
-        return "auth"
-    if reserved:
-        return "malformed"
+        return _decode_json(data, arrival_ns, key)
+    fields = unpack_checked(data, _INPUT, MAGIC_INPUT, key)
+    if fields.__class__ is str:
+        return fields
+    _, _, flags, seq, _, t, wx, wy, wz, ax, ay, az = fields
     if flags & ~_FLAGS_KNOWN:
         return "flags"
     om, am = OMEGA_MAX, ACCEL_MAX
@@ -323,19 +294,10 @@ def _json_fields(obj):
     return seq, values[0], tuple(values[1:4]), tuple(values[4:]), flags
 
 
-def _decode_json(data, n: int, arrival_ns: int, key):
-    size = n if key is None else n - TAG_SIZE
-    if size > MAX_JSON:
-        return "oversize"
-    if size < 1:  # with a key: not even the tag and the "{"
-        return "truncated"
-    text = bytes(data[:size])
-    if key is not None and not hmac.compare_digest(_tag(key, text), bytes(data[size:])):
-        return "auth"
-    try:
-        obj = json.loads(text.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError, RecursionError):
-        return "malformed"
+def _decode_json(data, arrival_ns: int, key):
+    obj = json_object(data, key)
+    if obj.__class__ is str:
+        return obj
     fields = _json_fields(obj)
     if isinstance(fields, str):
         return fields
@@ -382,7 +344,7 @@ def encode_setpoint(seq, input_seq, state, flags, t, s, sd, sdd, F, key=None) ->
         )  # fmt: skip
     except (struct.error, TypeError, IndexError) as exc:
         raise _pack_error("setpoint datagram", exc) from None
-    return data if key is None else data + _tag(key, data)
+    return data if key is None else data + hmac_tag(key, data)
 
 
 def decode_setpoint(data, key: bytes | None = None) -> dict:
@@ -409,9 +371,7 @@ def decode_setpoint(data, key: bytes | None = None) -> dict:
             f"setpoint datagram: magic {magic!r} version {version}, expected "
             f"{MAGIC_SETPOINT!r} version {VERSION}"
         )
-    if key is not None and not hmac.compare_digest(
-        _tag(key, data[:SETPOINT_SIZE]), bytes(data[SETPOINT_SIZE:])
-    ):
+    if key is not None and not tag_matches(key, data[:SETPOINT_SIZE], data[SETPOINT_SIZE:]):
         raise InputError("setpoint datagram: the HMAC does not match the key")
     if state >= len(STATES):
         raise InputError(f"setpoint datagram: state {state}, expected 0-{len(STATES) - 1}")

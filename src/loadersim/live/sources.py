@@ -146,6 +146,9 @@ class UdpSource(Source):
     name = "udp"
     #: The loop may run a cycle as soon as :meth:`wait` says a datagram came.
     event_driven = True
+    #: ``decode(data, arrival_ns, key)``: a datagram's sample or its reason (a subclass
+    #: receives other datagrams: :class:`loadersim.live.controls.ControlReceiver`).
+    decode = staticmethod(decode_input)
 
     def __init__(
         self,
@@ -233,7 +236,7 @@ class UdpSource(Source):
             except OSError:  # nothing more (BlockingIOError) or a transient error
                 break
             c["received"] += 1
-            r = decode_input(view[:n], arrival, key)
+            r = self.decode(view[:n], arrival, key)
             if r.__class__ is str:
                 c[r] += 1
                 continue
