@@ -129,3 +129,36 @@ def test_a_machine_that_tips_fades_and_ends_the_run(mech):
     assert src.counters["model_stops"] == 1 and src.finished
     assert box["summary"]["ended_by"] == "input ended"
     assert np.array(rows)[-1, COL["state"]] == 0  # parked
+
+
+def test_control_datagrams_drive_it_and_their_estop_stops_the_platform(mech):
+    """Control datagrams on loopback UDP (a cab's pedals, docs/live.md): with a shared
+    key they drive the machine (its speed rises), a wrong key is refused ("auth"),
+    and the sender's e-stop bit e-stops the platform."""
+    import socket
+
+    from loadersim.live.controls import encode_control
+
+    key = b"k" * 16
+    src = LoaderSource(site=_site(), controls="udp:127.0.0.1:0", key=key)
+    loop = LiveLoop(mech, src, LiveSettings(fs=200.0, duration_s=6.0))
+    thread, rows, box = _run(loop, 6.0)
+    end = time.monotonic() + 20
+    while loop.sv.state != 2:
+        assert time.monotonic() < end and thread.is_alive()
+        time.sleep(0.01)
+    host, port = src.receiver.address
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        for seq in range(1, 41):  # 2 s at 20 Hz
+            s.sendto(encode_control(seq, seq * 0.05, 1.0, 0.0, 0.0, 1, key=key), (host, port))
+            time.sleep(0.05)
+        speed, origin = src.status()["speed_m_s"], src.status()["controls"]
+        s.sendto(encode_control(99, 9.0, 1.0, 0.0, 0.0, 1, key=b"wrong" * 4), (host, port))
+        s.sendto(encode_control(41, 2.1, 0.0, 1.0, 0.0, 1, flags=1, key=key), (host, port))
+        time.sleep(0.2)
+        assert loop.sv.state == 4  # ESTOP
+    loop.request_stop("test")
+    thread.join(30)
+    assert not thread.is_alive()
+    assert speed > 1.0 and origin == "udp"
+    assert src.receiver.counters["auth"] == 1 and src.counters["control_estops"] == 1

@@ -108,7 +108,7 @@ class DriveResult:
         ax_map.plot(o[:, K.O_X], o[:, K.O_Y], color="k", lw=1.5, label="rear axle")
         ax_map.plot(o[:1, K.O_X], o[:1, K.O_Y], "o", color="k", label="start")
         ax_map.set(xlabel="x [m]", ylabel="y [m]", title=self.source)
-        ax_map.set_aspect("equal", adjustable="datalim")
+        ax_map.set_aspect("equal", adjustable="box")
         ax_map.legend(loc="best", fontsize="small")
         a1 = fig.add_subplot(grid[0, 1])
         a1.plot(t, o[:, K.O_SPEED] * 3.6, label="speed [km/h]")
