@@ -30,7 +30,7 @@ def _site():
     return flat_site(features=np.array([bump]))
 
 
-def _run(loop, seconds: float):
+def _run(loop):
     rows, box = [], {}
     loop.set_rows(lambda r: rows.append(r.copy()))
     thread = threading.Thread(target=lambda: box.update(summary=loop.run()), daemon=True)
@@ -55,7 +55,7 @@ def test_simulated_clock_gives_the_offline_model_step_for_step(mech):
     src = LoaderSource(site=_site())
     src.set_controls(0.6, 0.0, 0.3, 1)
     loop = LiveLoop(mech, src, LiveSettings(fs=fs, duration_s=4.0, clock="simulated"))
-    thread, rows, _ = _run(loop, 4.0)
+    thread, rows, _ = _run(loop)
     thread.join(60)
     assert not thread.is_alive()
     rows = np.array(rows)
@@ -88,7 +88,7 @@ def test_real_clock_drive_moves_the_platform_and_lost_controls_brake(mech):
     src = LoaderSource(site=_site())
     loop = LiveLoop(mech, src, LiveSettings(fs=fs, duration_s=9.0),
                     platform=VirtualPlatform(mech, fs))  # fmt: skip
-    thread, rows, box = _run(loop, 9.0)
+    thread, rows, box = _run(loop)
     end = time.monotonic() + 20
     while loop.sv.state != 2:
         assert time.monotonic() < end and thread.is_alive()
@@ -123,7 +123,7 @@ def test_a_machine_that_tips_fades_and_ends_the_run(mech):
     src = LoaderSource(site=flat_site(features=np.array([kerb])))
     src.set_controls(1.0, 0.0, 0.0, 1)
     loop = LiveLoop(mech, src, LiveSettings(fs=200.0, duration_s=60.0, clock="simulated"))
-    thread, rows, box = _run(loop, 60.0)
+    thread, rows, box = _run(loop)
     thread.join(60)
     assert not thread.is_alive()
     assert src.counters["model_stops"] == 1 and src.finished
@@ -142,7 +142,7 @@ def test_control_datagrams_drive_it_and_their_estop_stops_the_platform(mech):
     key = b"k" * 16
     src = LoaderSource(site=_site(), controls="udp:127.0.0.1:0", key=key)
     loop = LiveLoop(mech, src, LiveSettings(fs=200.0, duration_s=6.0))
-    thread, rows, box = _run(loop, 6.0)
+    thread, _, _ = _run(loop)
     end = time.monotonic() + 20
     while loop.sv.state != 2:
         assert time.monotonic() < end and thread.is_alive()
