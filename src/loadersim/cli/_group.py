@@ -27,6 +27,7 @@ PIPELINE = (
     "statics",
     "forces",
     "generate",
+    "drive",
     "inspect",
     "sweep",
     "plan",
