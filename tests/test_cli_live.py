@@ -84,18 +84,39 @@ def _start_live(tmp_path, *args):
     return p
 
 
+def _wait_running(status_port: int, timeout_s: float = 30.0) -> None:
+    """Until the server's status says RUNNING (its warm-up and start-up ramp done; on a
+    busy machine that takes longer than on a quiet one)."""
+    import json
+    import urllib.request
+
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        try:
+            url = f"http://127.0.0.1:{status_port}/status"
+            with urllib.request.urlopen(url, timeout=2) as r:
+                if json.loads(r.read())["state"] == "RUNNING":
+                    return
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.05)
+    raise AssertionError("the live server did not reach RUNNING")
+
+
 def _signalled(tmp_path, signals, seed: int):
-    """A live server fed a 3 s ride in real time, sent ``signals`` mid-stream (50 ms
-    apart): (exit status, stdout, stderr, the recording's rows)."""
-    port = _free_port()
+    """A live server, once RUNNING, fed a 3 s ride in real time and sent ``signals``
+    mid-stream (50 ms apart): (exit status, stdout, stderr, the recording's rows)."""
+    port, status = _free_port(), _free_port()
     rec = tmp_path / "rec.csv"
     p = _start_live(tmp_path, "--source", f"udp:127.0.0.1:{port}", "--rate-hz", 500,
-                    "--record", rec, "--duration-s", 60)  # fmt: skip
+                    "--record", rec, "--duration-s", 60,
+                    "--status", f"http:127.0.0.1:{status}")  # fmt: skip
     try:
+        _wait_running(status)
         data = datagrams(ride(duration=3.0, fs=500.0, seed=seed))
         sender = threading.Thread(target=send, args=(("127.0.0.1", port), data, 500.0))
         sender.start()
-        time.sleep(1.5)  # in motion, mid-stream
+        time.sleep(1.0)  # in motion, mid-stream
         for sig in signals:
             p.send_signal(sig)
             time.sleep(0.05)
