@@ -110,6 +110,19 @@ def _recording(mech):
     return Recording("rec.csv", cols, {"fs_hz": 100.0}, {"complete": True})
 
 
+def _drive(mech):
+    """A 4 s drive on a flat site: away, a turn, at 200 Hz."""
+    from types import SimpleNamespace
+
+    from loadersim.motion.drive import drive
+    from loadersim.motion.site import flat_site
+
+    t = np.arange(801) / 200.0
+    ctl = np.column_stack([np.full(801, 0.4), np.zeros(801), np.where(t > 2, 0.5, 0.0),
+                           np.ones(801), np.full(801, np.nan)])  # fmt: skip
+    return drive(SimpleNamespace(t=t, values=ctl, source="test"), flat_site(), fs=200.0)
+
+
 #: A small instance of each class with PLOT_KINDS, by its qualified name.
 FACTORIES = {
     "loadersim.motion.logs.CabLog": _cablog,
@@ -119,6 +132,7 @@ FACTORIES = {
     "loadersim.mechanism.workspace.WorkspaceMap": _workspace,
     "loadersim.mechanism.statics.StaticsMap": _statics,
     "loadersim.output.recording.Recording": _recording,
+    "loadersim.motion.drive.DriveResult": _drive,
 }
 
 

@@ -14,6 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..errors import InputError
 from ..output.figures import new_figure, plot_kind
 from . import _loader_kernel as K
 from .loader_model import LoaderModel
@@ -96,9 +97,12 @@ class DriveResult:
             w.write(self.t, o[:, 0:3], o[:, 3:6], self.extra())
         return w.path
 
-    def plot(self, kind: str | None = None, *, ax=None):
-        """The drive: its path on the site's map, speed and heading, rates, accelerations."""
+    def plot(self, kind: str | None = None, *, ax=None, **options):
+        """The drive: its path on the site's map, speed and heading, rates, accelerations
+        (a figure of four axes; no options)."""
         plot_kind("DriveResult", self.PLOT_KINDS, (), kind, ax)
+        if options:
+            raise InputError(f"DriveResult.plot takes no options; got {', '.join(options)}")
         o, t = self.outputs, self.t
         fig = new_figure(figsize=(11, 7.5), layout="constrained")
         grid = fig.add_gridspec(3, 2, width_ratios=(1.1, 1))
