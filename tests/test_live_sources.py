@@ -398,3 +398,29 @@ def test_linear_at_speed_2_takes_half_the_time():
     assert h.value(10_000_000) == (1.0, 2.0, 4.0)
     with pytest.raises(InputError):
         InputHold("cubic")
+
+
+def test_a_stop_or_estop_is_never_dropped_by_a_newer_datagram_in_the_same_poll(tx):
+    """Three datagrams waiting at one poll, the first with ESTOP (or STOP): the poll gives
+    the newest, with the flag. A RESET before an ESTOP in one poll is dropped (the e-stop
+    wins); after it, kept (the loop takes the e-stop first, then the reset)."""
+    from loadersim.live.sources import UdpSource, carried_flags
+
+    for flag in (P.FLAG_ESTOP, P.FLAG_STOP):
+        src = UdpSource("127.0.0.1", 0)
+        src.open()
+        try:
+            for seq, f in ((1, flag), (2, 0), (3, 0)):
+                tx.sendto(P.encode_input(seq, seq * 0.01, (0.0, 0.0, 0.0), flags=f), src.address)
+            end = time.monotonic() + DEADLINE_S
+            time.sleep(0.05)  # all three in the socket before the one poll
+            sample = src.poll(0)
+            while sample is None and time.monotonic() < end:
+                src.wait(0.05)
+                sample = src.poll(0)
+            assert sample.seq == 3 and sample.flags & flag, (sample, src.counters)
+        finally:
+            src.close()
+    assert carried_flags(P.FLAG_RESET, P.FLAG_ESTOP) == P.FLAG_ESTOP
+    assert carried_flags(P.FLAG_ESTOP, P.FLAG_RESET) == P.FLAG_ESTOP | P.FLAG_RESET
+    assert carried_flags(P.FLAG_STOP, 0) == P.FLAG_STOP

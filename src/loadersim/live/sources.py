@@ -22,7 +22,16 @@ import numpy as np
 from ..errors import InputError
 from .addresses import check_loopback, parse_udp
 from .hold import InputHold
-from .packets import MAX_JSON, REASONS, TAG_SIZE, InputSample, decode_input, newer
+from .packets import (
+    FLAG_ESTOP,
+    FLAG_RESET,
+    MAX_JSON,
+    REASONS,
+    TAG_SIZE,
+    InputSample,
+    decode_input,
+    newer,
+)
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -48,6 +57,16 @@ _BUFFER = 2 * (MAX_JSON + TAG_SIZE)
 _SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform == "linux" else None)
 _TIMESPEC = struct.Struct("@ll")
 _ANC_SIZE = socket.CMSG_SPACE(_TIMESPEC.size) if hasattr(socket, "CMSG_SPACE") else 0
+
+
+def carried_flags(before: int, flags: int) -> int:
+    """The flags a poll gives when a datagram with ``flags`` follows accepted ones whose
+    flags were ``before``: every STOP and ESTOP is kept (a newer datagram in the same poll
+    must not drop them); a RESET is dropped by a later ESTOP (the e-stop wins), and a
+    RESET after an ESTOP stays (the loop takes the e-stop first, then the reset)."""
+    if flags & FLAG_ESTOP:
+        before &= ~FLAG_RESET
+    return before | flags
 
 
 def new_counters() -> dict[str, int]:
@@ -112,7 +131,8 @@ class UdpSource(Source):
     """Input datagrams (:mod:`loadersim.live.packets`) from a UDP socket.
 
     Non-blocking; :meth:`poll` drains up to ``max_per_poll`` datagrams, counts each,
-    and returns the newest accepted one. Accepted: decoded without a reason and with a
+    and returns the newest accepted one, with the STOP and ESTOP flags of every datagram
+    accepted in that poll (:func:`carried_flags`). Accepted: decoded without a reason and with a
     seq newer (:func:`~loadersim.live.packets.newer`) than the last accepted one; an
     older or repeated seq is "stale", and the seq numbers skipped are counted in
     "lost" (lost in transit, or arriving later as "stale"). After ``resync_s`` without
@@ -229,7 +249,7 @@ class UdpSource(Source):
             return None
         c, key, view = self.counters, self.key, self._view
         wall_ns = time.time_ns() if self._kernel else 0
-        newest = None
+        newest, flags = None, 0
         for _ in range(self.max_per_poll):
             try:
                 n, arrival = self._receive(sock, now_ns, wall_ns)
@@ -248,9 +268,11 @@ class UdpSource(Source):
                 c["lost"] += ((r.seq - last) & _U32) - 1
             self._last_seq, self._last_ns = r.seq, arrival
             c["accepted"] += 1
-            newest = r
+            newest, flags = r, carried_flags(flags, r.flags)
             if self.fifo:
                 break
+        if newest is not None and newest.flags != flags:
+            newest = newest._replace(flags=flags)  # a stop or e-stop is never dropped
         return newest
 
     def wait(self, timeout_s: float) -> bool:
