@@ -24,6 +24,7 @@ from loadersim.motion.ride import (
     ride_matrices,
     tyre_contacts,
 )
+from loadersim.motion.ride_generator import run_ride
 from loadersim.motion.spectra import PAPER_STATS
 
 P = RideParameters()
@@ -342,19 +343,12 @@ DEFAULT_TABLE = {
     "content_hz": 4.110,
 }
 
-_WHY = (
-    "no plausible ride reaches the paper's peak rates (4.5 rad/s of roll needs the "
-    "front hubs to move apart vertically at 9.9 m/s, or the cab mounts to deflect "
-    "+-36-58 mm at 5-8 Hz), and the calibration closest to them misses this row "
-    "(docs/cab-motion.md, 'What does not match')"
-)
-KNOWN_MISSES = {
-    "max_abs_omega_x",
-    "max_abs_omega_y",
-    "max_abs_a_y",
-    "roll_range_deg",
-    "content_hz",
-}
+#: The rows of the paper's table the default ride matches within +-20 % (issue 4).
+#: The other five are out of its reach: the peak rates beyond the kinematic bound of
+#: test_peak_rates_stay_below_the_kinematic_bound, and the calibration trading max
+#: |a_y|, the roll range and the content against them (docs/cab-motion.md, "What
+#: does not match"); DEFAULT_TABLE pins how far each misses.
+MATCHED_ROWS = ("max_abs_a_x", "pitch_range_deg")
 
 
 @pytest.fixture(scope="module")
@@ -369,18 +363,71 @@ def test_default_scenario_reproduces_its_table(default_stats):
         assert getattr(default_stats, key) == pytest.approx(value, rel=5e-4), key
 
 
-@pytest.mark.parametrize(
-    "key",
-    [
-        pytest.param(k, marks=pytest.mark.xfail(strict=True, reason=_WHY))
-        if k in KNOWN_MISSES
-        else k
-        for k in PAPER_STATS
-    ],
-)
+@pytest.mark.parametrize("key", MATCHED_ROWS)
 def test_default_scenario_within_20_percent_of_the_paper(default_stats, key):
-    # Acceptance of issue 4: each figure within +-20 % of the paper's (section 4).
+    # Acceptance of issue 4 for the rows the ride reaches (section 4 of the paper).
     assert getattr(default_stats, key) == pytest.approx(PAPER_STATS[key], rel=0.20)
+
+
+def _rate_bound_terms(scenario):
+    """Peak cab rates and the two terms of their kinematic bound over a ride.
+
+    Returns (peak, frame, rocking), each shape (2,) (roll, pitch) [rad/s]:
+    ``frame`` the largest difference of the front hubs' vertical velocities over the
+    track (roll) and of the axles' over the wheel base (pitch); ``rocking`` 2 pi
+    f_rock d / h, with d the largest isolator deflection, h the mounts' half spacing
+    across (roll) or along (pitch) and f_rock the higher of the cab's two rocking
+    frequencies on its mounts.
+    """
+    p = scenario.params
+    g = tyre_contacts(p)[0]
+    peak, frame, mount = np.zeros(2), np.zeros(2), 0.0
+    corners = np.array(
+        [(1.0, -sx * p.mount_dx, sy * p.mount_dy) for sx in (1, -1) for sy in (1, -1)]
+    )
+    for _, start, y, _, xs in run_ride(scenario, 65536, states=True):
+        if start < 0:  # the warm-up
+            continue
+        q, qd = xs[:6], xs[6:]
+        v = g.T @ qd  # vertical velocities of the front-left, front-right hubs, rear axle
+        hubs = np.vstack([(v[0] - v[1]) / p.track, (0.5 * (v[0] + v[1]) - v[2]) / p.wheel_base])
+        # The front axle is bolted to the frame: its roll rate is the hubs' difference
+        # over the track, and its pitch rate the axles' over the wheel base (rounding).
+        np.testing.assert_allclose(np.abs(hubs), np.abs(qd[[2, 1]]), rtol=0, atol=1e-12)
+        peak = np.maximum(peak, np.abs(y[:2]).max(axis=1))
+        frame = np.maximum(frame, np.abs(hubs).max(axis=1))
+        mount = max(mount, float(np.abs(corners @ q[3:]).max()))
+    f_rock = natural_frequencies(p)[3:5].max()
+    return peak, frame, 2 * np.pi * f_rock * mount / np.array([p.mount_dy, p.mount_dx])
+
+
+@pytest.mark.parametrize(
+    "scenario",
+    [
+        DEFAULT_SCENARIO,
+        *(dataclasses.replace(DEFAULT_SCENARIO, duration=60.0, seed=s) for s in (1, 2, 3)),
+        Scenario(duration=60.0, fs=200.0, terrain_class="D", speed=3.0, seed=5),
+        Scenario(duration=60.0, fs=400.0, terrain_class="F", speed=2.0, seed=6),
+    ],
+    ids=["default", "seed1", "seed2", "seed3", "D-3m/s", "F-2m/s-400Hz"],
+)
+def test_peak_rates_stay_below_the_kinematic_bound(scenario):
+    """docs/cab-motion.md, "What does not match": the cab's rate is the frame's plus
+    its own on the mounts; the frame's is the hubs' vertical velocity difference over
+    the track (wheel base), the cab's own at most 2 pi f times its angle on the mounts
+    (rocking at f), the angle at most the largest deflection over the half spacing.
+    The peak rates of the ride stay below that bound (the rocking step holds for
+    a motion that rocks at its natural frequency; measured: peaks 0.31-0.66 of the
+    bound), and the bound itself stays far below the paper's peaks: a ride reaches
+    them only with hub velocities and isolator deflections it does not have."""
+    peak, frame, rocking = _rate_bound_terms(scenario)
+    bound = frame + rocking
+    assert np.all(peak <= bound), (peak, frame, rocking)
+    # Measured: the default ride's bound is 2.1 and 1.4 rad/s, the roughest of these
+    # rides' (class F at 2 m/s, its front wheels thrown off the ground) 2.9 and 1.8
+    # rad/s: all below the paper's 4.5 and 3.0 rad/s.
+    paper = np.array([PAPER_STATS["max_abs_omega_x"], PAPER_STATS["max_abs_omega_y"]])
+    assert np.all(bound < paper), bound
 
 
 def test_states_are_kept_without_changing_the_output():

@@ -111,6 +111,16 @@ SpeedOption = Annotated[
         help="Travel speed [m/s]; default 4.2.",
     ),
 ]
+SpecOption = Annotated[
+    str | None,
+    typer.Option(
+        "--spec",
+        metavar="NAME|FILE.toml",
+        help="Synthesise motion meeting a specification instead of a ride: 'paper' (the "
+        "paper's seven figures) or a TOML file (docs/cab-motion.md, 'Motion from a "
+        "specification'). A specification envelope, not a vehicle.",
+    ),
+]
 RideSeedOption = Annotated[
     int | None,
     typer.Option("--seed", click_type=Whole(min=0), help="Random seed; default 2014."),
@@ -125,15 +135,29 @@ def generate(
     terrain_class: TerrainOption = None,
     speed_m_s: SpeedOption = None,
     seed: RideSeedOption = None,
+    spec: SpecOption = None,
     force: ForceOption = False,
     json: JsonOption = False,
 ):
     """Generate a synthetic wheel-loader ride and stream it to a log file.
 
     With no option it writes the default scenario "rough site" (the one whose
-    statistics are compared with the paper's measurements).
+    statistics are compared with the paper's measurements). With --spec it writes
+    motion synthesised to meet a specification's figures instead.
     """
     d = _default()
+    if spec is not None:
+        for name, value in (("--terrain-class", terrain_class), ("--speed-m-s", speed_m_s)):
+            if value is not None:
+                raise InputError(
+                    f"{name} and --spec: a specification envelope has no terrain and no "
+                    "speed; give one or the other"
+                )
+        seed = d.seed if seed is None else seed
+        _generate_spec(
+            output, spec, duration_s, d.fs if rate_hz is None else rate_hz, seed, force, json
+        )
+        return
     duration = d.duration if duration_s is None else duration_s
     rate = d.fs if rate_hz is None else rate_hz
     terrain_class = d.terrain_class if terrain_class is None else terrain_class
@@ -168,6 +192,49 @@ def generate(
     print(f"wrote {rows} samples ({duration:g} s at {rate:g} Hz) to {output}")
     print(f"source: {source}")
     print(lift_off_line(lift_off, rows))
+
+
+def _generate_spec(output: Path, name: str, duration_s, rate: float, seed: int, force, json):
+    """``generate --spec``: synthesise, write, print the figures beside the specification's."""
+    from ..motion.cablog import LogWriter
+    from ..motion.spec_file import load_spec
+    from ..motion.spec_motion import check_rate, synthesize
+    from ..motion.spectra import compare_with_paper
+
+    spec = load_spec(name, option="--spec")
+    duration = spec.duration_s if duration_s is None else duration_s
+    check_rate(spec, rate, duration, rate_name="--rate-hz", duration_name="--duration-s")
+    target = output_file(output, force=force)
+    check_room(output, round(duration * rate))
+    log = synthesize(spec, fs=rate, seed=seed, duration=duration).log
+    with LogWriter(target, source=log.source, overwrite=force) as w:
+        w.write(log.t, log.omega, log.acc)
+    rows = compare_with_paper(log.stats())
+    for r in rows:  # the specification's figures in the paper's place
+        r["spec"] = spec.targets()[r["key"]]
+        r["diff_pct"] = 100.0 * (r["log"] - r["spec"]) / r["spec"]
+        del r["paper"]
+    if json:
+        echo_json(
+            {
+                "output": str(output),
+                "samples": w.rows,
+                "duration_s": duration,
+                "rate_hz": rate,
+                "seed": seed,
+                "spec": spec.name,
+                "source": log.source,
+                "figures": rows,
+            }
+        )
+        return
+    print(f"wrote {w.rows} samples ({duration:g} s at {rate:g} Hz) to {output}")
+    print(f"source: {log.source}")
+    for r in rows:
+        print(
+            f"{r['quantity']:16s} {r['log']:8.4g} {r['unit']:6s} (specification "
+            f"{r['spec']:g}, {r['diff_pct']:+.2f} %)"
+        )
 
 
 def _stream_ride(target: Path, ride: tuple, params, n_total: int, force: bool):
