@@ -269,7 +269,11 @@ def test_bad_specification_files(tmp_path, capsys, monkeypatch, change, message)
         (["--spec", "paper", "--speed-m-s", "3"], "--speed-m-s and --spec: a specification"),
         (["--spec", "paper", "--terrain-class", "C"], "--terrain-class and --spec"),
         (["--spec", "paper", "--rate-hz", "21"], "--rate-hz 21: the specification's band"),
-        (["--spec", "paper", "--duration-s", "3"], "--duration-s 3: a record of this band"),
+        (["--spec", "paper", "--duration-s", "3"], "--duration-s 3: a record of the band 0.5-8 Hz"),
+        (
+            ["--spec", "paper", "--duration-s", "3600", "--rate-hz", "2000"],
+            "--duration-s x --rate-hz: 7.2e+06 samples; the synthesis holds the record in memory",
+        ),
         (["--spec", "."], ".: cannot be read"),
     ],
 )

@@ -45,7 +45,6 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.signal.windows import tukey
 
-from .._core._records import AsDictMixin
 from ..errors import InputError
 from .logs import CabLog
 from .ride_params import G
@@ -77,14 +76,17 @@ ALPHA_GRID = tuple(float(a) for a in range(-2, 13, 2))
 RATIO_TOL = 1e-4
 #: Most steps of the range control's regula falsi (it converges in a few).
 MAX_SOLVE_STEPS = 30
-#: Fade-in and fade-out of the record [s] (at most a tenth of it).
+#: Fade-in and fade-out of the record [s] (each at most a tenth of it).
 RAMP_S = 2.0
 #: Highest frequency of the record as a fraction of the sample rate (Nyquist: 0.5).
 MAX_FREQUENCY_FRACTION = 0.4
+#: Most samples of a record: the synthesis holds it in memory, about 100 bytes a
+#: sample at its peak (an hour at 1 kHz is 3.6 million).
+MAX_SAMPLES = 5_000_000
 
 
 @dataclass(frozen=True)
-class SpecMotion(AsDictMixin):
+class SpecMotion:
     """A synthesised record and how it was made.
 
     Attributes
@@ -142,22 +144,31 @@ def check_rate(
 ) -> None:
     """Refuse a sample rate or duration the specification's band cannot live on.
 
-    The tail's top must stay below ``MAX_FREQUENCY_FRACTION`` of ``fs``; the record
-    must hold the band's lowest frequency four times and the 8 s segments of the
-    spectra. ``rate_name``, ``duration_name``: the names the messages use.
+    The roll-off's top must stay below ``MAX_FREQUENCY_FRACTION`` of ``fs``; the
+    record must hold four cycles of the band's lowest frequency, four frequency bins
+    in the band and in its roll-off, 10 s (the spectra's 8 s segments), and at most
+    ``MAX_SAMPLES`` samples. ``rate_name``, ``duration_name``: the names the messages
+    use (``--rate-hz`` at the command line).
     """
-    top = spec.band_hz[1] * (1.0 + TAIL_WIDTH)
+    lo, hi = spec.band_hz
+    top = hi * (1.0 + TAIL_WIDTH)
     need = top / MAX_FREQUENCY_FRACTION
     if not fs >= need:
         raise InputError(
             f"{rate_name} {fs:g}: the specification's band and its roll-off reach "
             f"{top:g} Hz; give a rate of at least {need:g} Hz"
         )
-    shortest = max(10.0, 4.0 / spec.band_hz[0])
+    shortest = max(10.0, 4.0 / lo, 4.0 / (hi - lo), 4.0 / (top - hi))
     if not duration >= shortest:
         raise InputError(
-            f"{duration_name} {duration:g}: a record of this band needs at least "
-            f"{shortest:g} s (four cycles of band_hz[0] = {spec.band_hz[0]:g} Hz, and 10 s)"
+            f"{duration_name} {duration:g}: a record of the band {lo:g}-{hi:g} Hz needs at "
+            f"least {shortest:.3g} s (four cycles of its lowest frequency, four frequency "
+            "bins in it and in its roll-off, and 10 s)"
+        )
+    if round(duration * fs) > MAX_SAMPLES:
+        raise InputError(
+            f"{duration_name} x {rate_name}: {duration * fs:.3g} samples; the synthesis holds "
+            f"the record in memory, give at most {MAX_SAMPLES:.3g} (an hour at 1 kHz is 3.6e6)"
         )
 
 
@@ -278,10 +289,10 @@ def _solve_tilt(grid, spec: MotionSpec, axis: int, phase):
 def _translational(grid, spec, phase, tilt, peak) -> np.ndarray:
     """``x''`` (or ``y''``) scaled so that max |x'' + tilt| is ``peak``; shape (n,)."""
     amp = np.sqrt(band_psd(grid.freq, spec.band_hz, 0.0))
-    spec_ = amp * np.exp(1j * phase)
+    shaped = amp * np.exp(1j * phase)
     for _ in range(ITERATIONS):
-        spec_ = grid.restore(grid.clipped(np.fft.irfft(spec_, grid.n), spec.crest_factor), amp)
-    u = grid.window * np.fft.irfft(spec_, grid.n)
+        shaped = grid.restore(grid.clipped(np.fft.irfft(shaped, grid.n), spec.crest_factor), amp)
+    u = grid.window * np.fft.irfft(shaped, grid.n)
     if np.abs(tilt).max() >= peak:
         raise InputError(
             f"a peak specific force of {peak:g} m/s^2 is below g times the peak angle "
