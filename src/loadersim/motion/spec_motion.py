@@ -85,29 +85,6 @@ MAX_FREQUENCY_FRACTION = 0.4
 MAX_SAMPLES = 5_000_000
 
 
-@dataclass(frozen=True)
-class SpecMotion:
-    """A synthesised record and how it was made.
-
-    Attributes
-    ----------
-    log : CabLog
-        The record (t, omega (n, 3) [rad/s], acc (n, 3) [m/s^2]), its ``source``
-        "specification envelope NAME, not a vehicle (...)".
-    angles : ndarray, shape (n, 2) [rad]
-        Roll and pitch: the trapezoidal integral of ``omega[:, :2]`` from 0.
-    alpha : tuple of float, length 2
-        The rates' PSD tilt the range control found (roll, pitch).
-    translational : ndarray, shape (n, 2) [m/s^2]
-        ``x''``, ``y''``: the accelerations without the tilt terms.
-    """
-
-    log: CabLog
-    angles: np.ndarray
-    alpha: tuple[float, float]
-    translational: np.ndarray
-
-
 def band_psd(freq, band_hz, alpha: float) -> np.ndarray:
     """The shaped power spectral density (relative), ``(f / f_hi)^alpha`` in the band.
 
@@ -178,6 +155,29 @@ def spec_source(spec: MotionSpec, fs: float, seed: int, duration: float) -> str:
         f"specification envelope {spec.name}, not a vehicle (seed {seed}, "
         f"{duration:g} s at {fs:g} Hz)"
     )
+
+
+@dataclass(frozen=True)
+class SpecMotion:
+    """A synthesised record and how it was made.
+
+    Attributes
+    ----------
+    log : CabLog
+        The record (t, omega (n, 3) [rad/s], acc (n, 3) [m/s^2]), its ``source``
+        "specification envelope NAME, not a vehicle (...)".
+    angles : ndarray, shape (n, 2) [rad]
+        Roll and pitch: the trapezoidal integral of ``omega[:, :2]`` from 0.
+    alpha : tuple of float, length 2
+        The rates' PSD tilt the range control found (roll, pitch).
+    translational : ndarray, shape (n, 2) [m/s^2]
+        ``x''``, ``y''``: the accelerations without the tilt terms.
+    """
+
+    log: CabLog
+    angles: np.ndarray
+    alpha: tuple[float, float]
+    translational: np.ndarray
 
 
 class _Grid:
