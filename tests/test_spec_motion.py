@@ -188,6 +188,13 @@ def test_a_range_the_band_cannot_carry_is_refused():
         synthesize(large)
 
 
+def test_a_peak_acceleration_below_the_tilt_term_is_refused():
+    # 12.6 deg of roll puts g x 0.11 rad = 1.08 m/s^2 into a_y by itself.
+    low = MotionSpec(**(PAPER.__dict__ | {"peak_a_y_m_s2": 0.5, "duration_s": 20.0}))
+    with pytest.raises(InputError, match=r"peak_a_y_m_s2 = 0.5 is not above g times the peak"):
+        synthesize(low)
+
+
 def test_generate_spec_writes_the_log(tmp_path, capsys):
     out = tmp_path / "spec.csv"
     argv = ["generate", "--spec", "paper", "--duration-s", 60, "--seed", 3, "-o", out]

@@ -248,7 +248,7 @@ def _bracket(fun, key: str, range_deg: float):
         if (there[1] > 0) != (here[1] > 0):
             return (here, there) if step > 0 else (there, here)
         here = there
-    small = step > 0  # even the steepest tilt leaves the range too large
+    small = step > 0  # even the steepest tilt gives more range than asked
     raise InputError(
         f"{key} = {range_deg:g} deg is too {'small' if small else 'large'} a range for the "
         f"peak rate in this band (the {'highest' if small else 'lowest'} tilt gives "
@@ -286,8 +286,10 @@ def _solve_tilt(grid, spec: MotionSpec, axis: int, phase):
     return best[0], *best[2]
 
 
-def _translational(grid, spec, phase, tilt, peak) -> np.ndarray:
-    """``x''`` (or ``y''``) scaled so that max |x'' + tilt| is ``peak``; shape (n,)."""
+def _translational(grid, spec, phase, tilt, key: str) -> np.ndarray:
+    """``x''`` (or ``y''``) scaled so that max |x'' + tilt| is the peak ``spec.KEY``;
+    shape (n,)."""
+    peak = getattr(spec, key)
     amp = np.sqrt(band_psd(grid.freq, spec.band_hz, 0.0))
     shaped = amp * np.exp(1j * phase)
     for _ in range(ITERATIONS):
@@ -295,8 +297,8 @@ def _translational(grid, spec, phase, tilt, peak) -> np.ndarray:
     u = grid.window * np.fft.irfft(shaped, grid.n)
     if np.abs(tilt).max() >= peak:
         raise InputError(
-            f"a peak specific force of {peak:g} m/s^2 is below g times the peak angle "
-            f"({np.abs(tilt).max():.3g} m/s^2): give a larger peak acceleration or smaller ranges"
+            f"{key} = {peak:g} is not above g times the peak angle ({np.abs(tilt).max():.3g} "
+            "m/s^2), its part of the specific force: give a larger peak or smaller ranges"
         )
     # max |s u + tilt| - peak: negative at s = 0, convex, growing as |s| max|u|.
     s = brentq(lambda s: np.abs(s * u + tilt).max() - peak, 0.0, 2.0 * peak / np.abs(u).max())
@@ -339,8 +341,8 @@ def synthesize(
         alpha.append(float(a))
     roll, pitch = angles[:, 0], angles[:, 1]
     acc = np.empty((n, 3))
-    acc_x = _translational(grid, spec, phase[2], -G * pitch, spec.peak_a_x_m_s2)
-    acc_y = _translational(grid, spec, phase[3], G * roll, spec.peak_a_y_m_s2)
+    acc_x = _translational(grid, spec, phase[2], -G * pitch, "peak_a_x_m_s2")
+    acc_y = _translational(grid, spec, phase[3], G * roll, "peak_a_y_m_s2")
     acc[:, 0], acc[:, 1], acc[:, 2] = acc_x - G * pitch, acc_y + G * roll, G
     log = CabLog(
         t=np.arange(n) / fs, omega=omega, acc=acc, source=spec_source(spec, fs, seed, duration)
