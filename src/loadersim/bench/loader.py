@@ -28,11 +28,13 @@ FS = 1000.0
 
 
 def _drive(n: int, seed: int = 15) -> np.ndarray:
-    """Seeded controls (n, 5): pedals and steering changing every second, forward."""
+    """Seeded controls (n, 5): pedals and steering changing every second, forward, kept
+    to what the default site's class-E ground takes (full throttle into a full-lock turn
+    tips the machine, and the model refuses it)."""
     rng = np.random.default_rng(seed)
     k = -(-n // 1000)
-    ctl = np.column_stack([rng.uniform(0.2, 1.0, k), rng.uniform(0.0, 0.2, k),
-                           rng.uniform(-1.0, 1.0, k), np.ones(k), np.full(k, np.nan)])  # fmt: skip
+    ctl = np.column_stack([rng.uniform(0.05, 0.3, k), rng.uniform(0.0, 0.3, k),
+                           rng.uniform(-0.6, 0.6, k), np.ones(k), np.full(k, np.nan)])  # fmt: skip
     return np.repeat(ctl, 1000, axis=0)[:n]
 
 
@@ -64,7 +66,7 @@ def step_rows(n: int, n_ref: int) -> list[Measurement]:
     src.bind(FS, "simulated")
     src.open()
     src.start(0)
-    src.set_controls(0.6, 0.0, 0.3, 1)
+    src.set_controls(0.2, 0.1, 0.2, 1)
     poll = _per_call(lambda c: src.poll(time.perf_counter_ns()), ctl)
     src.close()
     q = np.percentile(fast, [50, 99])
@@ -101,9 +103,9 @@ def _loop(mech: Mechanism, source, seconds: float, controls=None) -> dict:
     loop = LiveLoop(mech, source, settings, platform=VirtualPlatform(mech, FS))
     done = threading.Event()
 
-    def operator():  # the dashboard's pace: every 50 ms
+    def operator():  # the dashboard's pace: every 50 ms; a gentle slalom
         while not done.wait(0.05):
-            controls(0.8, 0.0, 0.5 * np.sin(time.monotonic()), 1)
+            controls(0.2, 0.1, 0.4 * np.sin(time.monotonic() / 2), 1)
 
     thread = threading.Thread(target=operator, daemon=True) if controls else None
     if thread:
@@ -117,16 +119,39 @@ def _loop(mech: Mechanism, source, seconds: float, controls=None) -> dict:
     return summary
 
 
-def loop_rows(mech: Mechanism, seconds: float) -> list[Measurement]:
+def loop_rows(mech: Mechanism, seconds: float, step_p50_us: float) -> list[Measurement]:
     """The loop with the loader beside the loop with a replay, ``seconds`` each."""
     from ..live.loader import LoaderSource
     from ..live.sources import ReplaySource
     from ..motion.ride import generate
 
     src = LoaderSource()
+    polls = []
+    poll, clock = src.poll, time.perf_counter_ns
+
+    def timed_poll(now_ns):  # each poll's time in the loop (the step and its sample)
+        t0 = clock()
+        sample = poll(now_ns)
+        polls.append(clock() - t0)
+        return sample
+
+    src.poll = timed_poll
     drive = _loop(mech, src, seconds, src.set_controls)
+    inside = np.array(polls) * 1e-3
     replay = _loop(mech, ReplaySource(generate(duration=seconds + 5, fs=FS)), seconds)
+    q = np.percentile(inside, [50, 99])
     rows = [
+        Measurement(
+            name="loader source poll inside the 1 kHz loop, p50",
+            value=q[0] * 1e-6,
+            unit="s",
+            baseline="the compiled step alone, p50 (back to back, outside the loop)",
+            baseline_value=step_p50_us * 1e-6,
+            goal="<= 30 us",
+            note=f"p99 {q[1]:.0f} us, max {inside.max():.0f} us over {inside.size} polls (the "
+            "p99 holds the machine's preemptions and the GIL's hand-over to the operator's "
+            "thread: compare the loops' compute p99 below)",
+        ),
         Measurement(
             name="live loop 1 kHz with the loader: cycle compute p99 (--spin)",
             value=drive["timing"]["compute"]["p99_us"] * 1e-6,
@@ -134,7 +159,7 @@ def loop_rows(mech: Mechanism, seconds: float) -> list[Measurement]:
             baseline="the same loop replaying the default ride (no model to step)",
             baseline_value=replay["timing"]["compute"]["p99_us"] * 1e-6,
             note="a ratio below 1 is the model's cost in the cycle",
-        )
+        ),
     ]
     moved = f"; the machine drove {src.model.out[11]:.0f} m"
     for name, s in (("loader", drive), ("replay", replay)):
@@ -157,6 +182,6 @@ def run(quick: bool = False) -> list[Measurement]:
     """The step and poll figures and the loop's (quick: 3000 steps, a 3 s loop; full:
     60 000 steps, 30 s loops, about a minute and a half)."""
     mech = Mechanism.reference()
-    if quick:
-        return step_rows(3000, 100) + loop_rows(mech, 3.0)
-    return step_rows(60000, 1000) + loop_rows(mech, 30.0)
+    steps = step_rows(3000, 100) if quick else step_rows(60000, 1000)
+    p50 = float(steps[0].note.split("p50 ")[1].split(" us")[0])
+    return steps + loop_rows(mech, 3.0 if quick else 30.0, p50)
