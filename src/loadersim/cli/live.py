@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from ._app import DesignOption, ForceOption, app, load_design
+from ._cueing import CueingOption
 from ._types import Choice, positive
 from .planning import OrderOption, WashoutHzOption, WashoutOption
 from .send import read_key_file
@@ -68,6 +69,7 @@ def live_command(
     order: OrderOption = 4,
     washout: WashoutOption = True,
     washout_hz: WashoutHzOption = 0.1,
+    cueing: CueingOption = "lowpass",
     speed: Annotated[
         float,
         typer.Option(
@@ -174,6 +176,6 @@ def live_command(
         washout_hz=washout_hz, speed=speed, clock=clock, hold=hold, timeout_s=timeout_s,
         park=park, status=status, virtual=virtual, key=read_key_file(key_file),
         dashboard=dashboard_at if dashboard else None, realtime=realtime, spin=spin,
-        allow_remote=allow_remote, force=force, site=site, controls=controls,
+        allow_remote=allow_remote, force=force, site=site, controls=controls, cueing=cueing,
     )  # fmt: skip
     run_live(load_design(design), req, signals=(signal.SIGINT, signal.SIGTERM))

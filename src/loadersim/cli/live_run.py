@@ -51,6 +51,7 @@ class LiveRequest:
     quiet: bool = False
     site: Path | None = None
     controls: str | None = None
+    cueing: str = "lowpass"
 
 
 def _park(text: str | None):
@@ -159,7 +160,7 @@ def build(mech, req: LiveRequest, on_row=None):
 
     options = PlanOptions(
         f_gr=req.f_gr, order=req.order, zero_phase=False, washout=req.washout,
-        washout_hz=req.washout_hz,
+        washout_hz=req.washout_hz, cueing=req.cueing,
     )  # fmt: skip
     targets = []
     for spec in req.outputs:
@@ -183,6 +184,10 @@ def build(mech, req: LiveRequest, on_row=None):
 
         platform = VirtualPlatform(mech, fs)
     loop = LiveLoop(mech, source, settings, options, platform=platform, rows=on_row)
+    if req.cueing == "mpc":  # the loop's planner: model-predictive cueing (docs/cueing.md)
+        from ..live.online_mpc import OnlineMPCPlanner
+
+        loop.planner = OnlineMPCPlanner(mech, fs, options)
     servers = [_status_server(req.status, req.allow_remote)] if req.status else []
     if req.dashboard:
         servers.append(_dashboard(req.dashboard, loop, mech, req.allow_remote))

@@ -10,6 +10,16 @@ import typer
 
 from ..errors import InputError
 from ._app import DesignOption, ForceOption, JsonOption, app, echo_json, load_design
+from ._cueing import (
+    CueingOption,
+    MpcHorizonOption,
+    MpcMaxIterOption,
+    MpcNeutralOption,
+    MpcPowerOption,
+    MpcStepOption,
+    cueing_options,
+    mpc_plan,
+)
 from ._log import (
     AccelUnitOption,
     ColumnOption,
@@ -98,8 +108,21 @@ def print_plan(summary: dict) -> None:
         f"plan of {m['source'] or 'the log'}: {m['samples']} samples at {m['rate_hz']:g} Hz "
         f"({m['duration_s']:.1f} s); filter {opts['filter']}"
         + (f" at {fg:g} Hz" if fg is not None else "")
-        + (f"; washout {opts['washout_hz']:g} Hz" if opts["washout"] else "; no washout")
+        + (
+            ""
+            if opts.get("cueing") == "mpc"
+            else f"; washout {opts['washout_hz']:g} Hz"
+            if opts["washout"]
+            else "; no washout"
+        )
     )
+    cue = summary.get("cueing")
+    if cue is not None:
+        print(
+            f"model-predictive cueing: step {cue['mpc_dt_s'] * 1e3:g} ms, horizon "
+            f"{cue['horizon_steps']} steps ({cue['horizon_s']:g} s), {cue['solves']} solves, "
+            f"{cue['fallbacks']} held the last plan, {cue['brakes']} braked"
+        )
     if m["scale"] != 1.0:
         print(f"motion scaled by {m['scale']:.4f} to keep within the limits")
     fr = summary.get("friction")
@@ -164,6 +187,9 @@ def run_plan(
     """
     from ..planning.blockplan import plan_to_directory
 
+    if opts.get("cueing", "lowpass") == "mpc":
+        with output_dir(out, what, inputs=inputs) as tmp:
+            return mpc_plan(mech, log, tmp, f_gr, opts, read_options)
     with output_dir(out, what, inputs=inputs) as tmp:
         return plan_to_directory(
             mech, log, tmp, f_gr, progress=progress, read_options=read_options, **opts
@@ -198,12 +224,24 @@ def plan_command(
     omega_unit: OmegaUnitOption = "rad/s",
     accel_unit: AccelUnitOption = "m/s2",
     resample: ResampleOption = False,
+    cueing: CueingOption = "lowpass",
+    mpc_step_s: MpcStepOption = 0.01,
+    mpc_horizon: MpcHorizonOption = 25,
+    mpc_power_weight: MpcPowerOption = 1.0,
+    mpc_neutral_weight: MpcNeutralOption = 1e-3,
+    mpc_max_iter: MpcMaxIterOption = 200,
     design: DesignOption = None,
     json: JsonOption = False,
 ):
     """Plan the platform's motion for a cab-motion LOG; write plan.csv, summary.json, plots."""
     mech = load_design(design)
     opts = _options(order, causal, washout, washout_hz, on_limit)
+    if cueing != "lowpass":
+        opts.update(
+            cueing_options(
+                cueing, mpc_step_s, mpc_horizon, mpc_power_weight, mpc_neutral_weight, mpc_max_iter
+            )
+        )
     reading = read_options(column, time_unit, omega_unit, accel_unit, resample)
     f_gr = None if no_filter else fgr_hz
     summary = run_plan(mech, log, output, f_gr, opts, read_options=reading, inputs=[log, design])

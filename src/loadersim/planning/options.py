@@ -14,11 +14,15 @@ import numpy as np
 from ..errors import InputError
 from ..mechanism.geometry import Mechanism
 
-__all__ = ["ON_LIMIT", "PlanOptions", "Violation", "find_violations"]
+__all__ = ["CUEING", "ON_LIMIT", "PlanOptions", "Violation", "find_violations"]
 
 
 #: What the planner does when the motion exceeds the design's limits.
 ON_LIMIT = ("report", "scale", "clip")
+
+#: How the demand becomes the platform's motion: the low-pass filter and the washout, or
+#: model-predictive cueing under the actuators' limits (:mod:`loadersim.planning.mpc`).
+CUEING = ("lowpass", "mpc")
 
 
 @dataclass(frozen=True)
@@ -47,6 +51,21 @@ class PlanOptions:
         by the largest factor <= 1 that keeps every limit; "clip": limit each
         actuator's rate to its speed and its length to its stroke (a rate and
         position limiter) and report what is left (forces).
+    cueing : {"lowpass", "mpc"}
+        "lowpass": the low-pass filter and the washout (the paper's planner);
+        "mpc": model-predictive cueing (:mod:`loadersim.planning.mpc`, docs/cueing.md)
+        tracks the demand (the log's rates after the low-pass f_gr, or raw with f_gr
+        None) within every limit; the washout's settings are not used (the neutral
+        weight does its job) and ``on_limit`` must be "report".
+    mpc_dt : float [s]
+        MPC step, rounded to a whole number of the log's samples.
+    mpc_horizon : int
+        Horizon N [MPC steps].
+    mpc_power_weight, mpc_neutral_weight, mpc_accel_weight : float [(rad/s)^2]
+        Weights of the power surrogate, the distance from neutral and the
+        accelerations, against the squared rate error (docs/cueing.md).
+    mpc_max_iter : int
+        OSQP's iteration limit per solve; a solve that does not finish holds the last plan.
     """
 
     f_gr: float | None = 7.0
@@ -56,9 +75,16 @@ class PlanOptions:
     washout_hz: float = 0.1
     washout_damping: float = 1.0
     on_limit: str = "report"
+    cueing: str = "lowpass"
+    mpc_dt: float = 0.01
+    mpc_horizon: int = 25
+    mpc_power_weight: float = 1.0
+    mpc_neutral_weight: float = 1e-3
+    mpc_accel_weight: float = 1e-6
+    mpc_max_iter: int = 200
 
     def as_dict(self) -> dict:
-        return {
+        d = {
             "f_gr_hz": self.f_gr,
             "filter": (
                 "none"
@@ -73,6 +99,21 @@ class PlanOptions:
             "washout_damping": self.washout_damping if self.washout else None,
             "on_limit": self.on_limit,
         }
+        if self.cueing != "lowpass":  # the low-pass plan's summary as it always was
+            d["cueing"] = self.cueing
+            d.update({k: getattr(self, k) for k in MPC_FIELDS})
+        return d
+
+
+#: The fields of :class:`PlanOptions` that only ``cueing="mpc"`` uses.
+MPC_FIELDS = (
+    "mpc_dt",
+    "mpc_horizon",
+    "mpc_power_weight",
+    "mpc_neutral_weight",
+    "mpc_accel_weight",
+    "mpc_max_iter",
+)
 
 
 @dataclass(frozen=True)
@@ -161,6 +202,13 @@ def check_on_limit(opts: PlanOptions) -> None:
     """Refuse an unknown ``on_limit``."""
     if opts.on_limit not in ON_LIMIT:
         raise InputError(f"on_limit {opts.on_limit!r}: choose one of {', '.join(ON_LIMIT)}")
+    if opts.cueing not in CUEING:
+        raise InputError(f"cueing {opts.cueing!r}: choose one of {', '.join(CUEING)}")
+    if opts.cueing == "mpc" and opts.on_limit != "report":
+        raise InputError(
+            f"on_limit {opts.on_limit!r}: cueing 'mpc' keeps every limit itself; "
+            "give on_limit 'report'"
+        )
 
 
 def plan_options(f_gr: float | None = 7.0, **options) -> PlanOptions:

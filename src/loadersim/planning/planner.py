@@ -259,6 +259,8 @@ def plan_from_rates(
     t, w_raw = checked_rates(t, omega_xy)
     fs = (t.size - 1) / (t[-1] - t[0])
     w_f = lowpass(w_raw, fs, opts.f_gr, order=opts.order, zero_phase=opts.zero_phase)
+    if opts.cueing == "mpc":
+        return _with_source(_mpc_plan(mech, t, w_raw, w_f, fs, opts, method), source)
 
     def attempt(k: float, clip: bool = False):
         w = k * w_f
@@ -272,6 +274,18 @@ def plan_from_rates(
     else:
         p = _scaled(attempt)
     return _with_source(p, source)
+
+
+def _mpc_plan(mech, t, w_raw, w_dem, fs, opts, method) -> Plan:
+    """The plan of model-predictive cueing (:mod:`.mpc`): its s, sd, sdd, the rest exact;
+    its record (settings, solves, fallbacks) goes into the summary's ``cueing``."""
+    from .mpc import mpc_motion
+
+    s, sd, sdd, record = mpc_motion(mech, fs, w_dem, opts, method)
+    q, qd, qdd, omega, v, a, F = clipped_motion(mech, s, sd, sdd)
+    p = plan_rows(mech, t, w_raw, w_dem, (q, qd, qdd, s, sd, sdd, omega, v, a, F), opts, 1.0)
+    object.__setattr__(p, "reading", {**reading_record(None), "cueing": record})
+    return p
 
 
 def checked_rates(t, omega_xy):
@@ -384,5 +398,6 @@ def plan(
     omega = np.asarray(log.omega, dtype=float)
     source = str(getattr(log, "source", "") or "")
     p = plan_from_rates(mech, log.t, omega[:, :2], opts, source=source, method=method)
-    object.__setattr__(p, "reading", reading_record(log))  # the log's notes, resampling
+    # the log's notes, resampling (and the MPC's record, under "cueing")
+    object.__setattr__(p, "reading", {**reading_record(log), **(p.reading or {})})
     return p

@@ -1,0 +1,110 @@
+"""The cueing options of ``plan`` and ``live`` (``--cueing``, ``--mpc-*``) and the MPC
+plan of ``plan --cueing mpc`` (docs/cueing.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..errors import InputError
+from ._types import Choice, Number, Whole, positive
+
+#: What ``--cueing`` takes: :data:`loadersim.planning.options.CUEING` (a test checks).
+CUEING = ("lowpass", "mpc")
+CueingOption = Annotated[
+    str,
+    typer.Option(
+        "--cueing",
+        click_type=Choice(CUEING),
+        help="lowpass (the low-pass filter and the washout) or mpc (model-predictive cueing "
+        "within every limit of the actuators; docs/cueing.md).",
+    ),
+]
+MpcStepOption = Annotated[
+    float,
+    typer.Option(
+        "--mpc-step-s",
+        click_type=positive("s"),
+        help="--cueing mpc: the MPC's step [s] (a whole number of the log's samples).",
+    ),
+]
+MpcHorizonOption = Annotated[
+    int,
+    typer.Option(
+        "--mpc-horizon",
+        click_type=Whole(min=2, max=200),
+        help="--cueing mpc: the horizon [MPC steps].",
+    ),
+]
+MpcPowerOption = Annotated[
+    float,
+    typer.Option(
+        "--mpc-power-weight",
+        click_type=Number(min=0),
+        help="--cueing mpc: weight of the actuators' power against the rate error.",
+    ),
+]
+MpcNeutralOption = Annotated[
+    float,
+    typer.Option(
+        "--mpc-neutral-weight",
+        click_type=Number(min=0),
+        help="--cueing mpc: weight of the distance from neutral (the washout's job).",
+    ),
+]
+MpcMaxIterOption = Annotated[
+    int,
+    typer.Option(
+        "--mpc-max-iter",
+        click_type=Whole(min=1, max=100000),
+        help="--cueing mpc: the QP solver's iteration limit per step (beyond: hold the plan).",
+    ),
+]
+
+
+def cueing_options(cueing, step_s, horizon, power, neutral, max_iter) -> dict:
+    """The :class:`~loadersim.planning.options.PlanOptions` fields of the cueing options."""
+    return {
+        "cueing": cueing,
+        "mpc_dt": step_s,
+        "mpc_horizon": horizon,
+        "mpc_power_weight": power,
+        "mpc_neutral_weight": neutral,
+        "mpc_max_iter": max_iter,
+    }
+
+
+#: Most samples ``--cueing mpc`` plans: it plans in memory, not in blocks (83 min at 200 Hz).
+MPC_MAX_SAMPLES = 1_000_000
+
+
+def mpc_plan(mech, log, tmp, f_gr, opts, read_options) -> dict:
+    """The MPC plan of ``log``, in memory, written with the unfiltered low-pass plan (eta)."""
+    from ..motion.cablog import read_log
+    from ..planning.planner import plan
+
+    if opts.get("on_limit", "report") != "report":
+        raise InputError(
+            f"--on-limit {opts['on_limit']}: --cueing mpc keeps every limit itself; "
+            "leave --on-limit out (report)"
+        )
+    if isinstance(log, (str, Path)):
+        log = read_log(log, **(read_options or {}))
+    n = len(log.t)
+    h = (log.t[-1] - log.t[0]) / (n - 1) if n > 1 else 0.0
+    if opts["mpc_dt"] < 0.5 * h:
+        raise InputError(
+            f"--mpc-step-s {opts['mpc_dt']:g}: shorter than the log's sample step {h:.6g} s; "
+            f"give at least {h:.6g}"
+        )
+    if n > MPC_MAX_SAMPLES:
+        raise InputError(
+            f"--cueing mpc plans in memory: {getattr(log, 'source', '') or 'the log'} has {n} "
+            f"samples, more than {MPC_MAX_SAMPLES}; plan it in parts, or with --cueing lowpass"
+        )
+    baseline_opts = {k: v for k, v in opts.items() if not k.startswith(("cueing", "mpc_"))}
+    baseline = plan(mech, log, None, **baseline_opts)
+    p = plan(mech, log, f_gr, **opts)
+    return p.save(tmp, baseline)
