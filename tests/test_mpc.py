@@ -101,6 +101,8 @@ def test_bad_cueing_options_are_refused(mech):
         plan(mech, log, 7.0, cueing="mpc", mpc_dt=1e-4)
     with pytest.raises(InputError, match="mpc_power_weight -1"):
         plan(mech, log, 7.0, cueing="mpc", mpc_power_weight=-1.0)
+    with pytest.raises(InputError, match=r"mpc_power_weight \(1.0, 2.0, 3.0\)"):
+        plan(mech, log, 7.0, cueing="mpc", mpc_power_weight=(1.0, 2.0, 3.0))
 
 
 # ---------------------------------------------------------------------- linearisation
@@ -211,6 +213,27 @@ def test_a_certified_step_can_always_stop(mech):
     assert 0 < sum(verdicts) < len(verdicts)
 
 
+def test_compiled_certificate_equals_the_numpy_one(mech):
+    """The certificate's kernels (mpc_kernel.certified_kernel, brake_kernel) give the
+    verdicts and brakes of its NumPy form (``method="reference"``) at seeded random states."""
+    rng = np.random.default_rng(12)
+    opts = PlanOptions(**COARSE)
+    fast = MPCCueing(mech, 0.02, opts, samples=4)
+    slow = MPCCueing(mech, 0.02, opts, samples=4, method="reference")
+    assert fast._fast and not slow._fast
+    st = mech.stroke
+    for _ in range(200):
+        x = np.concatenate(
+            [rng.uniform(st[:, 0] + 0.005, st[:, 1] - 0.005), rng.uniform(-0.6, 0.6, 2)]
+        )
+        a = rng.uniform(-20.0, 20.0, 2)
+        assert fast.certified(x, a) == slow.certified(x, a)
+        b, c = fast.brake(x), slow.brake(x)
+        assert (b is None) == (c is None)
+        if b is not None:
+            np.testing.assert_array_equal(b, c)  # the same clip of the same numbers
+
+
 # ---------------------------------------------------------------------- plans in the limits
 
 
@@ -273,6 +296,18 @@ def test_more_power_weight_less_median_power(mech):
         err.append(np.sum(m["fidelity"]["rms_error"]))
     assert med[0] > 1.01 * med[1] > 1.01**2 * med[2]
     assert err[0] < err[1] / 1.01 < err[2] / 1.01**2
+
+
+def test_a_power_weight_per_actuator(mech):
+    """(w1, w4): a larger weight on actuator 1 alone lowers its median power and leaves
+    the scalar weight's plan where both are equal (the same QP, bit for bit)."""
+    log = generate(duration=10.0, seed=5)
+    same = plan(mech, log, None, **COARSE, mpc_power_weight=(0.3, 0.3))
+    scalar = plan(mech, log, None, **COARSE, mpc_power_weight=0.3)
+    assert np.array_equal(same.s, scalar.s)
+    heavier = plan(mech, log, None, **COARSE, mpc_power_weight=(3.0, 0.3)).metrics()
+    m1 = scalar.metrics()["power_W"]["median_abs"][0]
+    assert heavier["power_W"]["median_abs"][0] < 0.9 * m1
 
 
 # ---------------------------------------------------------------------- the fallback

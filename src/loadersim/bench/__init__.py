@@ -21,4 +21,5 @@ SUITES = {
     "startup": "loadersim.bench.startup",
     "live": "loadersim.bench.live",
     "loader": "loadersim.bench.loader",
+    "cueing": "loadersim.bench.cueing",
 }

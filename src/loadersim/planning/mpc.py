@@ -25,7 +25,13 @@ from ..mechanism.differential import jacobian_omega
 from ..mechanism.dynamics import actuator_space_dynamics, inverse_dynamics
 from ..mechanism.kinematics import pose_from_angles
 from .method import check_method
-from .mpc_kernel import LIN_SIZE, linearise_kernel, state_kernel
+from .mpc_kernel import (
+    LIN_SIZE,
+    brake_kernel,
+    certified_kernel,
+    linearise_kernel,
+    state_kernel,
+)
 from .mpc_qp import SOLVED, CueingQP, Linearisation, QPWeights
 
 __all__ = ["Lineariser", "MPCCueing", "linearise_reference", "mpc_motion", "mpc_steps"]
@@ -41,6 +47,9 @@ MAX_BRAKE_STEPS = 200
 #: strokes, speeds and forces is taken (less than a_max where the forces of Eq. 3.7
 #: cannot give it: near the strokes' ends the mass matrix grows several times).
 BRAKES = (1.0, 0.5, 0.25, 0.125, 0.0)
+#: OSQP checks its termination every this many iterations (its default 25 would make
+#: every solve take at least 25; a warm start often needs fewer).
+CHECK_EVERY = 5
 #: OSQP's tolerances (absolute and relative; the rows are scaled to O(1)).
 EPS = 1e-3
 
@@ -56,6 +65,7 @@ class Lineariser:
         self.mech = mech
         self.compiled = check_method(method) and _fast.AVAILABLE
         self._c, self._f = constants(mech), fk_constants(mech)
+        self.vectors = (self._c, self._f)  # the design's, for the certificate's kernels
         self._out = np.zeros(LIN_SIZE)
 
     def forces(self, s, sd, sdd) -> np.ndarray:
@@ -172,9 +182,14 @@ class MPCCueing:
             "eps_abs": EPS,
             "eps_rel": EPS,
             "polishing": False,
+            "check_termination": CHECK_EVERY,
             "warm_starting": bool(warm),
         }
         self.amax = amax
+        # The compiled certificate (frictionless designs; with friction the NumPy one).
+        self._fast = self.linearise.compiled and mech.friction is None
+        self._lim = np.concatenate([st[:, 0], st[:, 1], vmax, mech.force_max])
+        self._fracs = np.asarray(BRAKES, dtype=float)
         self.reset()
 
     def reset(self) -> None:
@@ -189,9 +204,18 @@ class MPCCueing:
     def control(self, ref) -> np.ndarray:
         """The accelerations (2,) [m/s^2] of this step, for the reference omega_xy (N, 2)
         [rad/s] at the horizon's steps 1 ... N."""
-        lin = self.linearise(self.x[:2], self.x[2:])
-        self.qp.update(lin, self.x, ref)
-        res = self.qp.solve()
+        return self.choose(self.solve(ref))
+
+    def solve(self, ref):
+        """Linearise about the state, set the QP (reference omega_xy (N, 2) [rad/s]) and
+        solve it: OSQP's result."""
+        self.lin = self.linearise(self.x[:2], self.x[2:])
+        self.qp.update(self.lin, self.x, ref)
+        return self.qp.solve()
+
+    def choose(self, res) -> np.ndarray:
+        """The step's accelerations (2,) from the QP's result: its first step if solved
+        and certified, else the held plan's next certified step, else the brake."""
         self.counts["solves"] += 1
         self.counts["iterations"] += int(res.info.iter)
         if res.info.status_val == SOLVED and np.isfinite(res.x).all():
@@ -213,6 +237,12 @@ class MPCCueing:
         (strokes, speeds and the forces of Eq. 3.7 at each of the step's samples and at
         its end) and the brake (:meth:`brake`) stops from the step's end within every limit
         too, step by step to rest: then whatever the later solves do, the plan can stop."""
+        if self._fast:
+            c, f = self.linearise.vectors
+            return bool(
+                certified_kernel(c, f, self._lim, x, np.asarray(a, dtype=float), self.h,
+                                 self.m, self.amax, self._fracs, MAX_BRAKE_STEPS)
+            )  # fmt: skip
         if self.excess(x, a) > 0.0:
             return False
         x = self.step_end(x, a)
@@ -228,6 +258,11 @@ class MPCCueing:
     def brake(self, x):
         """The brake toward rest from x: the largest deceleration of :data:`BRAKES` (times
         a_max) whose step keeps every limit, or None if none does."""
+        if self._fast:
+            c, f = self.linearise.vectors
+            out = np.zeros(2)
+            ok = brake_kernel(c, f, self._lim, x, self.h, self.m, self.amax, self._fracs, out)
+            return out if ok else None
         for f in BRAKES:
             a = np.clip(-x[2:] / self.dt, -f * self.amax, f * self.amax)
             if self.excess(x, a) <= 0.0:
@@ -250,15 +285,15 @@ class MPCCueing:
         x1 = self.step_end(x, a)
         S, V = np.vstack([s, x1[:2]]), np.vstack([sd, x1[2:]])
         width = st[:, 1] - st[:, 0]
-        F = self.linearise.forces(s, sd, np.broadcast_to(a, s.shape))
-        return float(
-            max(
-                1e3 * np.max((st[:, 0] - S) / width),
-                1e3 * np.max((S - st[:, 1]) / width),
-                np.max(np.abs(V) / mech.speed_max - 1.0),
-                np.max(np.abs(F) / mech.force_max - 1.0),
-            )
+        worst = max(
+            1e3 * np.max((st[:, 0] - S) / width),
+            1e3 * np.max((S - st[:, 1]) / width),
+            np.max(np.abs(V) / mech.speed_max - 1.0),
         )
+        if worst > 0.0:  # outside: the forces there are not needed (nor defined)
+            return float(worst)
+        F = self.linearise.forces(s, sd, np.broadcast_to(a, s.shape))
+        return float(max(worst, np.max(np.abs(F) / mech.force_max - 1.0)))
 
     def samples(self, x, a):
         """(s, sd) at the step's m samples, each (m, 2), from state x under a (2,)."""
@@ -334,5 +369,10 @@ def check_mpc(options, fs: float) -> None:
         raise InputError(f"mpc_max_iter {options.mpc_max_iter!r}: give at least 1")
     for name in ("mpc_power_weight", "mpc_neutral_weight", "mpc_accel_weight"):
         v = getattr(options, name)
-        if not (np.isfinite(v) and v >= 0):
-            raise InputError(f"{name} {v!r}: give a finite weight >= 0")
+        x = np.asarray(v, dtype=float) if np.ndim(v) <= 1 else np.array([np.nan])
+        ok = x.size in (1, 2) if name == "mpc_power_weight" else x.size == 1
+        if not (ok and np.isfinite(x).all() and (x >= 0).all()):
+            raise InputError(
+                f"{name} {v!r}: give a finite weight >= 0"
+                + (" (or one per actuator, (w1, w4))" if name == "mpc_power_weight" else "")
+            )

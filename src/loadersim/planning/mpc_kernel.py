@@ -1,5 +1,6 @@
 """The MPC's linearisation, compiled: J_omega, M, dF/ds, dF/dsd and F of one state
-(and the live planner's output of an actuator state, :func:`state_kernel`).
+(and the live planner's output of an actuator state, :func:`state_kernel`; the MPC's
+certificate of a step and its brake, :func:`certified_kernel`, :func:`brake_kernel`).
 
 What :func:`loadersim.planning.mpc.linearise_reference` computes with the NumPy chain
 (:func:`~loadersim.mechanism.differential.jacobian_omega`,
@@ -16,7 +17,14 @@ import math
 from ..mechanism._design_vector import C_S1_MAX, C_S1_MIN, C_S4_MAX, C_S4_MIN, jit
 from ..mechanism._kernels import forces_kernel, forward_q, pose_ext, sdd_kernel
 
-__all__ = ["LIN_SIZE", "linearise_kernel", "state_kernel"]
+__all__ = [
+    "LIN_SIZE",
+    "brake_kernel",
+    "certified_kernel",
+    "excess_kernel",
+    "linearise_kernel",
+    "state_kernel",
+]
 
 #: Length of the kernel's output: J (4), M (4), K (4), D (4) row-major, F0 (2), ok (1).
 LIN_SIZE = 19
@@ -80,3 +88,75 @@ def state_kernel(c, f, s1, s4, sd1, sd4, sdd1, sdd4, out):
     out[6], out[7], out[8], out[9], out[10], out[11] = s1, s4, sd1, sd4, sdd1, sdd4
     inside = (c[C_S1_MIN] <= s1 <= c[C_S1_MAX]) and (c[C_S4_MIN] <= s4 <= c[C_S4_MAX])
     out[12], out[13], out[14] = F1, F4, 1.0 if (ok != 0.0 and inside) else 0.0
+
+
+@jit
+def _end(x, a, T, out):
+    """The state one step of length T after x (4,) under a (2,), into out (4,)."""
+    for i in range(2):
+        out[i] = x[i] + x[2 + i] * T + 0.5 * a[i] * T * T
+        out[2 + i] = x[2 + i] + a[i] * T
+
+
+@jit
+def excess_kernel(c, f, lim, x, a, h, m):
+    """The MPC's step excess (``MPCCueing.excess``) of a frictionless design: the largest
+    fraction beyond a limit of the step of a (2,) from x (4,) over m samples of h.
+
+    ``lim`` (8,): s_min (2), s_max (2), v_max (2), F_max (2). A stroke's excess weighs
+    1e3 times (it is the harder limit)."""
+    worst = -math.inf
+    y = (0.0, 0.0, 0.0, 0.0)
+    for i in range(m + 1):  # the m samples, then the step's end (strokes, speeds only)
+        tau = h * i
+        y = (
+            x[0] + x[2] * tau + 0.5 * a[0] * tau * tau,
+            x[1] + x[3] * tau + 0.5 * a[1] * tau * tau,
+            x[2] + a[0] * tau,
+            x[3] + a[1] * tau,
+        )
+        for j in range(2):
+            w = lim[2 + j] - lim[j]
+            worst = max(worst, 1e3 * (lim[j] - y[j]) / w, 1e3 * (y[j] - lim[2 + j]) / w)
+            worst = max(worst, abs(y[2 + j]) / lim[4 + j] - 1.0)
+        if i < m and worst <= 0.0:
+            phi, th, ok = forward_q(c, f, y[0], y[1])
+            if ok == 0.0:
+                return math.inf
+            F1, F4 = _force(c, pose_ext(c, phi, th), y[2], y[3], a[0], a[1], 1.0)
+            worst = max(worst, abs(F1) / lim[6] - 1.0, abs(F4) / lim[7] - 1.0)
+    return worst
+
+
+@jit
+def brake_kernel(c, f, lim, x, h, m, amax, fracs, out):
+    """The MPC's brake (``MPCCueing.brake``): into out (2,) the step toward rest at the
+    largest fraction of a_max in ``fracs`` that keeps every limit; False if none does."""
+    dt = h * m
+    for k in range(fracs.shape[0]):
+        for i in range(2):
+            b = fracs[k] * amax[i]
+            out[i] = min(b, max(-b, -x[2 + i] / dt))
+        if excess_kernel(c, f, lim, x, out, h, m) <= 0.0:
+            return True
+    return False
+
+
+@jit
+def certified_kernel(c, f, lim, x, a, h, m, amax, fracs, max_steps):
+    """The MPC's certificate (``MPCCueing.certified``): the step of a (2,) from x keeps
+    every limit and the brake stops from its end within them, step by step to rest."""
+    if excess_kernel(c, f, lim, x, a, h, m) > 0.0:
+        return False
+    y = x.copy()
+    b = a.copy()
+    _end(x, a, h * m, y)
+    z = y.copy()
+    for _ in range(max_steps):
+        if y[2] == 0.0 and y[3] == 0.0:
+            return True
+        if not brake_kernel(c, f, lim, y, h, m, amax, fracs, b):
+            return False
+        _end(y, b, h * m, z)
+        y[:] = z
+    return False

@@ -62,12 +62,12 @@ class Linearisation:
 class QPWeights:
     """Weights of the objective, each in (rad/s)^2 (the unit of the tracking term).
 
-    ``power``: on the power surrogate ((F/F_max)^2 + (sd/v_max)^2) / 2 >= |N| / (F_max
-    v_max); ``neutral``: on ((s - s_neutral) / half stroke)^2; ``accel``: on
-    (sdd / a_max)^2.
+    ``power`` (a float, or one per actuator (2,)): on the power surrogate
+    ((F/F_max)^2 + (sd/v_max)^2) / 2 >= |N| / (F_max v_max); ``neutral``: on
+    ((s - s_neutral) / half stroke)^2; ``accel``: on (sdd / a_max)^2.
     """
 
-    power: float
+    power: float | tuple
     neutral: float
     accel: float
 
@@ -225,17 +225,18 @@ class CueingQP:
     def _objective(self, lin, C, fs, F0s, ref) -> np.ndarray:
         """The values of P's pattern, and q, of the objective (docs/cueing.md)."""
         n, b, w = self.n, self.b, self.w
-        Hw = w.power * C.T @ C  # Hessian of power ((F/F_max)^2) / 2 on (X_j, U_j)
+        wp = np.broadcast_to(np.asarray(w.power, dtype=float), (2,))  # per actuator
+        Hw = C.T @ (wp[:, None] * C)  # Hessian of power ((F/F_max)^2) / 2 on (X_j, U_j)
         Hw[4:, 4:] += np.diag(2.0 * w.accel / b["a_max"] ** 2)
         Hx = np.zeros((4, 4))
         Hx[:2, :2] = np.diag(2.0 * w.neutral / b["half_stroke"] ** 2)
-        Hx[2:, 2:] = 2.0 * lin.J.T @ lin.J + np.diag(w.power / b["v_max"] ** 2)
+        Hx[2:, 2:] = 2.0 * lin.J.T @ lin.J + np.diag(wp / b["v_max"] ** 2)
         B6 = Hw.copy()
         B6[:4, :4] += Hx
         vals = np.concatenate([Hw[4:, 4:].ravel(), B6.ravel(), Hx.ravel()])
-        gw = w.power * C.T @ fs  # gradient of the force term on (X_j, U_j)
+        gw = C.T @ (wp * fs)  # gradient of the force term on (X_j, U_j)
         q = self.q.reshape(n, NV)  # rows (U_j, X_{j+1})
-        q[0, 0:2] = w.power * C[:, 4:].T @ F0s
+        q[0, 0:2] = C[:, 4:].T @ (wp * F0s)
         q[1:, 0:2] = gw[4:]
         q[:, 2:4] = -2.0 * w.neutral / b["half_stroke"] ** 2 * b["s_neutral"]
         q[:, 4:6] = -2.0 * ref @ lin.J

@@ -63,7 +63,8 @@ class PlanOptions:
         Horizon N [MPC steps].
     mpc_power_weight, mpc_neutral_weight, mpc_accel_weight : float [(rad/s)^2]
         Weights of the power surrogate, the distance from neutral and the
-        accelerations, against the squared rate error (docs/cueing.md).
+        accelerations, against the squared rate error (docs/cueing.md);
+        ``mpc_power_weight`` may be a pair (actuator 1, actuator 4).
     mpc_max_iter : int
         OSQP's iteration limit per solve; a solve that does not finish holds the last plan.
     """
@@ -78,8 +79,8 @@ class PlanOptions:
     cueing: str = "lowpass"
     mpc_dt: float = 0.01
     mpc_horizon: int = 25
-    mpc_power_weight: float = 1.0
-    mpc_neutral_weight: float = 1e-3
+    mpc_power_weight: float | tuple[float, float] = 0.3
+    mpc_neutral_weight: float = 0.01
     mpc_accel_weight: float = 1e-6
     mpc_max_iter: int = 200
 
