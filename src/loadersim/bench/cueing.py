@@ -40,7 +40,8 @@ def _steps(quick: bool) -> dict:
     w = log.omega[:, :2]
     n = w.shape[0]
     ahead = m * np.arange(1, cue.n + 1)
-    out = {k: [] for k in ("warm", "cold", "update", "step", "it_warm", "it_cold")}
+    keys = ("warm", "cold", "update", "step", "it_warm", "it_cold", "c_warm", "c_cold")
+    out = {k: [] for k in keys}
     for k in range(0, n, m):
         ref = w[np.minimum(k + ahead, n - 1)]
         t0 = time.perf_counter()
@@ -62,6 +63,8 @@ def _steps(quick: bool) -> dict:
         out["cold"].append(t5 - t4)
         out["it_warm"].append(res.info.iter)
         out["it_cold"].append(rc.info.iter)
+        out["c_warm"].append(res.info.solve_time)  # OSQP's own clock, its C code only
+        out["c_cold"].append(rc.info.solve_time)
     out = {k: np.asarray(v, dtype=float) for k, v in out.items()}
     out["label"] = f"{log.t[-1] - log.t[0]:.0f} s ride, N = {cue.n}, dt = {cue.dt * 1e3:g} ms"
     out["counts"] = cue.counts
@@ -82,7 +85,8 @@ def run(quick: bool = False) -> list[Measurement]:
             baseline="the same QPs solved cold (no warm start)",
             baseline_value=cold.mean(),
             goal="mean <= 0.3 ms",
-            note=f"{lab}; {iters}",
+            note=f"{lab}; {iters}; OSQP's own solve_time (C only): mean "
+            f"{r['c_warm'].mean() * 1e3:.3f} ms warm, {r['c_cold'].mean() * 1e3:.3f} ms cold",
         ),
         Measurement(
             name="MPC solve, p99",
@@ -91,7 +95,9 @@ def run(quick: bool = False) -> list[Measurement]:
             baseline="the same QPs solved cold, p99",
             baseline_value=float(np.percentile(cold, 99)),
             goal="p99 <= 1 ms",
-            note=f"max {warm.max() * 1e3:.3f} ms warm, {cold.max() * 1e3:.3f} ms cold",
+            note=f"max {warm.max() * 1e3:.3f} ms warm, {cold.max() * 1e3:.3f} ms cold; OSQP's "
+            f"own p99 {np.percentile(r['c_warm'], 99) * 1e3:.3f} ms warm, "
+            f"{np.percentile(r['c_cold'], 99) * 1e3:.3f} ms cold",
         ),
         Measurement(
             name="MPC update (P, A values; OSQP refactorises), mean",

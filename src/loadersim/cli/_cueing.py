@@ -22,44 +22,34 @@ CueingOption = Annotated[
         "within every limit of the actuators; docs/cueing.md).",
     ),
 ]
+
+
+def _mpc(flag: str, click_type, text: str) -> typer.Option:
+    """An option that only ``--cueing mpc`` uses."""
+    return typer.Option(flag, click_type=click_type, help=f"--cueing mpc: {text}")
+
+
 MpcStepOption = Annotated[
     float,
-    typer.Option(
-        "--mpc-step-s",
-        click_type=positive("s"),
-        help="--cueing mpc: the MPC's step [s] (a whole number of the log's samples).",
-    ),
+    _mpc("--mpc-step-s", positive("s"), "the MPC's step [s] (whole samples of the log)."),
 ]
 MpcHorizonOption = Annotated[
-    int,
-    typer.Option(
-        "--mpc-horizon",
-        click_type=Whole(min=2, max=200),
-        help="--cueing mpc: the horizon [MPC steps].",
-    ),
+    int, _mpc("--mpc-horizon", Whole(min=2, max=200), "the horizon [MPC steps].")
 ]
 MpcPowerOption = Annotated[
     float,
-    typer.Option(
-        "--mpc-power-weight",
-        click_type=Number(min=0),
-        help="--cueing mpc: weight of the actuators' power against the rate error.",
-    ),
+    _mpc("--mpc-power-weight", Number(min=0), "weight of the actuators' power (docs/cueing.md)."),
 ]
 MpcNeutralOption = Annotated[
     float,
-    typer.Option(
-        "--mpc-neutral-weight",
-        click_type=Number(min=0),
-        help="--cueing mpc: weight of the distance from neutral (the washout's job).",
-    ),
+    _mpc("--mpc-neutral-weight", Number(min=0), "weight of the distance from neutral."),
 ]
 MpcMaxIterOption = Annotated[
     int,
-    typer.Option(
+    _mpc(
         "--mpc-max-iter",
-        click_type=Whole(min=1, max=100000),
-        help="--cueing mpc: the QP solver's iteration limit per step (beyond: hold the plan).",
+        Whole(min=1, max=100000),
+        "the QP solver's iteration limit per step (beyond: hold the plan).",
     ),
 ]
 

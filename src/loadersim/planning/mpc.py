@@ -5,11 +5,13 @@ accelerations over a horizon of N steps are chosen by a QP (:mod:`.mpc_qp`): tra
 demanded angular rates (omega_x, omega_y) through the Jacobian J_omega linearised about
 the current pose (Eq. 3.2), at a cost on a quadratic surrogate of the actuators' power and
 on the distance from neutral, within the strokes, speeds, accelerations and the forces
-of Eq. 3.7 linearised about the current state, with a terminal constraint that keeps a
-stop possible. The first step's acceleration is applied over the m samples (the double
-integrator's own interpolation, exact), then the horizon moves on. When a solve fails
-or hits its iteration limit, the rest of the last solved plan is applied (then braking
-at a_max to rest), and counted. The formulation and its proofs: ``docs/cueing.md``.
+of Eq. 3.7 linearised about the current state, the horizon ending at rest. The first
+step's acceleration is applied over the m samples (the double integrator's own
+interpolation, exact) if it is certified (:meth:`MPCCueing.certified`: every limit held
+exactly over the step and a brake to rest possible from its end), then the horizon moves
+on. When a solve fails, hits its iteration limit or is not certified, the next certified
+step of the last plan is applied, else a brake toward rest; both are counted. The
+formulation and its proofs: ``docs/cueing.md``.
 
 The plan's s, sd, sdd are that integration; q, omega, v_Ok, a_Ok and the forces F are
 recomputed exactly from them (forward problem, Eqs. 3.2-3.5, Eq. 3.7), as for the
