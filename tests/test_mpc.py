@@ -101,6 +101,10 @@ def test_bad_cueing_options_are_refused(mech):
         plan(mech, log, 7.0, cueing="mpc", mpc_dt=1e-4)
     with pytest.raises(InputError, match="mpc_power_weight -1"):
         plan(mech, log, 7.0, cueing="mpc", mpc_power_weight=-1.0)
+    from loadersim.planning.blockplan import plan_to_directory
+
+    with pytest.raises(InputError, match="cueing 'mpc' plans in memory, not in blocks"):
+        plan_to_directory(mech, log, "unused", 7.0, cueing="mpc")
     with pytest.raises(InputError, match=r"mpc_power_weight \(1.0, 2.0, 3.0\)"):
         plan(mech, log, 7.0, cueing="mpc", mpc_power_weight=(1.0, 2.0, 3.0))
 

@@ -150,7 +150,7 @@ def plan_to_directory(
         As :func:`loadersim.motion.cablog.read_log` and :func:`loadersim.planning.planner.plan`;
         nothing is left in ``directory`` then.
     """
-    opts = plan_options(f_gr, **options)
+    opts = plan_options(f_gr, blocks=True, **options)
     check_method(method)
     block = DEFAULT_BLOCK if block is None else block
     if not (isinstance(block, int | np.integer) and block >= MIN_BLOCK):

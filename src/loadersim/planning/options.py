@@ -212,11 +212,17 @@ def check_on_limit(opts: PlanOptions) -> None:
         )
 
 
-def plan_options(f_gr: float | None = 7.0, **options) -> PlanOptions:
-    """The :class:`PlanOptions` of :func:`plan`'s keywords, checked."""
+def plan_options(f_gr: float | None = 7.0, *, blocks: bool = False, **options) -> PlanOptions:
+    """The :class:`PlanOptions` of :func:`plan`'s keywords, checked; ``blocks``: for the
+    block planner, which plans with the low-pass filter only."""
     try:
         opts = PlanOptions(f_gr=f_gr, **options)
     except TypeError as exc:
         raise InputError(f"unknown planning option: {exc}") from None
     check_on_limit(opts)
+    if blocks and opts.cueing != "lowpass":
+        raise InputError(
+            f"cueing {opts.cueing!r} plans in memory, not in blocks: use planning.plan "
+            "(loadersim plan --cueing mpc does)"
+        )
     return opts
