@@ -54,7 +54,20 @@ def __getattr__(name: str):
 def _commands():
     """The Typer application with every command registered (imports the command modules)."""
     # Importing a command module registers its commands on ``app``.
-    from . import bench, demo, drive, dynamics, kinematics, live, planning, ride, send, servo, view  # noqa: F401
+    from . import (  # noqa: F401
+        bench,
+        cueing,
+        demo,
+        drive,
+        dynamics,
+        kinematics,
+        live,
+        planning,
+        ride,
+        send,
+        servo,
+        view,
+    )
     from ._app import app
 
     return app

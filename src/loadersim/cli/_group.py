@@ -30,6 +30,7 @@ PIPELINE = (
     "drive",
     "inspect",
     "sweep",
+    "cueing-study",
     "plan",
     "simulate",
     "live",
