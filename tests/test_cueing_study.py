@@ -54,8 +54,8 @@ def test_the_comparison_at_equal_power_interpolates_in_log_power():
     log power between them (hand computation)."""
 
     def row(method, value, power, err):
-        return dict.fromkeys(COLUMNS, 0.0) | {"method": method, "value": value,
-                                              "median_abs_power": power, "rms_error": err}  # fmt: skip
+        more = {"method": method, "value": value, "median_abs_power": power, "rms_error": err}
+        return dict.fromkeys(COLUMNS, 0.0) | more
 
     rows = [row("lowpass", 7.0, 4.0, 0.10), row("mpc", 1.0, 2.0, 0.08),
             row("mpc", 0.1, 8.0, 0.02)]  # fmt: skip
