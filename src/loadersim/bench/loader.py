@@ -7,9 +7,10 @@
 * The source's poll (the step plus what the source does around it: the controls, the
   sample), per call, as the live loop pays it.
 * The live loop at 1 kHz on the real clock with ``--spin`` and the virtual platform, the
-  loader as its source and an operator's controls every 50 ms, beside the same loop with
-  a replay of the default ride (the loop without a model to step): the cycle's compute
-  p99, deadline misses and the rate.
+  loader as its source, driven by an operator's controls every 50 ms from a thread (the
+  dashboard's path) and by control datagrams from another process (a cab's pedals), beside
+  the same loop with a replay of the default ride (the loop without a model to step): the
+  poll's time in the loop, the cycle's compute p99, deadline misses and the rate.
 """
 
 from __future__ import annotations
@@ -119,6 +120,37 @@ def _loop(mech: Mechanism, source, seconds: float, controls=None) -> dict:
     return summary
 
 
+def _udp_drive(mech: Mechanism, seconds: float) -> tuple[dict, object]:
+    """The loop with the loader driven by control datagrams from another process
+    (``loadersim send --controls`` at 50 Hz): a cab's pedals, no thread of ours."""
+    import socket
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from ..live.loader import LoaderSource
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    src = LoaderSource(controls=f"udp:127.0.0.1:{port}")
+    with tempfile.TemporaryDirectory(prefix="loadersim-bench-") as tmp:
+        script = Path(tmp) / "slalom.csv"
+        t = np.arange(0.0, seconds + 30.0, 0.5)
+        rows = [f"{x:g},0.2,0.1,{0.4 * np.sin(x / 2):.4f}" for x in t]
+        script.write_text("t,accelerator,brake,steering\n" + "\n".join(rows) + "\n")
+        cmd = [sys.executable, "-m", "loadersim", "send", "--controls", str(script),
+               "--to", f"udp:127.0.0.1:{port}", "--rate-hz", "50"]  # fmt: skip
+        sender = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            summary = _loop(mech, src, seconds)
+        finally:
+            sender.kill()
+            sender.wait(10)
+    return summary, src
+
+
 def loop_rows(mech: Mechanism, seconds: float, step_p50_us: float) -> list[Measurement]:
     """The loop with the loader beside the loop with a replay, ``seconds`` each."""
     from ..live.loader import LoaderSource
@@ -139,6 +171,7 @@ def loop_rows(mech: Mechanism, seconds: float, step_p50_us: float) -> list[Measu
     drive = _loop(mech, src, seconds, src.set_controls)
     inside = np.array(polls) * 1e-3
     replay = _loop(mech, ReplaySource(generate(duration=seconds + 5, fs=FS)), seconds)
+    udp, udp_src = _udp_drive(mech, seconds)
     q = np.percentile(inside, [50, 99])
     rows = [
         Measurement(
@@ -161,18 +194,23 @@ def loop_rows(mech: Mechanism, seconds: float, step_p50_us: float) -> list[Measu
             note="a ratio below 1 is the model's cost in the cycle",
         ),
     ]
-    moved = f"; the machine drove {src.model.out[11]:.0f} m"
-    for name, s in (("loader", drive), ("replay", replay)):
+    moved = {
+        "loader, dashboard thread": f"; the machine drove {src.model.out[11]:.0f} m",
+        "loader, control datagrams": f"; the machine drove {udp_src.model.out[11]:.0f} m",
+    }
+    cases = (("loader, dashboard thread", drive), ("loader, control datagrams", udp),
+             ("replay", replay))  # fmt: skip
+    for name, s in cases:
         c = s["counters"]
         rows.append(
             Measurement(
                 name=f"live loop 1 kHz, {name}: deadline misses (--spin)",
                 value=100 * s["timing"]["deadline_miss_fraction"],
                 unit="%",
-                goal="the loop holds 1 kHz: misses well under 1 %" if name == "loader" else "",
+                goal="the loop holds 1 kHz: misses well under 1 %" if name in moved else "",
                 note=f"{c['deadline_misses']} of {s['cycles']} cycles, {c['resyncs']} resyncs, "
                 f"{s['cycles'] / s['wall_s']:.1f} cycles per wall second (with start-up and "
-                f"fade)" + (moved if name == "loader" else ""),
+                f"fade)" + moved.get(name, ""),
             )
         )
     return rows
