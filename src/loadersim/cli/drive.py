@@ -11,6 +11,15 @@ from ._app import ForceOption, JsonOption, app, echo_json
 from ._output import output_file
 from ._types import Number
 
+#: ``--site FILE`` of ``drive`` and ``live --source loader``.
+SiteOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--site", help="The loader's site file (docs/site.md); default: the built-in site.",
+        dir_okay=False,
+    ),
+]  # fmt: skip
+
 
 @app.command(short_help="Drive the wheel loader by a script -> a cab-motion log.")
 def drive(
@@ -28,12 +37,7 @@ def drive(
             "-o", "--output", help="Log file to write (.csv or .parquet).", dir_okay=False
         ),
     ] = Path("drive.csv"),
-    site: Annotated[
-        Path | None,
-        typer.Option(
-            "--site", help="Site file (docs/site.md); default: the built-in yard.", dir_okay=False
-        ),
-    ] = None,
+    site: SiteOption = None,
     rate_hz: Annotated[
         float,
         typer.Option(

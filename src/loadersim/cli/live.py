@@ -11,6 +11,7 @@ import typer
 from ._app import DesignOption, ForceOption, app, load_design
 from ._cueing import CueingOption
 from ._types import Choice, positive
+from .drive import SiteOption
 from .planning import OrderOption, WashoutHzOption, WashoutOption
 from .send import read_key_file
 
@@ -146,12 +147,7 @@ def live_command(
     allow_remote: Annotated[
         bool, typer.Option("--allow-remote", help="Listen and send beyond the loopback address.")
     ] = False,
-    site: Annotated[
-        Path | None,
-        typer.Option(
-            "--site", help="--source loader: the site file (docs/site.md).", dir_okay=False
-        ),
-    ] = None,
+    site: SiteOption = None,
     controls: Annotated[
         str | None,
         typer.Option(
