@@ -289,6 +289,21 @@ def test_mpc_on_a_ride_scaled_until_the_lowpass_violates(mech):
     assert_within_limits(mech, plan(mech, further, 7.0, **COARSE))
 
 
+def test_mpc_on_the_specification_motion_and_scaled_up(mech):
+    """The paper's specification motion (20 s at 200 Hz, seed 3): its low-pass plan at
+    7 Hz already leaves the speed limit (k = 1), and the MPC plan of it, and of it scaled
+    up until the low-pass plan violates and twice as far, stays within every limit."""
+    from loadersim.motion.spec_file import load_spec
+    from loadersim.motion.spec_motion import synthesize
+
+    log = synthesize(load_spec("paper"), fs=200.0, seed=3, duration=20.0).log
+    scaled, k = scaled_until_violating(mech, log)
+    assert k == 1.0
+    assert_within_limits(mech, plan(mech, log, 7.0, **COARSE))
+    further, _ = scaled_until_violating(mech, log, k0=2.0)
+    assert_within_limits(mech, plan(mech, further, 7.0, **COARSE))
+
+
 def test_more_power_weight_less_median_power(mech):
     """The power weight trades rate error for power: median |N| falls and the RMS rate
     error rises, monotonically over a decade of weights (each by more than 1 %)."""
