@@ -297,7 +297,7 @@ def test_mpc_on_the_specification_motion_and_scaled_up(mech):
     from loadersim.motion.spec_motion import synthesize
 
     log = synthesize(load_spec("paper"), fs=200.0, seed=3, duration=20.0).log
-    scaled, k = scaled_until_violating(mech, log)
+    _, k = scaled_until_violating(mech, log)
     assert k == 1.0
     assert_within_limits(mech, plan(mech, log, 7.0, **COARSE))
     further, _ = scaled_until_violating(mech, log, k0=2.0)
