@@ -123,6 +123,20 @@ def _drive(mech):
     return drive(SimpleNamespace(t=t, values=ctl, source="test"), flat_site(), fs=200.0)
 
 
+def _cueing_study(mech):
+    """A study's points built directly (the study itself: tests/test_cueing_study.py)."""
+    from loadersim.planning.cueing_study import COLUMNS, CueingStudy
+
+    def row(method, value, power, err):
+        more = {"method": method, "value": value, "median_abs_power": power, "rms_error": err}
+        return dict.fromkeys(COLUMNS, 0.0) | more
+
+    rows = [row("lowpass", 3.0, 3.0, 0.12), row("lowpass", 7.0, 4.0, 0.10),
+            row("mpc", 1.0, 2.0, 0.08), row("mpc", 0.1, 8.0, 0.02)]  # fmt: skip
+    study = CueingStudy(rows=rows, source="test", reference={})
+    return CueingStudy(rows=rows, source="test", reference=study.at_equal_power())
+
+
 #: A small instance of each class with PLOT_KINDS, by its qualified name.
 FACTORIES = {
     "loadersim.motion.logs.CabLog": _cablog,
@@ -133,6 +147,7 @@ FACTORIES = {
     "loadersim.mechanism.statics.StaticsMap": _statics,
     "loadersim.output.recording.Recording": _recording,
     "loadersim.motion.drive.DriveResult": _drive,
+    "loadersim.planning.cueing_study.CueingStudy": _cueing_study,
 }
 
 
