@@ -217,9 +217,9 @@ def loop_rows(mech: Mechanism, seconds: float, step_p50_us: float) -> list[Measu
 
 
 def run(quick: bool = False) -> list[Measurement]:
-    """The step and poll figures and the loop's (quick: 3000 steps, a 3 s loop; full:
+    """The step and poll figures and the loop's (quick: 3000 steps, 1.5 s loops; full:
     60 000 steps, 30 s loops, about a minute and a half)."""
     mech = Mechanism.reference()
     steps = step_rows(3000, 100) if quick else step_rows(60000, 1000)
     p50 = float(steps[0].note.split("p50 ")[1].split(" us")[0])
-    return steps + loop_rows(mech, 3.0 if quick else 30.0, p50)
+    return steps + loop_rows(mech, 1.5 if quick else 30.0, p50)
