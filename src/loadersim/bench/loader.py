@@ -50,8 +50,9 @@ def _per_call(fn, controls) -> np.ndarray:
     return times * 1e-3
 
 
-def step_rows(n: int, n_ref: int) -> list[Measurement]:
-    """The compiled step and the source's poll per call, beside the NumPy reference step."""
+def step_rows(n: int, n_ref: int) -> tuple[list[Measurement], float]:
+    """The compiled step and the source's poll per call, beside the NumPy reference step;
+    and the step's p50 [us]."""
     from ..live.loader import LoaderSource
     from ..motion.loader_model import LoaderModel
     from ..motion.loader_reference import reference_step
@@ -92,7 +93,7 @@ def step_rows(n: int, n_ref: int) -> list[Measurement]:
             goal="<= 30 us",
             note=f"p50 {np.percentile(poll, 50):.1f} us, max {poll.max():.0f} us over {n} polls",
         ),
-    ]
+    ], float(q[0])
 
 
 def _loop(mech: Mechanism, source, seconds: float, controls=None) -> dict:
@@ -220,6 +221,5 @@ def run(quick: bool = False) -> list[Measurement]:
     """The step and poll figures and the loop's (quick: 3000 steps, 1.5 s loops; full:
     60 000 steps, 30 s loops, about a minute and a half)."""
     mech = Mechanism.reference()
-    steps = step_rows(3000, 100) if quick else step_rows(60000, 1000)
-    p50 = float(steps[0].note.split("p50 ")[1].split(" us")[0])
+    steps, p50 = step_rows(3000, 100) if quick else step_rows(60000, 1000)
     return steps + loop_rows(mech, 1.5 if quick else 30.0, p50)

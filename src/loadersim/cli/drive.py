@@ -66,7 +66,6 @@ def drive(
     from ..errors import InputError
     from ..motion.drive import drive as run_drive
     from ..motion.drive_script import read_drive_script
-    from ..motion.loader_params import loader_parameters_from
     from ..motion.ride_model import RideRangeError
     from ..motion.site import default_site, load_site
 
@@ -74,12 +73,10 @@ def drive(
     figure = output_file(plot, force=force, option="--plot") if plot is not None else None
     drive_script = read_drive_script(script)
     the_site = default_site() if site is None else load_site(site)
-    where = f"{site if site is not None else 'the built-in site'}: [machine]"
-    params = loader_parameters_from(the_site.machine, where)
     n = round(drive_script.duration * rate_hz) + 1
     try:
         with Stage("drive", total=n, unit="sample", unit_scale=True) as stage:
-            result = run_drive(drive_script, the_site, params, fs=rate_hz, progress=stage.update)
+            result = run_drive(drive_script, the_site, fs=rate_hz, progress=stage.update)
     except RideRangeError as exc:
         raise InputError(f"{script}: {exc}") from None
     result.write(target, overwrite=force)

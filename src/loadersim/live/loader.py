@@ -67,7 +67,7 @@ class LoaderSource(Source):
 
     def __init__(self, site=None, controls=None, key=None, allow_remote=False, params=None):
         super().__init__()
-        from ..motion.loader_params import loader_parameters_from
+        from ..motion.loader_params import site_parameters
         from ..motion.site import default_site, load_site
 
         if site is None:
@@ -75,8 +75,7 @@ class LoaderSource(Source):
         elif not hasattr(site, "heights"):
             site = load_site(site)
         self.site = site
-        where = f"{site.source or site.name}: [machine]"
-        self.params = params or loader_parameters_from(site.machine, where)
+        self.params = params or site_parameters(site)
         self.receiver = None
         if controls is not None:
             from .addresses import parse_udp

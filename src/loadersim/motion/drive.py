@@ -162,14 +162,14 @@ def drive(
     RideRangeError
         The machine pitched or rolled beyond the ride model's range (saying when).
     """
-    from .loader_params import loader_parameters_from
+    from .loader_params import site_parameters
 
     if site is None:
         from .site import default_site
 
         site = default_site()
     if params is None:
-        params = loader_parameters_from(site.machine, f"{site.source or site.name}: [machine]")
+        params = site_parameters(site)
     controls = script.resample(fs) if hasattr(script, "resample") else script
     values = np.ascontiguousarray(controls.values, dtype=float)
     model = LoaderModel(params, site, fs)

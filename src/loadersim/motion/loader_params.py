@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import InputError
 from .ride_params import G, RideParameters
 
-__all__ = ["LoaderParameters", "loader_parameters_from"]
+__all__ = ["LoaderParameters", "loader_parameters_from", "site_parameters"]
 
 
 @dataclass(frozen=True)
@@ -206,3 +206,9 @@ def loader_parameters_from(table: dict, where: str = "[machine]") -> LoaderParam
         return LoaderParameters(ride=rp, **ours)
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
+
+
+def site_parameters(site) -> LoaderParameters:
+    """The machine of a site file: its ``[machine]`` table (:func:`loader_parameters_from`),
+    refusals naming the file."""
+    return loader_parameters_from(site.machine, f"{site.source or site.name}: [machine]")
