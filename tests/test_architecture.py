@@ -21,7 +21,7 @@ PACKAGE = SRC / "loadersim"
 #: ``__init__`` (which imports nothing but ``errors`` and the public names, lazily by
 #: name), ``cli``, ``bench`` and ``testing`` sit on top and may import anything;
 #: ``loadersim.__main__`` (``python -m loadersim``) is part of ``cli``.
-STAGES = ("_core", "output", "mechanism", "motion", "planning", "control", "live")
+STAGES = ("_core", "output", "mechanism", "motion", "planning", "control", "studies", "live")
 TOP = ("cli", "bench", "testing")
 STAGE_OF_MODULE = {"loadersim.errors": "_core", "loadersim.__main__": "cli"}
 
