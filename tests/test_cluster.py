@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from loadersim.errors import InputError, LoadersimError
-from loadersim.studies.cluster import Cluster, run_tasks
+from loadersim.studies.cluster import Cluster, Runner, run_tasks
 
 
 def _noisy_sum(shared, seed):
@@ -29,7 +29,7 @@ def local_scheduler():
         n_workers=2,
         threads_per_worker=1,
         host="127.0.0.1",
-        dashboard_address=None,
+        dashboard_address="127.0.0.1:0",  # its HTTP server on loopback, a free port
         processes=True,
     ) as cluster:
         yield cluster.scheduler_address
@@ -79,3 +79,11 @@ def test_bad_cluster_arguments_are_refused(kwargs, match):
 def test_chunk_must_be_positive():
     with pytest.raises(InputError, match="chunk 0"):
         run_tasks(_noisy_sum, [1], shared=np.ones(2), cluster=Cluster(workers=0), chunk=0)
+
+
+def test_a_runner_keeps_its_cluster_for_several_rounds():
+    shared = np.linspace(0.0, 1.0, 50)
+    with Runner(Cluster(workers=2)) as runner:
+        handle = runner.share(shared)
+        rounds = [runner.map(_noisy_sum, range(k, k + 6), shared=handle, chunk=2) for k in (0, 6)]
+    assert rounds[0] + rounds[1] == [_noisy_sum(shared, s) for s in range(12)]

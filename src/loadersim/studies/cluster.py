@@ -31,7 +31,7 @@ from typing import Any
 from .._core._progress import Stage
 from ..errors import InputError
 
-__all__ = ["Cluster", "default_workers", "run_tasks"]
+__all__ = ["Cluster", "Runner", "default_workers", "run_tasks"]
 
 #: Seconds to wait for a scheduler given by address before giving up.
 CONNECT_TIMEOUT_S = 10.0
@@ -127,12 +127,90 @@ def _client(cluster: Cluster):
         threads_per_worker=1,
         processes=True,
         host="127.0.0.1",
-        dashboard_address=None,
+        dashboard_address="127.0.0.1:0",  # its HTTP server on loopback, a free port
         worker_dashboard_address=None,
         silence_logs=logging.ERROR,
         env=WORKER_ENV,
     )
     return Client(local), local
+
+
+class Runner:
+    """A cluster held open for several rounds of tasks (an optimiser's generations).
+
+    A context manager: entering starts the embedded cluster (or connects to the
+    scheduler), leaving closes it. :meth:`share` sends an object to every worker once;
+    :meth:`map` runs a round of tasks. With ``Cluster(workers=0)`` nothing is started
+    and everything runs in this process.
+
+    Parameters
+    ----------
+    cluster : Cluster, optional
+        Where to run; default ``Cluster()``.
+    """
+
+    def __init__(self, cluster: Cluster | None = None) -> None:
+        self.cluster = Cluster() if cluster is None else cluster
+        self._client = self._local = None
+
+    def __enter__(self) -> Runner:
+        if not self.cluster.serial:
+            self._client, self._local = _client(self.cluster)
+        return self
+
+    def __exit__(self, kind, exc, tb) -> None:
+        if self._client is not None:
+            self._client.close()
+        if self._local is not None:
+            self._local.close()
+        self._client = self._local = None
+
+    def share(self, obj: Any) -> Any:
+        """``obj`` as the tasks receive it: on a cluster, a handle to its copy on every worker."""
+        if self._client is None or obj is None:
+            return obj
+        return self._client.scatter(obj, broadcast=True)
+
+    def map(
+        self,
+        fn: Callable[[Any, Any], Any],
+        tasks: Sequence,
+        *,
+        shared: Any = None,
+        chunk: int = 1,
+        stage: Stage | None = None,
+    ) -> list:
+        """``[fn(shared, t) for t in tasks]`` on the cluster, in task order.
+
+        ``shared`` is an object or what :meth:`share` returned; ``stage`` (optional) is
+        told of each finished task. The other parameters are those of :func:`run_tasks`.
+        """
+        if not (isinstance(chunk, int) and chunk >= 1):
+            raise InputError(f"chunk {chunk!r}: give a positive whole number")
+        tasks = list(tasks)
+        count = stage.update if stage is not None else (lambda n=1: None)
+        if self._client is None:
+            out = []
+            for t in tasks:
+                out.append(fn(shared, t))
+                count()
+            return out
+        from distributed import Future, as_completed
+
+        if shared is not None and not isinstance(shared, Future):
+            shared = self.share(shared)
+        parts = _chunks(len(tasks), chunk)
+        futures = [
+            self._client.submit(_run_chunk, fn, shared, [tasks[i] for i in r], pure=False)
+            for r in parts
+        ]
+        where = {f.key: k for k, f in enumerate(futures)}
+        results: list = [None] * len(parts)
+        for f in as_completed(futures):
+            k = where[f.key]
+            results[k] = f.result()
+            count(len(parts[k]))
+        return [r for part in results for r in part]
 
 
 def run_tasks(
@@ -172,39 +250,12 @@ def run_tasks(
     list
         ``fn(shared, task)`` for each task, in the order of ``tasks``.
     """
-    cluster = Cluster() if cluster is None else cluster
+    tasks = list(tasks)
+    runner = Runner(cluster)
     if not (isinstance(chunk, int) and chunk >= 1):
         raise InputError(f"chunk {chunk!r}: give a positive whole number")
-    tasks = list(tasks)
     with Stage(desc, total=len(tasks), unit=unit, enabled=progress) as stage:
-        if cluster.serial or not tasks:
-            out = []
-            for t in tasks:
-                out.append(fn(shared, t))
-                stage.update()
-            return out
-        return _run_dask(fn, tasks, shared, cluster, chunk, stage)
-
-
-def _run_dask(fn, tasks, shared, cluster, chunk, stage) -> list:
-    from distributed import as_completed
-
-    client, local = _client(cluster)
-    try:
-        shared_f = client.scatter(shared, broadcast=True) if shared is not None else None
-        parts = _chunks(len(tasks), chunk)
-        futures = [
-            client.submit(_run_chunk, fn, shared_f, [tasks[i] for i in r], pure=False)
-            for r in parts
-        ]
-        where = {f.key: k for k, f in enumerate(futures)}
-        results: list = [None] * len(parts)
-        for f in as_completed(futures):
-            k = where[f.key]
-            results[k] = f.result()
-            stage.update(len(parts[k]))
-        return [r for part in results for r in part]
-    finally:
-        client.close()
-        if local is not None:
-            local.close()
+        if not tasks:
+            return []
+        with runner:
+            return runner.map(fn, tasks, shared=shared, chunk=chunk, stage=stage)
