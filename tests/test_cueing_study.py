@@ -86,3 +86,22 @@ def test_the_command_writes_the_table_the_summary_and_the_figure(tmp_path, log, 
     assert main(["cueing-study", str(path), "-o", str(tmp_path / "x"), "--power-weights",
                  "-1"]) == 2  # fmt: skip
     assert "--power-weights -1" in capsys.readouterr().err
+
+
+def test_the_floor_lies_below_every_plan_within_the_limits(mech, capsys, tmp_path):
+    """floor_weights=(0,): the floor point (planning/cueing_floor.py) has less error than
+    every low-pass and MPC point that keeps the limits (the floor is a relaxation of
+    theirs), and the command takes --floor-weights."""
+    short = generate(duration=4.0, fs=200.0, seed=16)
+    st = cueing_study(mech, short, (7.0,), (0.3,), floor_weights=(0.0,))
+    floor = st.method("floor")
+    assert len(floor) == 1 and floor[0]["violations"] == 0
+    within = [r for r in st.rows if r["method"] != "floor" and r["violations"] == 0]
+    assert within and all(floor[0]["rms_error"] < r["rms_error"] for r in within)
+    from loadersim.cli import main
+
+    path = tmp_path / "log.csv"
+    short.write(path)
+    assert main(["cueing-study", str(path), "-o", str(tmp_path / "f"), "--fgr-hz", "7",
+                 "--power-weights", "1", "--floor-weights", "x"]) == 2  # fmt: skip
+    assert "--floor-weights x" in capsys.readouterr().err

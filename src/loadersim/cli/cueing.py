@@ -13,7 +13,7 @@ from ._output import output_dir
 from .planning import LogArgument
 
 
-def _weights(text: str) -> list[float]:
+def _weights(text: str, option: str) -> list[float]:
     from ..errors import InputError
 
     try:
@@ -21,7 +21,7 @@ def _weights(text: str) -> list[float]:
     except ValueError:
         vals = []
     if not vals or not all(v >= 0 and v < float("inf") for v in vals):
-        raise InputError(f"--power-weights {text}: give a list of weights >= 0, e.g. 0,0.1,1,10")
+        raise InputError(f"{option} {text}: give a list of weights >= 0, e.g. 0,0.1,1,10")
     return vals
 
 
@@ -38,6 +38,14 @@ def cueing_study_command(
     power_weights: Annotated[
         str, typer.Option("--power-weights", help="The MPC planner's power weights: a list.")
     ] = "0,0.03,0.1,0.3,1,3,10,30,100",
+    floor_weights: Annotated[
+        str | None,
+        typer.Option(
+            "--floor-weights",
+            help="Power weights of the fidelity floor's points (the best any plan within "
+            "the limits can do, the whole log known; minutes each): a list; default none.",
+        ),
+    ] = None,
     design: DesignOption = None,
     json: JsonOption = False,
 ):
@@ -50,13 +58,16 @@ def cueing_study_command(
     from ..planning.sweep import parse_cutoffs
 
     f_list = parse_cutoffs(fgr_hz)
-    weights = _weights(power_weights)
+    weights = _weights(power_weights, "--power-weights")
+    floors = [] if floor_weights is None else _weights(floor_weights, "--floor-weights")
     mech = load_design(design)
     lg = read(log, None, "s", "rad/s", "m/s2", False)
     with output_dir(output, "cueing-study", inputs=[log, design]) as tmp:
-        total = len(f_list) + len(weights)
+        total = len(f_list) + len(weights) + len(floors)
         with Stage("cueing study", total=total, unit="plan") as stage:
-            study = cueing_study(mech, lg, f_list, weights, progress=stage.update)
+            study = cueing_study(
+                mech, lg, f_list, weights, floor_weights=floors, progress=stage.update
+            )
         _write_table(tmp / "study.csv", study, COLUMNS)
         write_summary(tmp, study.summary())
         from ..output.figures import close

@@ -70,7 +70,8 @@ class CueingStudy:
     Attributes
     ----------
     rows : list of dict
-        One per plan, keys :data:`COLUMNS` (SI: rad/s, W).
+        One per plan, keys :data:`COLUMNS` (SI: rad/s, W); ``method`` "lowpass", "mpc"
+        or "floor".
     source : str
         The log's source.
     reference : dict
@@ -102,7 +103,11 @@ class CueingStudy:
         if options:
             raise InputError(f"CueingStudy.plot takes no options; got {', '.join(options)}")
         fig, ax = figure_axes(ax, figsize=(7.5, 5.0), layout="constrained")
-        styles = {"lowpass": ("o-", "low-pass, f_gr [Hz]"), "mpc": ("s-", "MPC, power weight")}
+        styles = {
+            "lowpass": ("o-", "low-pass, f_gr [Hz]"),
+            "mpc": ("s-", "MPC, power weight"),
+            "floor": ("^:", "floor (whole record known, forces free), power weight"),
+        }
         for name, (style, label) in styles.items():
             rows = self.method(name)
             if not rows:
@@ -158,12 +163,30 @@ class CueingStudy:
         }
 
 
+def _floor_point(mech, log, weight: float, base_median) -> dict:
+    """One row of the study from the fidelity floor at a power weight (cueing_floor)."""
+    from types import SimpleNamespace
+
+    from ..mechanism.dynamics import inverse_dynamics
+    from .cueing_floor import fidelity_floor
+
+    fl = fidelity_floor(mech, log, power_weight=weight)
+    h = float(log.t[1] - log.t[0])
+    sdd = np.vstack([np.diff(fl.sd, axis=0) / h, np.zeros((1, 2))])  # held after each sample
+    F = inverse_dynamics(mech, fl.s, fl.sd, sdd)
+    raw = np.asarray(log.omega, dtype=float)[:, :2]
+    like = SimpleNamespace(omega_raw=raw, omega=fl.omega, fs=1.0 / h, N=F * fl.sd,
+                           violations=(), reading=None)  # fmt: skip
+    return _point(like, "floor", "power_weight", weight, base_median)
+
+
 def cueing_study(
     mech,
     log,
     f_grs=DEFAULT_FGR_HZ,
     power_weights=DEFAULT_POWER_WEIGHTS,
     *,
+    floor_weights=(),
     options: PlanOptions | None = None,
     progress=None,
 ) -> CueingStudy:
@@ -176,6 +199,10 @@ def cueing_study(
     log : CabLog
     f_grs : sequence of float [Hz]
     power_weights : sequence of float (>= 0)
+    floor_weights : sequence of float (>= 0)
+        Power weights of the fidelity floor's points (``method`` "floor":
+        :func:`~loadersim.planning.cueing_floor.fidelity_floor`, the forces free, the
+        whole record known; minutes each for a long log); default none.
     options : PlanOptions, optional
         The other settings of both planners (washout, the MPC's horizon ...); default
         the defaults.
@@ -186,7 +213,7 @@ def cueing_study(
 
     fields = dataclasses.asdict(options or PlanOptions())
     fields.pop("f_gr")
-    bad = [w for w in power_weights if not (np.isfinite(w) and w >= 0)]
+    bad = [w for w in (*power_weights, *floor_weights) if not (np.isfinite(w) and w >= 0)]
     if bad:
         raise InputError(f"power weights must be finite and >= 0, got {bad[0]!r}")
 
@@ -203,6 +230,10 @@ def cueing_study(
     for w in power_weights:
         p = planned(None, cueing="mpc", mpc_power_weight=float(w))  # the raw rates
         rows.append(_point(p, "mpc", "power_weight", w, base_median))
+        if progress:
+            progress(1)
+    for w in floor_weights:
+        rows.append(_floor_point(mech, log, float(w), base_median))
         if progress:
             progress(1)
     study = CueingStudy(rows=rows, source=getattr(log, "source", ""), reference={})
