@@ -70,6 +70,9 @@ _HOME = {
     "simulate": "control.servo",
     "SweepResult": "planning.sweep",
     "coverage": "mechanism.workspace",
+    "Assembly": "mechanism.assembly",
+    "AssemblyPose": "mechanism.loop_closure",
+    "assembly_forward": "mechanism.loop_closure",
     "workspace_map": "mechanism.workspace",
 }
 
@@ -94,6 +97,8 @@ __all__ = [
     "ActuatorModel",
     "ActuatorPartInertia",
     "ActuatorSpaceDynamics",
+    "Assembly",
+    "AssemblyPose",
     "CabLog",
     "Controller",
     "DesignError",
@@ -118,6 +123,7 @@ __all__ = [
     "accelerations_from_epsilon",
     "actuator_power",
     "actuator_space_dynamics",
+    "assembly_forward",
     "compare_feedforward",
     "coverage",
     "force_split",
