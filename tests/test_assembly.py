@@ -16,8 +16,11 @@ from scipy.spatial.transform import Rotation
 import loadersim
 from loadersim.errors import DesignError, InputError, WorkspaceError
 from loadersim.mechanism.assembly import Assembly, axis_from_deviation
+from loadersim.mechanism.assembly_dynamics import assembly_loads, assembly_rates
+from loadersim.mechanism.dynamics import inverse_dynamics
 from loadersim.mechanism.loop_closure import assembly_forward
-from loadersim.mechanism.parameters import RockerInertia
+from loadersim.mechanism.parameters import GRAVITY, RockerInertia
+from loadersim.mechanism.reactions import joint_reactions
 
 POINTS = ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4", "Ok")
 #: Position agreement with the closed form [m]: both sides are a few products and
@@ -253,3 +256,114 @@ def test_bad_input_is_one_line(mech):
         with pytest.raises(InputError, match=match) as info:
             call()
         assert "\n" not in str(info.value)
+
+
+# ---------------------------------------------------------------------- rates and loads
+
+
+def _states(mech, n, seed):
+    """Seeded states: valid lengths, sd ~ N(0, 0.5 m/s), sdd ~ N(0, 5 m/s^2) (the size of
+    the actuator limits, 1 m/s, and of the paper's measured accelerations, ~4.5 m/s^2)."""
+    rng = np.random.default_rng(seed)
+    s = _lengths(mech, n, seed)
+    return s, rng.normal(0.0, 0.5, (n, 2)), rng.normal(0.0, 5.0, (n, 2))
+
+
+def test_nominal_loads_are_the_closed_forms(mech):
+    """Against Eq. 3.7 (inverse_dynamics, virtual work in q = (roll, pitch)) and the
+    Newton-Euler joint reactions: formulations independent of the Lagrange multipliers.
+    rtol 1e-9 per array's peak (the brief): both are exact, rounding of forces up to
+    ~1e5 N near the stroke ends is ~1e-11 N relative to them."""
+    s, sd, sdd = _states(mech, 300, seed=11)
+    loads = assembly_loads(Assembly.nominal_of(mech), s, sd, sdd)
+    F = inverse_dynamics(mech, s, sd, sdd)
+    np.testing.assert_allclose(loads.F, F, rtol=0, atol=1e-9 * np.abs(F).max())
+    ref = joint_reactions(mech, s, sd, sdd)
+    for n in ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4", "moment_A2", "moment_A3"):
+        want = getattr(ref, n)
+        np.testing.assert_allclose(
+            getattr(loads, n), want, rtol=0, atol=1e-9 * np.abs(want).max(), err_msg=n
+        )
+
+
+def test_bearing_moments_are_normal_to_the_hinge_axes(mech):
+    asm = perturbed(mech, 12)
+    s, sd, sdd = _states(mech, 100, seed=12)
+    loads = assembly_loads(asm, s, sd, sdd)
+    for n in ("A2", "A3"):
+        m = getattr(loads, f"moment_{n}")
+        # rounding of |M| ~ 1e4 N m: 1e-9 of the peak
+        assert np.abs(m @ asm.axes[n]).max() < 1e-9 * np.abs(m).max()
+
+
+def _trajectory(t):
+    """s(t) [m] and its two derivatives: two sines (1.0 and 1.3 Hz, 30 and 25 mm) about the
+    middle of the strokes, analytic derivatives."""
+    w = 2 * np.pi * np.array([1.0, 1.3])
+    amp = np.array([0.03, 0.025])
+    mid = np.array([0.5, 0.56])
+    ph = w * t[:, None] + np.array([0.3, 1.1])
+    return mid + amp * np.sin(ph), amp * w * np.cos(ph), -amp * w**2 * np.sin(ph)
+
+
+def test_rates_are_the_finite_differences_of_the_forward_solution(mech):
+    """Central differences with h = 1e-4 s: truncation h^2/6 x''' ~ 1e-8 h^-2 ... of the
+    rates (w^2 h^2 / 6 = 1.1e-7 relative at 1.3 Hz), rounding ~1e-15 m / h = 1e-11 m/s
+    (positions solved to tol 1e-14 m); 1e-6 of each peak bounds both with margin."""
+    asm = perturbed(mech, 13)
+    t = np.linspace(0.0, 1.0, 41)
+    h = 1e-4
+    s, sd, sdd = _trajectory(t)
+    r = assembly_rates(asm, s, sd, sdd)
+    plus = assembly_forward(asm, _trajectory(t + h)[0], tol=1e-14)
+    minus = assembly_forward(asm, _trajectory(t - h)[0], tol=1e-14)
+    Rdot = (plus.R - minus.R) / (2 * h)
+    W = Rdot @ np.swapaxes(assembly_forward(asm, s, tol=1e-14).R, -1, -2)  # [omega]x
+    omega = np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1)
+    fd = {
+        "omega": omega,
+        "v_origin": (plus.origin - minus.origin) / (2 * h),
+        "rocker_rate": (plus.rocker - minus.rocker) / (2 * h),
+    }
+    # Accelerations: central differences of the analytic rates (same h, same bounds).
+    rp = assembly_rates(asm, *_trajectory(t + h))
+    rm = assembly_rates(asm, *_trajectory(t - h))
+    for name, rate in (("eps", "omega"), ("a_origin", "v_origin"), ("rocker_acc", "rocker_rate")):
+        fd[name] = (getattr(rp, rate) - getattr(rm, rate)) / (2 * h)
+    for name, want in fd.items():
+        got = getattr(r, name)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-6 * np.abs(want).max(), err_msg=name)
+
+
+def test_power_balance_along_a_trajectory(mech):
+    """F . s_dot = d/dt (T + V), T = m |v_Ok|^2 / 2 + omega . I omega / 2, V = -m g . x_Ok:
+    the actuators' power is the platform's energy rate (massless, frictionless links).
+    d/dt by central differences of T + V (h = 1e-4 s, truncation ~1e-7 of the peak
+    power at 1.3 Hz); 1e-6 of the peak power."""
+    asm = perturbed(mech, 14)
+    t = np.linspace(0.0, 1.0, 41)
+    h = 1e-4
+    s, sd, sdd = _trajectory(t)
+    P = np.einsum("ni,ni->n", assembly_loads(asm, s, sd, sdd).F, sd)
+
+    def energy(tt):
+        st = _trajectory(tt)
+        pose = assembly_forward(asm, st[0], tol=1e-14)
+        r = assembly_rates(asm, *st, pose=pose)
+        inertia = pose.R @ asm.inertia @ np.swapaxes(pose.R, -1, -2)
+        T = 0.5 * asm.mass * np.sum(r.v_Ok**2, -1)
+        T += 0.5 * np.einsum("ni,nij,nj->n", r.omega, inertia, r.omega)
+        return T - asm.mass * pose.points["Ok"] @ GRAVITY
+
+    dE = (energy(t + h) - energy(t - h)) / (2 * h)
+    np.testing.assert_allclose(P, dE, rtol=0, atol=1e-6 * np.abs(P).max())
+    assert np.abs(P).max() > 100.0  # a real motion: hundreds of watts
+
+
+def test_loads_of_an_unassembled_sample(mech):
+    asm = perturbed(mech, 15)
+    s = np.array([[0.5, 0.55], [0.5, 2.5]])
+    with pytest.raises(WorkspaceError, match=r"sample \(1,\)"):
+        assembly_loads(asm, s, np.zeros(2), np.zeros(2))
+    loads = assembly_loads(asm, s, np.zeros(2), np.zeros(2), strict=False)
+    assert np.all(np.isfinite(loads.F[0])) and np.all(np.isnan(loads.F[1]))
