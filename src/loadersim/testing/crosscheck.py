@@ -115,7 +115,7 @@ class MujocoPlatform:
         mj = self._mj = _mujoco()
         self.mech = mech
         self.links = mech.links if links is None else links
-        self.xml = mjcf_from_mechanism(mech, link_mass=link_mass, links=links)
+        self.xml = self.model_xml(link_mass, links)
         self.model = m = mj.MjModel.from_xml_string(self.xml)
         self.data = d = mj.MjData(m)
         nv = m.nv
@@ -160,18 +160,35 @@ class MujocoPlatform:
         ----------
         s : array-like, shape (2,) [m]
         """
-        mj = self._mj
         s = check_array(s, "s", 2)
         if s.shape != (2,):
             raise InputError(f"s must have shape (2,) for one state, got {s.shape}")
         pose = self.mech.forward(s)
-        pts = {n: v for n, v in pose.points.items()}
         ref = self.mech.points
+        t2 = _hinge_angle(
+            self._axis["rocker2"], ref["B2"] - ref["A2"], pose.points["B2"] - ref["A2"]
+        )
+        t3 = _hinge_angle(
+            self._axis["rocker3"], ref["B3"] - ref["A3"], pose.points["B3"] - ref["A3"]
+        )
+        return self.qpos_from_pose(pose.points, pose.R, (t2, t3), s)
+
+    def model_xml(self, link_mass: float, links: LinkInertia | None) -> str:
+        """The MJCF the model is compiled from (:func:`mjcf_from_mechanism`)."""
+        return mjcf_from_mechanism(self.mech, link_mass=link_mass, links=links)
+
+    def qpos_from_pose(self, pts, R, rockers, s) -> np.ndarray:
+        """Joint positions of the model at a solved pose, shape (nq,).
+
+        ``pts``: base-frame joint centres (``A1 A4 B1 C4`` used) [m], ``R`` (3, 3) the
+        platform's orientation, ``rockers`` the two hinge angles [rad] (zero at qpos0),
+        ``s`` (2,) [m] the actuator lengths.
+        """
+        mj = self._mj
         q = np.zeros(self.model.nq)
         a = self._qadr
         x = self._axis["rocker2"]
-        t2 = _hinge_angle(x, ref["B2"] - ref["A2"], pts["B2"] - pts["A2"])
-        t3 = _hinge_angle(self._axis["rocker3"], ref["B3"] - ref["A3"], pts["B3"] - pts["A3"])
+        t2, t3 = rockers
         q[a["rocker2"]] = t2
         q[a["rocker3"]] = t3
         # Ball at B2: platform orientation relative to rocker 2, Rx(t2)^T R.
@@ -180,7 +197,7 @@ class MujocoPlatform:
         R2 = np.empty(9)
         mj.mju_quat2Mat(R2, rot2)
         quat = np.empty(4)
-        mj.mju_mat2Quat(quat, (R2.reshape(3, 3).T @ pose.R).ravel())
+        mj.mju_mat2Quat(quat, (R2.reshape(3, 3).T @ R).ravel())
         q[a["platform_B2"] : a["platform_B2"] + 4] = quat
         # Universal joints: e = Rot_a(alpha) Rot_b(beta) e0 with (a, b, e0) right-handed,
         # so e = sin(beta) a - cos(beta) sin(alpha) b + cos(beta) cos(alpha) e0.

@@ -15,7 +15,14 @@ from ..errors import DesignError
 from ..mechanism.dynamics import G_Z, LinkInertia
 from ..mechanism.geometry import Mechanism
 
-__all__ = ["CONNECTS", "LINK_BODIES", "LINK_MASS_KG", "mjcf_from_mechanism", "unit"]
+__all__ = [
+    "CONNECTS",
+    "LINK_BODIES",
+    "LINK_MASS_KG",
+    "mjcf_from_assembly",
+    "mjcf_from_mechanism",
+    "unit",
+]
 
 #: Default mass of the links the paper's model treats as massless [kg]: small enough
 #: that its inertial and gravity forces (~1e-10 kg * 10 m/s^2 = 1e-9 N) are below 1e-12
@@ -142,7 +149,12 @@ def _leg_xml(i: str, base: np.ndarray, tip: np.ndarray, tip_name: str, inertial:
 
 
 def mjcf_from_mechanism(
-    mech: Mechanism, *, link_mass: float = LINK_MASS_KG, links: LinkInertia | None = None
+    mech: Mechanism,
+    *,
+    link_mass: float = LINK_MASS_KG,
+    links: LinkInertia | None = None,
+    points=None,
+    axes=None,
 ) -> str:
     """MJCF model of the closed-chain platform at its reference pose (``qpos0``).
 
@@ -157,6 +169,10 @@ def mjcf_from_mechanism(
         Real masses of the links, as :func:`loadersim.mechanism.dynamics.inverse_dynamics`
         takes them; default None: the design's (``mech.links``). Links not given (all,
         for a design without link masses) get ``link_mass``.
+    points, axes : mapping of str to ndarray, shape (3,), optional
+        Joint centres [m] and the hinge axes of ``A2``, ``A3`` to build instead of the
+        design's (an as-built :class:`~loadersim.mechanism.assembly.Assembly`'s, see
+        :func:`mjcf_from_assembly`); default None: ``mech.points``, x_r.
 
     Returns
     -------
@@ -171,7 +187,8 @@ def mjcf_from_mechanism(
     if links is not None and not isinstance(links, LinkInertia):
         raise DesignError(f"links must be a LinkInertia or None, got {type(links).__name__}")
     links = mech.links if links is None else links
-    p = mech.points
+    p = mech.points if points is None else points
+    ax = {"A2": (1.0, 0.0, 0.0), "A3": (1.0, 0.0, 0.0)} if axes is None else axes
     A1, A2, A3, A4, B1, B2, B3, C4, Op, Ok = (
         p[n] for n in ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4", "Op", "Ok")
     )
@@ -189,7 +206,7 @@ def mjcf_from_mechanism(
   <worldbody>
     <body name="rocker2" pos="{_fmt(A2)}">
       {inertial["rocker2"]}
-      <joint name="rocker2" type="hinge" pos="0 0 0" axis="1 0 0"/>
+      <joint name="rocker2" type="hinge" pos="0 0 0" axis="{_fmt(ax["A2"])}"/>
       <site name="rocker2_B2" pos="{_fmt(B2 - A2)}"/>
       <site name="rocker2_C4" pos="{_fmt(C4 - A2)}"/>
       <body name="platform" pos="{_fmt(Op - A2)}">
@@ -201,7 +218,7 @@ def mjcf_from_mechanism(
     </body>
     <body name="rocker3" pos="{_fmt(A3)}">
       {inertial["rocker3"]}
-      <joint name="rocker3" type="hinge" pos="0 0 0" axis="1 0 0"/>
+      <joint name="rocker3" type="hinge" pos="0 0 0" axis="{_fmt(ax["A3"])}"/>
       <site name="rocker3_B3" pos="{_fmt(B3 - A3)}"/>
     </body>{legs}
   </worldbody>
@@ -211,3 +228,12 @@ def mjcf_from_mechanism(
 {_ACTUATORS}
 </mujoco>
 """
+
+
+def mjcf_from_assembly(asm, *, link_mass: float = LINK_MASS_KG) -> str:
+    """MJCF model of an as-built :class:`~loadersim.mechanism.assembly.Assembly`.
+
+    The model of :func:`mjcf_from_mechanism` built from the assembly's joint centres
+    and hinge axes at its reference configuration (massless links: ``link_mass``).
+    """
+    return mjcf_from_mechanism(asm.nominal, link_mass=link_mass, points=asm.points, axes=asm.axes)
