@@ -36,6 +36,7 @@ from ..errors import InputError
 from .dynamics import check_states
 from .loop_closure import AssemblyPose, assembly_forward, chain_vectors, constraint_jacobian
 from .parameters import GRAVITY
+from .reactions import JointReactions
 
 __all__ = ["AssemblyLoads", "AssemblyRates", "assembly_loads", "assembly_rates"]
 
@@ -67,39 +68,20 @@ class AssemblyRates:
 
 
 @dataclass(frozen=True)
-class AssemblyLoads:
+class AssemblyLoads(JointReactions):
     """Actuator forces and joint forces of the as-built chain, shape (...).
+
+    The fields of :class:`~loadersim.mechanism.reactions.JointReactions` (``F``,
+    ``A1 ... C4``, ``moment_A2``, ``moment_A3``, their convention and ``magnitudes()``);
+    the bearing moments are perpendicular to the as-built hinge axes. And:
 
     Attributes
     ----------
-    F : ndarray, shape (..., 2) [N]
-        Actuator forces (F1, F4), positive when pushing.
-    A1, A2, A3, A4, B1, B2, B3, C4 : ndarray, shape (..., 3) [N]
-        Force of each joint on the second body of its pair (module docstring).
-    moment_A2, moment_A3 : ndarray, shape (..., 3) [N m]
-        Bearing moment of the revolute joint on rocker 2 (3) about A2 (A3),
-        perpendicular to the hinge axis.
     rates : AssemblyRates
         The motion the loads belong to.
     """
 
-    F: np.ndarray
-    A1: np.ndarray
-    A2: np.ndarray
-    A3: np.ndarray
-    A4: np.ndarray
-    B1: np.ndarray
-    B2: np.ndarray
-    B3: np.ndarray
-    C4: np.ndarray
-    moment_A2: np.ndarray
-    moment_A3: np.ndarray
     rates: AssemblyRates
-
-    def magnitudes(self) -> dict[str, np.ndarray]:
-        """|R| of each joint, shape (...) [N]."""
-        names = ("A1", "A2", "A3", "A4", "B1", "B2", "B3", "C4")
-        return {n: np.linalg.norm(getattr(self, n), axis=-1) for n in names}
 
 
 def _dot(a, b):
@@ -200,12 +182,7 @@ def assembly_loads(asm, s, sd, sdd, *, pose=None, strict=True) -> AssemblyLoads:
 
     Parameters
     ----------
-    asm : Assembly
-    s, sd, sdd : array-like, shape (..., 2) [m, m/s, m/s^2]
-        Actuator lengths, rates and accelerations; they broadcast together.
-    pose : AssemblyPose, optional
-        The solved position problem at ``s`` (see :func:`assembly_rates`).
-    strict : bool, default True
+    asm, s, sd, sdd, pose, strict
         As :func:`assembly_rates`.
 
     Returns
