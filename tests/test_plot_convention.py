@@ -137,6 +137,21 @@ def _cueing_study(mech):
     return CueingStudy(rows=rows, source="test", reference=study.at_equal_power())
 
 
+def _optimisation(mech):
+    """An optimisation's records built directly (the optimiser: tests/test_optimise.py)."""
+    from loadersim.studies.optimisation import COLUMNS, Optimisation, pareto_front
+
+    def row(i, force, power, feasible):
+        more = {"index": i, "peak_force_N": force, "median_power_W": power, "objective": 1.0}
+        return dict.fromkeys(COLUMNS, 0.0) | more | {"feasible": feasible}
+
+    rows = [row(0, 2e4, 300.0, True), row(1, 1.5e4, 320.0, True), row(2, 1e4, 200.0, False)]
+    return Optimisation(
+        records=rows, pareto=pareto_front(rows), best=mech, base=mech,
+        best_record=rows[1], base_record=rows[0], problem=None, settings={},
+    )  # fmt: skip
+
+
 #: A small instance of each class with PLOT_KINDS, by its qualified name.
 FACTORIES = {
     "loadersim.motion.logs.CabLog": _cablog,
@@ -148,6 +163,7 @@ FACTORIES = {
     "loadersim.output.recording.Recording": _recording,
     "loadersim.motion.drive.DriveResult": _drive,
     "loadersim.planning.cueing_study.CueingStudy": _cueing_study,
+    "loadersim.studies.optimisation.Optimisation": _optimisation,
 }
 
 

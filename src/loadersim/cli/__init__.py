@@ -62,6 +62,7 @@ def _commands():
         dynamics,
         kinematics,
         live,
+        optimise,
         planning,
         ride,
         send,

@@ -32,6 +32,7 @@ PIPELINE = (
     "sweep",
     "cueing-study",
     "plan",
+    "optimise",
     "simulate",
     "live",
     "send",
