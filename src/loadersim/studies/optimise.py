@@ -256,17 +256,35 @@ def optimise(
     -------
     Optimisation
     """
-    from scipy.optimize import differential_evolution
-
     generations = _check_whole("generations", generations, 1)
     popsize = _check_whole("popsize", popsize, 1)
     seed = _check_whole("seed", seed, 0)
     criteria = Criteria(margin=margin, min_singularity=min_singularity, weights=objective)
     problem = _problem(base, logs, bounds, catalogue, criteria, bounds_shown)
     cluster = Cluster(workers=0) if cluster is None else cluster
-    n = len(PARAMETERS)
-    total = popsize * n * (generations + 1)
     t0 = time.perf_counter()
+    records, result = _evolve(problem, cluster, generations, popsize, seed, progress)
+    return Optimisation.of(
+        problem,
+        records,
+        settings={
+            "generations": generations,
+            "popsize": popsize,
+            "seed": seed,
+            "where": cluster.describe(),
+            "seconds": time.perf_counter() - t0,
+            "scipy_message": str(result.message),
+            "scipy_nfev": int(result.nfev),
+        },
+    )
+
+
+def _evolve(problem: Problem, cluster: Cluster, generations, popsize, seed, progress):
+    """(every record, SciPy's result) of differential evolution over ``problem``'s family
+    (docs/optimise.md, "The optimiser"), each population evaluated on ``cluster``."""
+    from scipy.optimize import differential_evolution
+
+    total = popsize * len(PARAMETERS) * (generations + 1)
     with Stage("optimise", total=total, unit="design", enabled=progress) as stage:
         with Runner(cluster) as runner:
             population = _Population(runner, runner.share(problem), stage)
@@ -284,16 +302,4 @@ def optimise(
                 workers=population,
                 **_seed_keyword(seed),
             )
-    return Optimisation.of(
-        problem,
-        population.records,
-        settings={
-            "generations": generations,
-            "popsize": popsize,
-            "seed": seed,
-            "where": cluster.describe(),
-            "seconds": time.perf_counter() - t0,
-            "scipy_message": str(result.message),
-            "scipy_nfev": int(result.nfev),
-        },
-    )
+    return population.records, result
