@@ -333,8 +333,8 @@ def test_a_power_weight_per_actuator(mech):
 
 
 def test_failed_solves_hold_the_last_plan(mech, monkeypatch):
-    """Every third solve fails (a solver that reports 'maximum iterations reached'): the
-    step applies the rest of the last solved plan, counted; the plan stays within the limits."""
+    """Every third solve fails (a solver that reports the problem infeasible): the step
+    applies the rest of the last solved plan, counted; the plan stays within the limits."""
     real = mpc_qp.CueingQP.solve
     calls = {"n": 0}
 
@@ -342,7 +342,7 @@ def test_failed_solves_hold_the_last_plan(mech, monkeypatch):
         res = real(self)
         calls["n"] += 1
         if calls["n"] % 3 == 0:
-            res.info.status_val = 7  # OSQP_MAX_ITER_REACHED
+            res.info.status_val = 3  # OSQP_PRIMAL_INFEASIBLE: no plan to use
         return res
 
     monkeypatch.setattr(mpc_qp.CueingQP, "solve", flaky)
@@ -353,15 +353,34 @@ def test_failed_solves_hold_the_last_plan(mech, monkeypatch):
     assert_within_limits(mech, p)
 
 
-def test_iteration_limit_of_one_falls_back_and_brakes(mech):
-    """With one OSQP iteration no solve finishes: nothing is ever held, so every step
-    brakes to rest (counted), and the platform stays at neutral within the limits."""
+def test_no_usable_solve_brakes_to_rest(mech, monkeypatch):
+    """Every solve reported infeasible: nothing is ever held, so every step brakes to rest
+    (counted), and the platform stays at neutral within the limits."""
+    real = mpc_qp.CueingQP.solve
+
+    def infeasible(self):
+        res = real(self)
+        res.info.status_val = 3  # OSQP_PRIMAL_INFEASIBLE
+        return res
+
+    monkeypatch.setattr(mpc_qp.CueingQP, "solve", infeasible)
+    log = generate(duration=3.0)
+    p = plan(mech, log, None, **COARSE)
+    rec = p.reading["cueing"]
+    assert rec["brakes"] == rec["solves"] and rec["fallbacks"] == rec["inexact"] == 0
+    assert_within_limits(mech, p)
+    assert np.abs(p.s - p.s[0]).max() == 0.0  # never moved
+
+
+def test_an_iteration_limit_of_one_keeps_the_limits(mech):
+    """One OSQP iteration a step: no solve finishes; the steps applied are inexact
+    iterates whose first step passed the certificate, or brakes, and the plan stays
+    within every limit (the certificate, not the solver, makes a step safe)."""
     log = generate(duration=3.0)
     p = plan(mech, log, None, **COARSE, mpc_max_iter=1)
     rec = p.reading["cueing"]
-    assert rec["brakes"] == rec["solves"] and rec["fallbacks"] == 0
+    assert rec["inexact"] + rec["fallbacks"] + rec["brakes"] == rec["solves"]
     assert_within_limits(mech, p)
-    assert np.abs(p.s - p.s[0]).max() == 0.0  # never moved
 
 
 # ---------------------------------------------------------------------- live

@@ -36,6 +36,13 @@ from .mpc_kernel import (
 )
 from .mpc_qp import SOLVED, CueingQP, Linearisation, QPWeights
 
+#: OSQP's statuses of a solve that stopped early: solved inaccurately (2), the
+#: iteration limit reached (7) (``osqp.SolverStatus``).
+UNFINISHED = (2, 7)
+#: The largest primal residual of such a solve whose plan is used: 1 % of the rows'
+#: O(1) scale (the rows are scaled by their limits; docs/cueing.md).
+USABLE_RESIDUAL = 0.25
+
 __all__ = ["Lineariser", "MPCCueing", "linearise_reference", "mpc_motion", "mpc_steps"]
 
 #: Step of the forward differences of dF/ds [m] and dF/dsd [m/s].
@@ -124,6 +131,21 @@ def linearise_reference(mech, s0, sd0) -> Linearisation:
     return Linearisation(J=J, M=d.M[0], K=K, D=D, F0=F[0], s0=s0, sd0=sd0)
 
 
+def usable(res) -> bool:
+    """Whether a solve's plan may be applied (its first step still has to pass the
+    certificate, which alone makes a step safe): solved, or stopped at its iteration limit
+    (or solved inaccurately) with the constraints met to :data:`USABLE_RESIDUAL` (its
+    rows are O(1)). A demand far beyond the actuators leaves most solves at the limit
+    with a plan as good as any; an iterate far from feasible (a solve of one iteration)
+    is not used."""
+    status = res.info.status_val
+    if not np.isfinite(res.x).all():
+        return False
+    return status == SOLVED or (
+        status in UNFINISHED and float(res.info.prim_res) <= USABLE_RESIDUAL
+    )
+
+
 def mpc_steps(fs: float, dt: float) -> int:
     """Samples per MPC step: round(dt fs), at least 1."""
     return max(1, round(dt * fs))
@@ -153,8 +175,9 @@ class MPCCueing:
     x : ndarray, shape (4,)
         The state (s1, s4, sd1, sd4) [m, m/s]; starts at rest at neutral.
     counts : dict
-        ``solves``; ``fallbacks``: steps that applied the rest of the last certified plan
-        (the solve failed, hit its iteration limit, or its first step failed the
+        ``solves``; ``inexact``: steps that applied the first step of a solve stopped at
+        its iteration limit (:func:`usable`); ``fallbacks``: steps that applied the rest
+        of the last certified plan (the solve failed, or its first step failed the
         certificate); ``brakes``: steps braked toward rest because nothing certified was
         left; ``iterations``: OSQP's, summed.
     """
@@ -201,7 +224,7 @@ class MPCCueing:
         self.x = np.concatenate([self.s_neutral, np.zeros(2)])
         self._held = np.zeros((0, 2))
         self._k = 0
-        self.counts = {"solves": 0, "fallbacks": 0, "brakes": 0, "iterations": 0}
+        self.counts = {"solves": 0, "inexact": 0, "fallbacks": 0, "brakes": 0, "iterations": 0}
 
     def control(self, ref) -> np.ndarray:
         """The accelerations (2,) [m/s^2] of this step, for the reference omega_xy (N, 2)
@@ -220,10 +243,11 @@ class MPCCueing:
         and certified, else the held plan's next certified step, else the brake."""
         self.counts["solves"] += 1
         self.counts["iterations"] += int(res.info.iter)
-        if res.info.status_val == SOLVED and np.isfinite(res.x).all():
+        if usable(res):
             U = np.clip(res.x.reshape(self.n, 6)[:, :2], -self.amax, self.amax)
             if self.certified(self.x, U[0]):
                 self._held, self._k = U, 0
+                self.counts["inexact"] += res.info.status_val != SOLVED
                 return U[0]
         self._k += 1
         if self._k < self._held.shape[0] and self.certified(self.x, self._held[self._k]):
@@ -350,9 +374,11 @@ def cueing_record(options, dt: float, m: int, counts: dict) -> dict:
         "horizon_steps": int(options.mpc_horizon),
         "horizon_s": dt * int(options.mpc_horizon),
         **counts,
-        "note": "fallbacks: steps that applied the rest of the last certified plan because "
-        "a solve failed, hit its iteration limit or its step failed the certificate; brakes: "
-        "steps braked toward rest because nothing certified was left",
+        "note": "inexact: steps that applied the first step of a solve stopped at its "
+        "iteration limit, its constraints met to 0.25 and the step certified; fallbacks: steps "
+        "that applied the rest of the last certified plan because a solve failed or its step "
+        "failed the certificate; brakes: steps braked toward rest because nothing certified "
+        "was left",
     }
 
 
