@@ -137,6 +137,17 @@ def _cueing_study(mech):
     return CueingStudy(rows=rows, source="test", reference=study.at_equal_power())
 
 
+def _tolerance_study(mech):
+    """3 assemblies at 1 mm and 0.1 deg along 4 s of sines, in this process (the study
+    itself: tests/test_tolerance.py)."""
+    from loadersim.studies.cluster import Cluster
+    from loadersim.studies.tolerance import tolerance_study
+    from loadersim.studies.tolerance_file import ToleranceSpec
+
+    spec = ToleranceSpec.every(1e-3, np.radians(0.1))
+    return tolerance_study(mech, spec, [_log()], samples=3, seed=1, cluster=Cluster(workers=0))
+
+
 #: A small instance of each class with PLOT_KINDS, by its qualified name.
 FACTORIES = {
     "loadersim.motion.logs.CabLog": _cablog,
@@ -148,6 +159,7 @@ FACTORIES = {
     "loadersim.output.recording.Recording": _recording,
     "loadersim.motion.drive.DriveResult": _drive,
     "loadersim.planning.cueing_study.CueingStudy": _cueing_study,
+    "loadersim.studies.tolerance.ToleranceStudy": _tolerance_study,
 }
 
 

@@ -66,6 +66,7 @@ def _commands():
         ride,
         send,
         servo,
+        tolerance,
         view,
     )
     from ._app import app

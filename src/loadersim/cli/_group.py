@@ -33,6 +33,7 @@ PIPELINE = (
     "cueing-study",
     "plan",
     "simulate",
+    "tolerance",
     "live",
     "send",
     "report",

@@ -29,6 +29,7 @@ from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 
+from .._core._toml import read_toml
 from ..errors import InputError
 
 __all__ = ["BUILT_IN", "MAX_RANGE_DEG", "MotionSpec", "load_spec", "spec_from_dict"]
@@ -169,20 +170,9 @@ def load_spec(source: str | Path, *, option: str = "") -> MotionSpec:
         text = resources.files("loadersim").joinpath(f"data/{BUILT_IN[where]}").read_text("utf-8")
         return spec_from_dict(tomllib.loads(text), where, default_name=where)
     path = Path(source)
-    builtin = ", ".join(BUILT_IN)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(
-            f"{option + ' ' if option else ''}{where}: no such file, and not a built-in "
-            f"specification ({builtin})"
-        ) from None
-    except OSError as e:
-        raise InputError(f"{where}: cannot be read ({e.strerror or e}); give a TOML file") from None
-    try:
-        d = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise InputError(f"{where}: not UTF-8 text; give a TOML specification") from None
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{where}: not valid TOML ({e})") from None
+    missing = (
+        f"{option + ' ' if option else ''}{where}: no such file, and not a built-in "
+        f"specification ({', '.join(BUILT_IN)})"
+    )
+    d = read_toml(path, "a TOML specification", missing=missing)
     return spec_from_dict(d, where, default_name=path.stem)

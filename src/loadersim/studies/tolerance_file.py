@@ -33,12 +33,12 @@ give a deviation >= 0 [mm]``.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .._core._toml import read_toml
 from ..errors import InputError
 
 __all__ = [
@@ -297,20 +297,7 @@ def load_tolerances(path: str | Path) -> ToleranceSpec:
         One line naming the file as given and the key: no such file, not TOML, a bad
         key or value.
     """
-    where = str(path)
-    try:
-        raw = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"{where}: no such file; give a tolerance file (TOML)") from None
-    except OSError as e:
-        raise InputError(f"{where}: cannot be read ({e.strerror or e}); give a TOML file") from None
-    try:
-        d = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise InputError(f"{where}: not UTF-8 text; give a TOML tolerance file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{where}: not valid TOML ({e})") from None
-    return tolerances_from_dict(d, where)
+    return tolerances_from_dict(read_toml(path, "a TOML tolerance file"), str(path))
 
 
 def example_text() -> str:
