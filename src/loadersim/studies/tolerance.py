@@ -30,7 +30,14 @@ from .._core._checks import check_mechanism, check_seed
 from ..errors import InputError
 from .sensitivity import SENSITIVITY_COLUMNS, sensitivities
 from .tolerance_file import ToleranceSpec
-from .tolerance_metrics import METRICS, SIGNED_METRICS, NominalLog, log_metrics, nominal_log
+from .tolerance_metrics import (
+    METRICS,
+    SIGNED_METRICS,
+    NominalLog,
+    log_metrics,
+    nominal_log,
+    orientation_angle,
+)
 
 __all__ = ["ToleranceStudy", "column_name", "tolerance_study"]
 
@@ -242,15 +249,9 @@ def _nominal_record(nom: NominalLog, plan) -> dict:
         "samples_in_time": int(nom.s.shape[0]),
         # the loop-closure solver's nominal against the plan's closed form
         "solver_vs_closed_form_rad": float(
-            np.max(_orientation(nom.R, _rotation(np.asarray(plan.q))))
+            np.max(orientation_angle(nom.R, _rotation(np.asarray(plan.q))))
         ),
     }
-
-
-def _orientation(Ra, Rb):
-    from .tolerance_metrics import orientation_angle
-
-    return orientation_angle(Ra, Rb)
 
 
 def _check(mech, spec, logs, samples, seed) -> list:
