@@ -3,7 +3,8 @@
 Writes the default ride (60 s) and the specification motion (``--spec paper``, 180 s),
 then runs ``loadersim tolerance`` on both at uniform tolerances of 0.5, 1 and 2 mm on
 every joint centre coordinate and of 0.1 and 0.5 deg on both hinge axes (each case
-alone), and prints the table of docs/tolerance.md from the summaries.
+alone), and prints the two tables of docs/tolerance.md from the summaries and the
+sensitivities.
 
     python examples/tolerance_claims.py OUTDIR [--samples N] [--workers N]
 """
@@ -88,6 +89,30 @@ def table(summaries: dict) -> str:
     return "\n".join(lines)
 
 
+#: The outputs of the worst-case table: the linear stack-up of the sensitivities.
+WORST = ("roll_asymmetry", "pitch_asymmetry", "roll_asymmetry_levelled", "C4_peak_change",
+         "A2_peak_change", "A3_peak_change")  # fmt: skip
+
+
+def worst_case(out: Path) -> str:
+    """The markdown table of the linear worst case: sum over the toleranced dimensions of
+    |effect| (each deviation at its tolerance, with the sign that adds), per case and log [%]."""
+    import csv
+
+    head = "| case | log | " + " | ".join(WORST) + " |"
+    lines = [head, "|" + "---|" * (len(WORST) + 2)]
+    for case in CASES:
+        summary = json.loads((out / case / "summary.json").read_text())
+        with open(out / case / "sensitivities.csv", newline="") as f:
+            rows = list(csv.DictReader(f))
+        for k, lg in enumerate(summary["logs"]):
+            total = {o: sum(abs(float(r["effect"])) for r in rows
+                            if int(r["log"]) == k and r["output"] == o) for o in WORST}  # fmt: skip
+            cells = " | ".join(f"{100 * total[o]:.2f}" for o in WORST)
+            lines.append(f"| {case} | {Path(lg['log']).stem} | {cells} |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
@@ -95,3 +120,5 @@ if __name__ == "__main__":
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
     print(table(run(a.out, a.samples, a.workers)))
+    print()
+    print(worst_case(a.out))
