@@ -67,6 +67,7 @@ def _commands():
         ride,
         send,
         servo,
+        tolerance,
         view,
     )
     from ._app import app

@@ -34,6 +34,7 @@ PIPELINE = (
     "plan",
     "optimise",
     "simulate",
+    "tolerance",
     "live",
     "send",
     "report",
