@@ -22,15 +22,19 @@ from loadersim.live.online import N_OUT
 from loadersim.live.online_mpc import OnlineMPCPlanner
 from loadersim.mechanism.differential import jacobian_omega
 from loadersim.mechanism.dynamics import actuator_space_dynamics, inverse_dynamics
+from loadersim.mechanism.kinematics import forward
 from loadersim.motion.logs import CabLog
 from loadersim.motion.ride import generate
 from loadersim.planning import mpc_qp
 from loadersim.planning.mpc import Lineariser, MPCCueing, linearise_reference
 from loadersim.planning.options import CUEING, PlanOptions
 from loadersim.planning.planner import plan
+from loadersim.planning.tilt import IntegratedTilt, perceived_tilt, tilt_target
 
 #: The tests' MPC: 20 ms steps, 15 of them (0.3 s), default weights.
 COARSE = {"cueing": "mpc", "mpc_dt": 0.02, "mpc_horizon": 15}
+#: Standard gravity [m/s^2] (the specific force of a cab at rest).
+G = 9.81
 
 
 def _log(t, omega_xy, source="test") -> CabLog:
@@ -105,6 +109,10 @@ def test_bad_cueing_options_are_refused(mech):
 
     with pytest.raises(InputError, match="cueing 'mpc' plans in memory, not in blocks"):
         plan_to_directory(mech, log, "unused", 7.0, cueing="mpc")
+    with pytest.raises(InputError, match="mpc_tilt_weight -1"):
+        plan(mech, log, 7.0, cueing="mpc", mpc_tilt_weight=-1.0)
+    with pytest.raises(InputError, match=r"mpc_tilt_hz 150\.0 Hz \(--mpc-tilt-hz\)"):
+        plan(mech, log, 7.0, cueing="mpc", mpc_tilt_weight=1.0, mpc_tilt_hz=150.0)
     with pytest.raises(InputError, match=r"mpc_power_weight \(1.0, 2.0, 3.0\)"):
         plan(mech, log, 7.0, cueing="mpc", mpc_power_weight=(1.0, 2.0, 3.0))
 
@@ -113,9 +121,10 @@ def test_bad_cueing_options_are_refused(mech):
 
 
 def test_linearisation_compiled_equals_reference(mech):
-    """The compiled kernel against the NumPy chain at seeded random states: J, M, F0 to
-    rounding (1e-12 of each one's size); K and D are forward differences of step 1e-6 in
-    both, so their rounding is amplified by 1/step: 1e-8 of their size."""
+    """The compiled kernel against the NumPy chain at seeded random states: J, M, F0, the
+    angles q0 and G^-1 to rounding (1e-12 of each one's size); K and D are forward
+    differences of step 1e-6 in both, so their rounding is amplified by 1/step: 1e-8 of
+    their size."""
     rng = np.random.default_rng(16)
     lin = Lineariser(mech)
     st = mech.stroke
@@ -123,13 +132,16 @@ def test_linearisation_compiled_equals_reference(mech):
         s = rng.uniform(st[:, 0] + 0.02, st[:, 1] - 0.02)
         sd = rng.uniform(-1.0, 1.0, 2)
         a, b = lin(s, sd), linearise_reference(mech, s, sd)
-        for name, rtol in (("J", 1e-12), ("M", 1e-12), ("F0", 1e-12), ("K", 1e-8), ("D", 1e-8)):
+        names = (("J", 1e-12), ("M", 1e-12), ("F0", 1e-12), ("K", 1e-8), ("D", 1e-8),
+                 ("q0", 1e-12), ("Gi", 1e-12))  # fmt: skip
+        for name, rtol in names:
             x, y = getattr(a, name), getattr(b, name)
             np.testing.assert_allclose(x, y, rtol=0, atol=rtol * max(np.abs(y).max(), 1.0))
 
 
 def test_linearisation_is_the_derivative_of_eq_3_7(mech):
-    """At seeded random states: J is J_omega's first two rows (Eq. 3.2); M is the mass
+    """At seeded random states: J is J_omega's first two rows (Eq. 3.2); G^-1 the
+    derivative of the forward problem's angles, q0 its angles; M is the mass
     matrix; F0 + M a is Eq. 3.7 at the state exactly (it is affine in sdd); F0 + K ds +
     D dsd equals inverse_dynamics at the displaced state (sdd = 0) to second order: the
     error falls 4 times when the displacement halves (within 25 %). (With sdd != 0 the
@@ -143,6 +155,11 @@ def test_linearisation_is_the_derivative_of_eq_3_7(mech):
         a = rng.uniform(-10.0, 10.0, 2)
         L = lin(s, sd)
         np.testing.assert_allclose(L.J, jacobian_omega(mech, s)[:2], rtol=1e-12, atol=1e-14)
+        # G^-1 = dq/ds against central differences of the forward problem (step 1e-6 m:
+        # truncation ~1e-12, rounding 1e-16 / 1e-6 of q's size: 1e-8 of |G^-1| ~ 3 rad/m).
+        qs = [forward(mech, s + e).q - forward(mech, s - e).q for e in 1e-6 * np.eye(2)]
+        np.testing.assert_allclose(L.Gi, np.array(qs).T / 2e-6, rtol=0, atol=1e-8 * 3)
+        np.testing.assert_allclose(L.q0, forward(mech, s).q, rtol=0, atol=1e-14)
         M = actuator_space_dynamics(mech, s, sd).M
         np.testing.assert_allclose(L.M, M, rtol=1e-10)
         F = inverse_dynamics(mech, s, sd, a)
@@ -329,6 +346,168 @@ def test_a_power_weight_per_actuator(mech):
     assert heavier["power_W"]["median_abs"][0] < 0.9 * m1
 
 
+# ---------------------------------------------------------------------- perceived tilt
+
+
+def _turn_log(roll_deg: float, seconds: float = 6.0) -> CabLog:
+    """A level cab in a steady turn: no rates, the specific force f = (0, g tan(roll), g)
+    (a lateral acceleration g tan(roll) beside the weight) at 200 Hz."""
+    t = np.arange(int(seconds * 200) + 1) / 200.0
+    acc = np.zeros((t.size, 3))
+    acc[:, 1], acc[:, 2] = G * np.tan(np.deg2rad(roll_deg)), G
+    return CabLog(t=t, omega=np.zeros((t.size, 3)), acc=acc, source="steady turn")
+
+
+def _rx_ry(roll: float, pitch: float) -> np.ndarray:
+    """R = Rx(roll) Ry(pitch) from the elementary rotations (reference-design.md)."""
+    c, s = np.cos(roll), np.sin(roll)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    c, s = np.cos(pitch), np.sin(pitch)
+    ry = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return rx @ ry
+
+
+def test_perceived_tilt_of_a_cab_at_rest_is_its_angles():
+    """A cab at rest at (roll, pitch) reads f = R^T (0, 0, g) (z up, gravity -z): the
+    perceived tilt gives (roll, pitch) back, at seeded random angles within +-60 deg
+    (atan2 of exact trigonometric values: rounding, 1e-14 rad); a roll alone of +3 deg
+    reads f_y = +g sin(3 deg) and gives +3 deg."""
+    rng = np.random.default_rng(2014)
+    q = rng.uniform(-np.deg2rad(60), np.deg2rad(60), (50, 2))
+    f = np.array([_rx_ry(*qi).T @ [0.0, 0.0, G] for qi in q])
+    np.testing.assert_allclose(perceived_tilt(f), q, rtol=0, atol=1e-14)
+    phi = np.deg2rad(3.0)
+    f = _rx_ry(phi, 0.0).T @ [0.0, 0.0, G]
+    assert f[1] > 0  # a roll to the right side up reads +y: f_y = g sin(phi)
+    np.testing.assert_allclose(perceived_tilt(f), [phi, 0.0], rtol=0, atol=1e-15)
+
+
+def test_tilt_target_is_the_low_passed_specific_force_s_direction():
+    """A cab at rest rolled by 3 deg and pitched by -2 deg, shaken vertically at 8 Hz by
+    1.5 g (f_z below zero at times: its raw direction jumps by up to 180 deg): the target,
+    the specific force low-passed at 0.5 Hz (zero-phase, order 4: -2 x 128 dB at 8 Hz)
+    and then its direction, is the cab's tilt within 1e-4 deg (the filter's start-up in
+    the padding of four periods of 0.5 Hz at each end: measured 5e-6 deg; scipy's default
+    padding left 0.8 deg)."""
+    t = np.arange(2001) / 200.0
+    q = np.deg2rad([3.0, -2.0])
+    f = np.tile(_rx_ry(*q).T @ [0.0, 0.0, G], (t.size, 1))
+    f[:, 2] += 1.5 * G * np.sin(2 * np.pi * 8.0 * t)
+    assert np.ptp(perceived_tilt(f)[:, 1]) > np.pi / 2  # unfiltered: no tilt at all
+    opts = PlanOptions(cueing="mpc", mpc_tilt_weight=1.0)
+    target = tilt_target(np.zeros((t.size, 2)), 200.0, opts, f)
+    np.testing.assert_allclose(target, np.tile(q, (t.size, 1)), rtol=0, atol=np.deg2rad(1e-4))
+
+
+def test_tilt_weight_zero_is_the_plan_as_before(mech):
+    """w_t = 0 (the default): no tilt term. The plan of a ride with its specific force
+    equals, array for array and bit for bit, the plan without the option and the plan of
+    the same rates without acc (the target is not even formed); and the QP's values (P, q)
+    with a zero weight do not depend on a tilt target."""
+    log = generate(duration=4.0, seed=5)
+    gyro = CabLog(t=log.t, omega=log.omega, acc=None)
+    a = plan(mech, log, None, **COARSE)
+    b = plan(mech, log, None, **COARSE, mpc_tilt_weight=0.0)
+    c = plan(mech, gyro, None, **COARSE)
+    for name in ("s", "sd", "sdd", "F", "q"):
+        assert np.array_equal(getattr(a, name), getattr(b, name))
+        assert np.array_equal(getattr(a, name), getattr(c, name))
+    cue = MPCCueing(mech, 0.02, PlanOptions(**COARSE))
+    lin, ref = cue.linearise(cue.x[:2], cue.x[2:]), np.full((cue.n, 2), 0.3)
+    rng = np.random.default_rng(4)
+    cue.qp.update(lin, cue.x, ref)
+    q0 = cue.qp.q.copy()
+    Px0 = cue.qp._objective(lin, *_force_terms(cue, lin), ref)
+    cue.qp.update(lin, cue.x, ref, rng.normal(size=(cue.n, 2)))
+    assert np.array_equal(cue.qp.q, q0)
+    assert np.array_equal(cue.qp._objective(lin, *_force_terms(cue, lin), ref), Px0)
+
+
+def _force_terms(cue, lin):
+    """(C, fs, F0s) of CueingQP.update, for calling its objective directly."""
+    sf = 1.0 / cue.qp.b["f_max"]
+    C = sf[:, None] * np.hstack([lin.K, lin.D, lin.M])
+    return C, sf * (lin.F0 - lin.K @ lin.s0 - lin.D @ lin.sd0), sf * lin.F0
+
+
+def test_steady_turn_settles_at_the_equilibrium_of_tilt_and_neutral(mech):
+    """A steady turn perceived as a roll of +3 deg (f_y = g tan(3 deg), no rates), w_t = 10,
+    w_n = 0.1, no power term: the plan settles where the two quadratic terms balance.
+
+    At rest the objective per step is w_t |q - q_t|^2 + w_n |W (s(q) - s_n)|^2 (W = 1 /
+    half stroke; the rate term is zero at rest). With s - s_n ~ G q (G = ds/dq at
+    neutral: roll moves s4 alone, G[1, 0]) the minimum is, analytically,
+
+        roll* = q_t w_t / (w_t + w_n (G[1, 0] / h_4)^2),   pitch* = 0,
+
+    2.397 deg here. Tolerance 0.05 deg: the second-order term of s(q), which the
+    linear form leaves out (0.028 deg: the exact minimum of the same objective over q,
+    found by BFGS on pose_from_angles, is 2.369 deg, checked below to 0.01 deg), and
+    OSQP's tolerance (eps 1e-3: a warm start stops as soon as it is met, so the last
+    approach is a creep; measured 0.001 deg in roll, 0.015 deg in pitch after 6 s).
+    Without the neutral term's pull the plan would sit at 3 deg, 0.6 deg away."""
+    from scipy.optimize import minimize
+
+    from loadersim.mechanism.differential import joint_jacobian
+    from loadersim.mechanism.kinematics import pose_from_angles
+
+    wt, wn, qt = 10.0, 0.1, np.deg2rad(3.0)
+    p = plan(mech, _turn_log(3.0), None, **COARSE, mpc_tilt_weight=wt, mpc_neutral_weight=wn,
+             mpc_power_weight=0.0)  # fmt: skip
+    assert_within_limits(mech, p)
+    st = mech.stroke
+    h = 0.5 * (st[:, 1] - st[:, 0])
+    s_n = pose_from_angles(mech, np.zeros(2)).s
+    G = joint_jacobian(mech, s_n)
+    roll = qt * wt / (wt + wn * (G[1, 0] / h[1]) ** 2)
+    tol = np.deg2rad(0.05)
+    np.testing.assert_allclose(p.q[-1], [roll, 0.0], rtol=0, atol=tol)
+    assert roll < qt - 10 * tol  # the neutral term's pull is seen
+
+    def cost(q):
+        return wt * np.sum((q - [qt, 0.0]) ** 2) + wn * np.sum(
+            ((pose_from_angles(mech, q).s - s_n) / h) ** 2
+        )
+
+    exact = minimize(cost, [qt, 0.0], method="BFGS", options={"gtol": 1e-12}).x
+    np.testing.assert_allclose(p.q[-1, 0], exact[0], rtol=0, atol=np.deg2rad(0.01))
+
+
+def test_tilt_plans_keep_every_limit(mech):
+    """With the tilt term every plan stays within every limit: a ride with its specific
+    force (w_t = 10, default power weight), a turn perceived as 25 deg of roll (beyond the
+    strokes: the platform stops at their ends), and a gyro-only step of omega_x (the
+    integrated target through the washout)."""
+    assert_within_limits(mech, plan(mech, generate(duration=10.0, seed=5), None, **COARSE,
+                                    mpc_tilt_weight=10.0))  # fmt: skip
+    far = plan(mech, _turn_log(25.0, 4.0), None, **COARSE, mpc_tilt_weight=100.0)
+    assert_within_limits(mech, far)
+    assert far.q[-1, 0] > np.deg2rad(5.0)  # it went toward the target, as far as it could
+    t = np.arange(1200) / 200.0
+    w = np.zeros((t.size, 2))
+    w[t >= 1.0, 0] = 0.2
+    assert_within_limits(mech, plan(mech, _log(t, w), None, **COARSE, mpc_tilt_weight=10.0))
+
+
+def test_integrated_tilt_live_equals_the_record_s(mech):
+    """Without acc the target is the demand's angles through the washout
+    (filters.angle_rates); the live planner's sample-by-sample form (IntegratedTilt)
+    gives the same numbers bit for bit, and the live MPC with the tilt term passes its
+    commands within the limits."""
+    log = generate(duration=2.0, seed=9)
+    opts = PlanOptions(zero_phase=False, mpc_tilt_weight=10.0, **COARSE)
+    w = log.omega[:, :2]
+    whole = tilt_target(w, 200.0, opts)
+    one = IntegratedTilt(200.0, opts)
+    assert np.array_equal(np.array([one.step(x) for x in w]), whole)
+    out = OnlineMPCPlanner(mech, 200.0, opts).run(w)
+    st = mech.stroke
+    assert np.all(out[:, 14] == 1.0)
+    assert np.all(out[:, 6:8] >= st[:, 0]) and np.all(out[:, 6:8] <= st[:, 1])
+    assert np.all(np.abs(out[:, 8:10]) <= mech.speed_max)
+    assert np.all(np.abs(out[:, 12:14]) <= mech.force_max)
+
+
 # ---------------------------------------------------------------------- the fallback
 
 
@@ -426,13 +605,14 @@ def test_cli_plan_cueing_mpc(tmp_path, capsys):
     out_dir = tmp_path / "p"
     code, out, err = run_cli(
         capsys, "plan", log, "--cueing", "mpc", "--mpc-step-s", "0.02", "--mpc-horizon", "15",
-        "--no-filter", "-o", out_dir,
+        "--no-filter", "--mpc-tilt-weight", "20", "-o", out_dir,
     )  # fmt: skip
     assert code == 0, err
     assert "model-predictive cueing: step 20 ms, horizon 15 steps" in out
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["cueing"]["solves"] == 200 and summary["metrics"]["within_limits"]
     assert summary["metrics"]["options"]["cueing"] == "mpc"
+    assert summary["metrics"]["options"]["mpc_tilt_weight"] == 20.0
     assert (out_dir / "plan.csv").exists()
 
 
@@ -444,6 +624,13 @@ def test_cli_plan_cueing_mpc(tmp_path, capsys):
         (["--cueing", "mpc", "--mpc-step-s", "0.001"], "--mpc-step-s 0.001: shorter than"),
         (["--cueing", "mpc", "--mpc-horizon", "1"], "--mpc-horizon 1: give a whole number >= 2"),
         (["--cueing", "mpc", "--mpc-power-weight", "-1"], "--mpc-power-weight -1: give"),
+        (["--cueing", "mpc", "--mpc-tilt-weight", "-1"], "--mpc-tilt-weight -1: give"),
+        (["--cueing", "mpc", "--mpc-tilt-weight", "nan"], "--mpc-tilt-weight nan: give"),
+        (["--cueing", "mpc", "--mpc-tilt-hz", "0"], "--mpc-tilt-hz 0: give"),
+        (
+            ["--cueing", "mpc", "--mpc-tilt-weight", "1", "--mpc-tilt-hz", "150"],
+            "mpc_tilt_hz 150.0 Hz (--mpc-tilt-hz): give a cut-off",
+        ),
     ],
 )
 def test_cli_plan_bad_cueing_options(tmp_path, capsys, args, message):

@@ -44,6 +44,24 @@ MpcNeutralOption = Annotated[
     float,
     _mpc("--mpc-neutral-weight", Number(min=0), "weight of the distance from neutral."),
 ]
+MpcTiltOption = Annotated[
+    float,
+    _mpc(
+        "--mpc-tilt-weight",
+        Number(min=0),
+        "weight [1/s^2] of the tilt the operator perceives (the log's specific force, or "
+        "its integrated rates); 0: none (docs/cueing.md).",
+    ),
+]
+MpcTiltHzOption = Annotated[
+    float,
+    _mpc(
+        "--mpc-tilt-hz",
+        positive("Hz"),
+        "cut-off [Hz] of the low-pass on the log's specific force before its direction is "
+        "the perceived tilt (--mpc-tilt-weight).",
+    ),
+]
 MpcMaxIterOption = Annotated[
     int,
     _mpc(
@@ -54,7 +72,9 @@ MpcMaxIterOption = Annotated[
 ]
 
 
-def cueing_options(cueing, step_s, horizon, power, neutral, max_iter) -> dict:
+def cueing_options(
+    cueing, step_s, horizon, power, neutral, max_iter, tilt=0.0, tilt_hz=0.5
+) -> dict:
     """The :class:`~loadersim.planning.options.PlanOptions` fields of the cueing options."""
     return {
         "cueing": cueing,
@@ -62,6 +82,8 @@ def cueing_options(cueing, step_s, horizon, power, neutral, max_iter) -> dict:
         "mpc_horizon": horizon,
         "mpc_power_weight": power,
         "mpc_neutral_weight": neutral,
+        "mpc_tilt_weight": tilt,
+        "mpc_tilt_hz": tilt_hz,
         "mpc_max_iter": max_iter,
     }
 

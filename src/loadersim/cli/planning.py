@@ -17,6 +17,8 @@ from ._cueing import (
     MpcNeutralOption,
     MpcPowerOption,
     MpcStepOption,
+    MpcTiltHzOption,
+    MpcTiltOption,
     cueing_options,
     mpc_plan,
 )
@@ -122,6 +124,12 @@ def print_plan(summary: dict) -> None:
             f"model-predictive cueing: step {cue['mpc_dt_s'] * 1e3:g} ms, horizon "
             f"{cue['horizon_steps']} steps ({cue['horizon_s']:g} s), {cue['solves']} solves, "
             f"{cue['fallbacks']} held the last plan, {cue['brakes']} braked"
+            + (
+                f"; perceived tilt weight {opts['mpc_tilt_weight']:g} (target: "
+                f"{cue['tilt_target']})"
+                if "tilt_target" in cue
+                else ""
+            )
         )
     if m["scale"] != 1.0:
         print(f"motion scaled by {m['scale']:.4f} to keep within the limits")
@@ -229,6 +237,8 @@ def plan_command(
     mpc_horizon: MpcHorizonOption = 25,
     mpc_power_weight: MpcPowerOption = 0.3,
     mpc_neutral_weight: MpcNeutralOption = 0.01,
+    mpc_tilt_weight: MpcTiltOption = 0.0,
+    mpc_tilt_hz: MpcTiltHzOption = 0.5,
     mpc_max_iter: MpcMaxIterOption = 200,
     design: DesignOption = None,
     json: JsonOption = False,
@@ -239,7 +249,14 @@ def plan_command(
     if cueing != "lowpass":
         opts.update(
             cueing_options(
-                cueing, mpc_step_s, mpc_horizon, mpc_power_weight, mpc_neutral_weight, mpc_max_iter
+                cueing,
+                mpc_step_s,
+                mpc_horizon,
+                mpc_power_weight,
+                mpc_neutral_weight,
+                mpc_max_iter,
+                mpc_tilt_weight,
+                mpc_tilt_hz,
             )
         )
     reading = read_options(column, time_unit, omega_unit, accel_unit, resample)

@@ -7,7 +7,10 @@ offline MPC's receding horizon (:class:`loadersim.planning.mpc.MPCCueing`) insid
 1. the demand through the causal Butterworth low-pass f_gr (``sosfilt`` carried from
    cycle to cycle, started in the steady state of the first sample), or none;
 2. every m-th cycle (m = round(mpc_dt fs)) one QP over the horizon, the reference the
-   newest demand held over it (a live loop cannot see the future);
+   newest demand held over it (a live loop cannot see the future); with
+   ``mpc_tilt_weight`` > 0 the tilt target too, the demand's angles integrated through
+   the washout at ``washout_hz`` (:class:`loadersim.planning.tilt.IntegratedTilt`: a
+   live source gives rates, not the specific force), its newest value held;
 3. the chosen acceleration applied for m cycles by the double integrator, exactly:
    s' = s + h (sd + sd') / 2 and sdd = (sd' - sd) / h, the relation the live envelope
    checks (:mod:`loadersim.live.envelope`), so the commands pass it unchanged;
@@ -29,6 +32,7 @@ from ..mechanism._design_vector import constants, fk_constants
 from ..planning.mpc import MPCCueing, check_mpc, mpc_steps
 from ..planning.mpc_kernel import state_kernel
 from ..planning.options import PlanOptions
+from ..planning.tilt import IntegratedTilt
 from .online import N_OUT
 
 __all__ = ["OnlineMPCPlanner"]
@@ -44,7 +48,8 @@ class OnlineMPCPlanner:
         The loop's rate.
     options : PlanOptions
         ``cueing="mpc"`` and its ``mpc_*`` fields; ``f_gr`` and ``order`` of the causal
-        low-pass (f_gr None: none); ``zero_phase`` must be False.
+        low-pass (f_gr None: none); ``zero_phase`` must be False; ``washout``,
+        ``washout_hz``, ``washout_damping`` of the tilt target (``mpc_tilt_weight`` > 0).
 
     Attributes
     ----------
@@ -73,12 +78,15 @@ class OnlineMPCPlanner:
                 int(opts.order), opts.f_gr, btype="low", fs=self.fs, output="sos"
             )
             self._zi_unit = signal.sosfilt_zi(self._sos)
+        self._tilt = IntegratedTilt(self.fs, opts) if opts.mpc_tilt_weight > 0 else None
         self.out = np.zeros(N_OUT)
         self.reset()
 
     def reset(self) -> None:
         """Forget the stream: at rest at neutral, the filter started afresh."""
         self.cue.reset()
+        if self._tilt is not None:
+            self._tilt.reset()
         self._zi = None
         self._k = 0
         self._a = np.zeros(2)
@@ -95,8 +103,11 @@ class OnlineMPCPlanner:
     def step(self, omega_x: float, omega_y: float) -> np.ndarray:
         """Plan one sample of the demand [rad/s]; returns :attr:`out` (updated in place)."""
         w = self._demand(float(omega_x), float(omega_y))
+        tilt = None if self._tilt is None else self._tilt.step(w)
         if self._k % self.m == 0:
-            self._a = self.cue.control(np.tile(w, (self.cue.n, 1)))
+            n = self.cue.n
+            held = None if tilt is None else np.tile(tilt, (n, 1))
+            self._a = self.cue.control(np.tile(w, (n, 1)), held)
         self._k += 1
         x, a = self.cue.x, self._a
         state_kernel(self._c, self._f, x[0], x[1], x[2], x[3], a[0], a[1], self.out)

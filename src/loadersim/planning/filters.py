@@ -20,10 +20,12 @@ from .._core._checks import check_cutoff
 from ..errors import InputError
 from .options import PlanOptions
 
-__all__ = ["angle_accelerations", "angle_rates", "lowpass", "washout"]
+__all__ = ["angle_accelerations", "angle_rates", "angle_run", "lowpass", "washout"]
 
 
-def lowpass(x, fs: float, f_gr: float | None, *, order: int = 4, zero_phase: bool = True):
+def lowpass(
+    x, fs: float, f_gr: float | None, *, order: int = 4, zero_phase: bool = True, padlen=None
+):
     """Butterworth low-pass of each column of x, cut-off f_gr.
 
     Parameters
@@ -40,6 +42,10 @@ def lowpass(x, fs: float, f_gr: float | None, *, order: int = 4, zero_phase: boo
     zero_phase : bool
         Forward-backward (``scipy.signal.sosfiltfilt``) or causal (``sosfilt``,
         started in the steady state of the first sample).
+    padlen : int, optional
+        Zero-phase only: samples of the odd extension at each end (``sosfiltfilt``'s;
+        None: its default, a few samples). A low cut-off needs several of its periods,
+        or the filter's start-up shows at the ends.
 
     Returns
     -------
@@ -51,7 +57,7 @@ def lowpass(x, fs: float, f_gr: float | None, *, order: int = 4, zero_phase: boo
     check_cutoff(f_gr, fs, order)  # within (0, Nyquist) and realisable at this order
     sos = signal.butter(int(order), f_gr, btype="low", fs=fs, output="sos")
     if zero_phase:
-        return signal.sosfiltfilt(sos, x, axis=0)
+        return signal.sosfiltfilt(sos, x, axis=0, padlen=padlen)
     zi = signal.sosfilt_zi(sos)[:, :, None] * x[0]
     zi = zi.reshape(zi.shape[0], 2, *x.shape[1:])
     return signal.sosfilt(sos, x, axis=0, zi=zi)[0]
@@ -136,6 +142,12 @@ def angle_rates(w, fs, opts: PlanOptions, state=None, commit: int | None = None)
     from ``state`` (None: at rest); also the state after ``commit`` samples
     (:func:`washout_run`)."""
     design = washout_design(fs, opts.washout_hz if opts.washout else None, opts.washout_damping)
+    return angle_run(w, fs, design, state, commit)
+
+
+def angle_run(w, fs, design, state=None, commit: int | None = None):
+    """:func:`angle_rates` with the washout's ``design`` (:func:`washout_design`) given:
+    (q, q_dot, state after ``commit`` samples)."""
     s_roll, s_pitch = (None, None) if state is None else state
     roll, roll_d, s_roll = washout_run(w[:, 0], fs, design, s_roll, commit)
     pitch_rate = w[:, 1] / np.cos(roll)

@@ -22,10 +22,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._core._checks import MIN_CUTOFF_NYQUIST, min_cutoff_hz
 from ..errors import InputError
-from ..mechanism.differential import jacobian_omega
+from ..mechanism.differential import jacobian_omega, joint_jacobian
 from ..mechanism.dynamics import actuator_space_dynamics, inverse_dynamics
-from ..mechanism.kinematics import pose_from_angles
+from ..mechanism.kinematics import forward, pose_from_angles
 from .method import check_method
 from .mpc_kernel import (
     LIN_SIZE,
@@ -100,6 +101,8 @@ class Lineariser:
             F0=F0,
             s0=np.array(s0, dtype=float),
             sd0=np.array(sd0, dtype=float),
+            q0=o[19:21].copy(),
+            Gi=o[21:25].reshape(2, 2).copy(),
         )
 
 
@@ -108,7 +111,9 @@ def linearise_reference(mech, s0, sd0) -> Linearisation:
 
     J from :func:`~loadersim.mechanism.differential.jacobian_omega`; M, h, g from
     :func:`~loadersim.mechanism.dynamics.actuator_space_dynamics` (Eq. 3.7 is M sdd + h + g
-    + friction) at the state and four states displaced by :data:`FD_STEP`.
+    + friction) at the state and four states displaced by :data:`FD_STEP`; q0 from the
+    forward problem, G^-1 the inverse of
+    :func:`~loadersim.mechanism.differential.joint_jacobian`.
     """
     s0, sd0 = np.asarray(s0, dtype=float), np.asarray(sd0, dtype=float)
     e = FD_STEP * np.eye(2)
@@ -121,7 +126,9 @@ def linearise_reference(mech, s0, sd0) -> Linearisation:
     K = ((F[1:3] - F[0]) / FD_STEP).T
     D = ((F[3:5] - F[0]) / FD_STEP).T
     J = jacobian_omega(mech, s0)[:2]
-    return Linearisation(J=J, M=d.M[0], K=K, D=D, F0=F[0], s0=s0, sd0=sd0)
+    Gi = np.linalg.inv(joint_jacobian(mech, s0))
+    q0 = forward(mech, s0).q
+    return Linearisation(J=J, M=d.M[0], K=K, D=D, F0=F[0], s0=s0, sd0=sd0, q0=q0, Gi=Gi)
 
 
 def mpc_steps(fs: float, dt: float) -> int:
@@ -139,7 +146,7 @@ class MPCCueing:
         MPC step.
     options : PlanOptions
         ``mpc_horizon``, ``mpc_power_weight``, ``mpc_neutral_weight``,
-        ``mpc_accel_weight``, ``mpc_max_iter``.
+        ``mpc_accel_weight``, ``mpc_tilt_weight``, ``mpc_max_iter``.
     samples : int
         The plan's samples per step (the step's acceleration holds over them; the
         certificate checks each).
@@ -177,7 +184,10 @@ class MPCCueing:
             "half_stroke": 0.5 * (st[:, 1] - st[:, 0]),
         }
         self._weights = QPWeights(
-            options.mpc_power_weight, options.mpc_neutral_weight, options.mpc_accel_weight
+            options.mpc_power_weight,
+            options.mpc_neutral_weight,
+            options.mpc_accel_weight,
+            float(options.mpc_tilt_weight),
         )
         self._settings = {
             "max_iter": int(options.mpc_max_iter),
@@ -203,16 +213,17 @@ class MPCCueing:
         self._k = 0
         self.counts = {"solves": 0, "fallbacks": 0, "brakes": 0, "iterations": 0}
 
-    def control(self, ref) -> np.ndarray:
+    def control(self, ref, tilt=None) -> np.ndarray:
         """The accelerations (2,) [m/s^2] of this step, for the reference omega_xy (N, 2)
-        [rad/s] at the horizon's steps 1 ... N."""
-        return self.choose(self.solve(ref))
+        [rad/s] (and the tilt target (roll, pitch) (N, 2) [rad], used with
+        ``mpc_tilt_weight`` > 0) at the horizon's steps 1 ... N."""
+        return self.choose(self.solve(ref, tilt))
 
-    def solve(self, ref):
-        """Linearise about the state, set the QP (reference omega_xy (N, 2) [rad/s]) and
-        solve it: OSQP's result."""
+    def solve(self, ref, tilt=None):
+        """Linearise about the state, set the QP (reference omega_xy (N, 2) [rad/s], tilt
+        target (N, 2) [rad] or None) and solve it: OSQP's result."""
         self.lin = self.linearise(self.x[:2], self.x[2:])
-        self.qp.update(self.lin, self.x, ref)
+        self.qp.update(self.lin, self.x, ref, tilt)
         return self.qp.solve()
 
     def choose(self, res) -> np.ndarray:
@@ -319,11 +330,13 @@ class MPCCueing:
         return s, sd
 
 
-def mpc_motion(mech, fs: float, w_dem, options, method: str = "compiled"):
+def mpc_motion(mech, fs: float, w_dem, options, method: str = "compiled", tilt=None):
     """(s, sd, sdd, record) of the MPC plan of the demand w_dem (n, 2) [rad/s] at fs [Hz].
 
     The horizon sees the demand's future at its steps (the last sample held beyond the
-    end). ``record``: the cueing's settings and counters, for the summary.
+    end), and so the tilt target ``tilt`` (n, 2) [rad] (:mod:`.tilt`), which the QP uses
+    with ``mpc_tilt_weight`` > 0. ``record``: the cueing's settings and counters, for the
+    summary.
     """
     check_mpc(options, fs)
     m = mpc_steps(fs, options.mpc_dt)
@@ -333,8 +346,8 @@ def mpc_motion(mech, fs: float, w_dem, options, method: str = "compiled"):
     s, sd, sdd = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
     ahead = m * np.arange(1, cue.n + 1)
     for k in range(0, n, m):
-        ref = w_dem[np.minimum(k + ahead, n - 1)]
-        a = cue.control(ref)
+        at = np.minimum(k + ahead, n - 1)
+        a = cue.control(w_dem[at], None if tilt is None else tilt[at])
         mm = min(m, n - k)
         s[k : k + mm], sd[k : k + mm] = cue.advance(a, h, mm)
         sdd[k : k + mm] = a
@@ -369,7 +382,7 @@ def check_mpc(options, fs: float) -> None:
         raise InputError(f"mpc_horizon {options.mpc_horizon!r}: give at least 2 steps")
     if int(options.mpc_max_iter) < 1:
         raise InputError(f"mpc_max_iter {options.mpc_max_iter!r}: give at least 1")
-    for name in ("mpc_power_weight", "mpc_neutral_weight", "mpc_accel_weight"):
+    for name in ("mpc_power_weight", "mpc_neutral_weight", "mpc_accel_weight", "mpc_tilt_weight"):
         v = getattr(options, name)
         x = np.asarray(v, dtype=float) if np.ndim(v) <= 1 else np.array([np.nan])
         ok = x.size in (1, 2) if name == "mpc_power_weight" else x.size == 1
@@ -378,3 +391,19 @@ def check_mpc(options, fs: float) -> None:
                 f"{name} {v!r}: give a finite weight >= 0"
                 + (" (or one per actuator, (w1, w4))" if name == "mpc_power_weight" else "")
             )
+    if options.mpc_tilt_weight > 0:  # the specific force's filter is used
+        check_tilt_hz(options.mpc_tilt_hz, fs, options.order)
+
+
+def check_tilt_hz(f_c, fs: float, order: int) -> None:
+    """Refuse a tilt cut-off ``mpc_tilt_hz`` [Hz] outside (0, fs / 2) or below what a
+    Butterworth filter of ``order`` realises at fs (None: no filter)."""
+    if f_c is None:
+        return
+    known = isinstance(order, int | np.integer) and int(order) in MIN_CUTOFF_NYQUIST
+    low, nyq = (min_cutoff_hz(fs, int(order)) if known else 0.0), 0.5 * fs
+    if not (np.isfinite(f_c) and low * (1 - 1e-9) <= f_c < nyq):
+        raise InputError(
+            f"mpc_tilt_hz {f_c!r} Hz (--mpc-tilt-hz): give a cut-off from {low:.3g} Hz to "
+            f"below the log's Nyquist frequency {nyq:g} Hz"
+        )

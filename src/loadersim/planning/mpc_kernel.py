@@ -1,4 +1,4 @@
-"""The MPC's linearisation, compiled: J_omega, M, dF/ds, dF/dsd and F of one state
+"""The MPC's linearisation, compiled: J_omega, M, dF/ds, dF/dsd, F, q and G^-1 of one state
 (and the live planner's output of an actuator state, :func:`state_kernel`; the MPC's
 certificate of a step and its brake, :func:`certified_kernel`, :func:`brake_kernel`).
 
@@ -26,8 +26,9 @@ __all__ = [
     "state_kernel",
 ]
 
-#: Length of the kernel's output: J (4), M (4), K (4), D (4) row-major, F0 (2), ok (1).
-LIN_SIZE = 19
+#: Length of the kernel's output: J (4), M (4), K (4), D (4) row-major, F0 (2), ok (1),
+#: q0 = (roll, pitch) (2), G^-1 = dq/ds (4) row-major.
+LIN_SIZE = 25
 
 
 @jit
@@ -70,6 +71,9 @@ def linearise_kernel(c, f, s1, s4, sd1, sd4, step, out):
         out[8 + i], out[10 + i] = (Fa1 - F1) / step, (Fa4 - F4) / step
         out[12 + i], out[14 + i] = (Fb1 - F1) / step, (Fb4 - F4) / step
     out[16], out[17], out[18] = F1, F4, ok
+    out[19], out[20] = phi, th
+    out[21], out[22] = 0.0, 1.0 / P[5]  # roll_dot = sd4 / G10 (_inverse_g)
+    out[23], out[24] = 1.0 / P[4], -P[3] / (P[4] * P[5])
 
 
 @jit

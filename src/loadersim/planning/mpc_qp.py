@@ -47,6 +47,10 @@ class Linearisation:
         F(s0, sd0, 0) of Eq. 3.7, friction at sd0 included.
     s0, sd0 : ndarray, shape (2,) [m, m/s]
         The state it is taken about.
+    q0 : ndarray, shape (2,) [rad]
+        (roll, pitch) at s0 (the forward problem, Eq. 3.1).
+    Gi : ndarray, shape (2, 2) [rad/m]
+        G^-1 = dq/ds at s0 (q_dot = G^-1 sd): q ~ q0 + Gi (s - s0), the tilt term's model.
     """
 
     J: np.ndarray
@@ -56,6 +60,8 @@ class Linearisation:
     F0: np.ndarray
     s0: np.ndarray
     sd0: np.ndarray
+    q0: np.ndarray
+    Gi: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -64,12 +70,14 @@ class QPWeights:
 
     ``power`` (a float, or one per actuator (2,)): on the power surrogate
     ((F/F_max)^2 + (sd/v_max)^2) / 2 >= |N| / (F_max v_max); ``neutral``: on
-    ((s - s_neutral) / half stroke)^2; ``accel``: on (sdd / a_max)^2.
+    ((s - s_neutral) / half stroke)^2; ``accel``: on (sdd / a_max)^2; ``tilt`` [1/s^2]:
+    on |q - q_tilt|^2, the platform's angles against the perceived tilt (0: no term).
     """
 
     power: float | tuple
     neutral: float
     accel: float
+    tilt: float = 0.0
 
 
 def csc_pattern(mask: np.ndarray):
@@ -203,9 +211,10 @@ class CueingQP:
         self._Ax = self._A[self._arows, self._acols]
 
     # ------------------------------------------------------------------ each step
-    def update(self, lin: Linearisation, x0: np.ndarray, ref: np.ndarray) -> None:
-        """Set the problem of one step: the linearisation, the state x0 (4,) and the
-        reference omega_xy at X_1 ... X_N, shape (N, 2) [rad/s]."""
+    def update(self, lin: Linearisation, x0: np.ndarray, ref: np.ndarray, tilt=None) -> None:
+        """Set the problem of one step: the linearisation, the state x0 (4,), the
+        reference omega_xy at X_1 ... X_N, shape (N, 2) [rad/s], and the tilt target
+        (roll, pitch) there, (N, 2) [rad] (used if the tilt weight is > 0)."""
         n, b = self.n, self.b
         sf = 1.0 / b["f_max"]
         # Force rows: F_j / F_max = S_F (K s_j + D sd_j + M U_j + f), f = F0 - K s0 - D sd0.
@@ -219,10 +228,10 @@ class CueingQP:
         lo[0:2] = hi[0:2] = x0[:2] + self.dt * x0[2:]
         lo[2:4] = hi[2:4] = x0[2:]
         self._Ax[self._fpos] = C.ravel()[self._fmap]
-        Px = self._objective(lin, C, fs, F0s, ref)
+        Px = self._objective(lin, C, fs, F0s, ref, tilt)
         self.solver.update(q=self.q, l=lo, u=hi, Px=Px, Ax=self._Ax)
 
-    def _objective(self, lin, C, fs, F0s, ref) -> np.ndarray:
+    def _objective(self, lin, C, fs, F0s, ref, tilt=None) -> np.ndarray:
         """The values of P's pattern, and q, of the objective (docs/cueing.md)."""
         n, b, w = self.n, self.b, self.w
         wp = np.broadcast_to(np.asarray(w.power, dtype=float), (2,))  # per actuator
@@ -231,6 +240,9 @@ class CueingQP:
         Hx = np.zeros((4, 4))
         Hx[:2, :2] = np.diag(2.0 * w.neutral / b["half_stroke"] ** 2)
         Hx[2:, 2:] = 2.0 * lin.J.T @ lin.J + np.diag(wp / b["v_max"] ** 2)
+        wt = float(w.tilt)
+        if wt > 0.0:  # w_t |q0 + Gi (s - s0) - q_tilt|^2: a full 2x2 on s (in the pattern)
+            Hx[:2, :2] += 2.0 * wt * lin.Gi.T @ lin.Gi
         B6 = Hw.copy()
         B6[:4, :4] += Hx
         vals = np.concatenate([Hw[4:, 4:].ravel(), B6.ravel(), Hx.ravel()])
@@ -241,6 +253,9 @@ class CueingQP:
         q[:, 2:4] = -2.0 * w.neutral / b["half_stroke"] ** 2 * b["s_neutral"]
         q[:, 4:6] = -2.0 * ref @ lin.J
         q[:-1, 2:6] += gw[:4]
+        if wt > 0.0:
+            c = lin.q0 - lin.Gi @ lin.s0 - np.asarray(tilt, dtype=float)  # (N, 2)
+            q[:, 2:4] += 2.0 * wt * c @ lin.Gi
         return vals[self._pmap]
 
     def solve(self):

@@ -65,6 +65,16 @@ class PlanOptions:
         Weights of the power surrogate, the distance from neutral and the
         accelerations, against the squared rate error (docs/cueing.md);
         ``mpc_power_weight`` may be a pair (actuator 1, actuator 4).
+    mpc_tilt_weight : float [1/s^2]
+        Weight w_t of the perceived tilt: w_t |q - q_tilt|^2 beside the squared rate
+        error, q the platform's (roll, pitch) and q_tilt the tilt the operator perceives
+        in the log (:mod:`loadersim.planning.tilt`, docs/cueing.md "Perceived tilt");
+        0 (the default): no such term, the plans as without it.
+    mpc_tilt_hz : float or None [Hz]
+        Cut-off of the low-pass on the log's specific force before its direction is
+        taken as the perceived tilt (Butterworth of ``order``, zero-phase or causal as
+        the plan); None: unfiltered. Not f_gr: the ride's specific force above ~1 Hz
+        is vibration, not tilt (docs/cueing.md).
     mpc_max_iter : int
         OSQP's iteration limit per solve; a solve that does not finish holds the last plan.
     """
@@ -82,6 +92,8 @@ class PlanOptions:
     mpc_power_weight: float | tuple[float, float] = 0.3
     mpc_neutral_weight: float = 0.01
     mpc_accel_weight: float = 1e-6
+    mpc_tilt_weight: float = 0.0
+    mpc_tilt_hz: float | None = 0.5
     mpc_max_iter: int = 200
 
     def as_dict(self) -> dict:
@@ -113,6 +125,8 @@ MPC_FIELDS = (
     "mpc_power_weight",
     "mpc_neutral_weight",
     "mpc_accel_weight",
+    "mpc_tilt_weight",
+    "mpc_tilt_hz",
     "mpc_max_iter",
 )
 

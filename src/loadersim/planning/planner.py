@@ -233,6 +233,7 @@ def plan_from_rates(
     *,
     source: str = "",
     method: str = "compiled",
+    acc=None,
 ) -> Plan:
     """Plan the platform's motion from a demanded angular velocity (see :func:`plan`).
 
@@ -248,6 +249,9 @@ def plan_from_rates(
         Where the rates come from (written into the summary).
     method : {"compiled", "reference"}, default "compiled"
         The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
+    acc : array-like, shape (n, 3) [m/s^2], optional
+        The cab's specific force in cab axes: the perceived tilt the MPC's tilt term
+        follows (``mpc_tilt_weight`` > 0, :mod:`.tilt`); None: the rates' integral.
 
     Returns
     -------
@@ -260,7 +264,7 @@ def plan_from_rates(
     fs = (t.size - 1) / (t[-1] - t[0])
     w_f = lowpass(w_raw, fs, opts.f_gr, order=opts.order, zero_phase=opts.zero_phase)
     if opts.cueing == "mpc":
-        return _with_source(_mpc_plan(mech, t, w_raw, w_f, fs, opts, method), source)
+        return _with_source(_mpc_plan(mech, t, w_raw, w_f, fs, opts, method, acc), source)
 
     def attempt(k: float, clip: bool = False):
         w = k * w_f
@@ -276,12 +280,20 @@ def plan_from_rates(
     return _with_source(p, source)
 
 
-def _mpc_plan(mech, t, w_raw, w_dem, fs, opts, method) -> Plan:
+def _mpc_plan(mech, t, w_raw, w_dem, fs, opts, method, acc=None) -> Plan:
     """The plan of model-predictive cueing (:mod:`.mpc`): its s, sd, sdd, the rest exact;
-    its record (settings, solves, fallbacks) goes into the summary's ``cueing``."""
-    from .mpc import mpc_motion
+    its record (settings, solves, fallbacks) goes into the summary's ``cueing``. With a
+    tilt weight, the tilt target of :func:`.tilt.tilt_target` (from ``acc`` if given)."""
+    from .mpc import check_mpc, mpc_motion
+    from .tilt import tilt_target
 
-    s, sd, sdd, record = mpc_motion(mech, fs, w_dem, opts, method)
+    check_mpc(opts, fs)
+    tilt = tilt_target(w_dem, fs, opts, acc) if opts.mpc_tilt_weight > 0 else None
+    s, sd, sdd, record = mpc_motion(mech, fs, w_dem, opts, method, tilt)
+    if tilt is not None:
+        record["tilt_target"] = (
+            "rates integrated through the washout" if acc is None else "specific force (acc)"
+        )
     q, qd, qdd, omega, v, a, F = clipped_motion(mech, s, sd, sdd)
     p = plan_rows(mech, t, w_raw, w_dem, (q, qd, qdd, s, sd, sdd, omega, v, a, F), opts, 1.0)
     object.__setattr__(p, "reading", {**reading_record(None), "cueing": record})
@@ -379,7 +391,9 @@ def plan(
         The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
     **options
         The other fields of :class:`PlanOptions`: ``order``, ``zero_phase``,
-        ``washout``, ``washout_hz``, ``washout_damping``, ``on_limit``.
+        ``washout``, ``washout_hz``, ``washout_damping``, ``on_limit``, ``cueing`` and
+        the ``mpc_*`` fields (the log's ``acc``, if it has one, is the perceived tilt's
+        source with ``mpc_tilt_weight`` > 0).
 
     Returns
     -------
@@ -397,7 +411,8 @@ def plan(
     check_log_length(log)
     omega = np.asarray(log.omega, dtype=float)
     source = str(getattr(log, "source", "") or "")
-    p = plan_from_rates(mech, log.t, omega[:, :2], opts, source=source, method=method)
+    acc = getattr(log, "acc", None)
+    p = plan_from_rates(mech, log.t, omega[:, :2], opts, source=source, method=method, acc=acc)
     # the log's notes, resampling (and the MPC's record, under "cueing")
     object.__setattr__(p, "reading", {**reading_record(log), **(p.reading or {})})
     return p
