@@ -108,13 +108,17 @@ class CueingStudy:
             "mpc": ("s-", "MPC, power weight"),
             "floor": ("^:", "floor (whole record known, forces free), power weight"),
         }
+        ax.plot([], [], "o", mfc="white", color="0.4", label="leaves a limit (hollow)")
         for name, (style, label) in styles.items():
             rows = self.method(name)
             if not rows:
                 continue
             x = [r["median_abs_power"] for r in rows]
             y = [r["rms_error"] for r in rows]
-            ax.plot(x, y, style, label=label)
+            (line,) = ax.plot(x, y, style, label=label)
+            out = [(xi, yi) for r, xi, yi in zip(rows, x, y, strict=True) if r["violations"]]
+            if out:  # the plans that leave a limit: hollow
+                ax.plot(*zip(*out, strict=True), style[0], mfc="white", color=line.get_color())
             for r, xi, yi in zip(rows, x, y, strict=True):
                 ax.annotate(f"{r['value']:g}", (xi, yi), textcoords="offset points",
                             xytext=(4, 4), fontsize="x-small")  # fmt: skip
