@@ -137,6 +137,21 @@ def _cueing_study(mech):
     return CueingStudy(rows=rows, source="test", reference=study.at_equal_power())
 
 
+def _design_sweep(mech):
+    """A sweep's table built directly, 2 designs x 3 logs, one pair outside the strokes
+    (the sweep itself: tests/test_design_sweep.py)."""
+    from loadersim.planning.options import PlanOptions
+    from loadersim.studies.design_sweep import COLUMNS, DesignSweep
+
+    rng = np.random.default_rng(8)
+    values = np.column_stack([np.repeat([0, 1], 3), np.tile([0, 1, 2], 2),
+                              rng.uniform(0.0, 1.5, (6, len(COLUMNS) - 2))])  # fmt: skip
+    values[5, 2:] = np.nan
+    logs = tuple({"source": f"log {j}", "samples": 400, "duration_s": 3.99} for j in range(3))
+    return DesignSweep(values=values, errors={(1, 2): "outside"}, designs=("a", "b"),
+                       logs=logs, options=PlanOptions())  # fmt: skip
+
+
 #: A small instance of each class with PLOT_KINDS, by its qualified name.
 FACTORIES = {
     "loadersim.motion.logs.CabLog": _cablog,
@@ -148,6 +163,7 @@ FACTORIES = {
     "loadersim.output.recording.Recording": _recording,
     "loadersim.motion.drive.DriveResult": _drive,
     "loadersim.planning.cueing_study.CueingStudy": _cueing_study,
+    "loadersim.studies.design_sweep.DesignSweep": _design_sweep,
 }
 
 

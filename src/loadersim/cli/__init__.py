@@ -58,6 +58,7 @@ def _commands():
         bench,
         cueing,
         demo,
+        design_sweep,
         drive,
         dynamics,
         kinematics,

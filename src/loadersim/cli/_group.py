@@ -31,6 +31,7 @@ PIPELINE = (
     "inspect",
     "sweep",
     "cueing-study",
+    "design-sweep",
     "plan",
     "simulate",
     "live",

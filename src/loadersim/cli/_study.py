@@ -41,4 +41,9 @@ def cluster_from(workers: int | None, scheduler: str | None) -> Cluster:
             f"--workers {workers} with --scheduler {scheduler}: the scheduler's workers run "
             "the study; give one of the two"
         )
+    if scheduler is not None and "://" not in scheduler:
+        raise InputError(
+            f"--scheduler {scheduler}: give a Dask scheduler's address, for example "
+            "tcp://10.0.0.5:8786"
+        )
     return Cluster(workers=workers, scheduler=scheduler)

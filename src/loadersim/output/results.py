@@ -1,8 +1,9 @@
 """The files of results: CSV, JSON and PNG writers of plans, sweeps and simulations.
 
 One home for what a result writes (the result classes' ``save``/``to_csv`` delegate
-here): :func:`save_plan`, :func:`save_sweep`, :func:`save_simulation`, the figures of any
-result that draws (:func:`save_figures`) and one figure as PNG (:func:`write_png`).
+here): :func:`save_plan`, :func:`save_sweep`, :func:`save_simulation`,
+:func:`save_design_sweep`, the figures of any result that draws (:func:`save_figures`)
+and one figure as PNG (:func:`write_png`).
 The results are taken by their attributes and methods (``columns()``, ``plot()``, the
 arrays), so this module imports none of the stages that compute them; each writer
 receives the ``summary`` the result computed (``Plan.summary``, ``SweepResult.summary``,
@@ -28,6 +29,7 @@ __all__ = [
     "SIMULATION_FIGURES",
     "SWEEP_FIGURES",
     "plan_csv_comment",
+    "save_design_sweep",
     "save_figures",
     "save_plan",
     "save_plan_figures",
@@ -247,3 +249,22 @@ def save_simulation(
     summary["files"] = files
     write_summary(d, summary, newline=True)
     return summary
+
+
+# ---------------------------------------------------------------------- design studies
+
+
+def save_design_sweep(sw, directory, summary: dict) -> list[Path]:
+    """Write ``design_sweep.csv`` (the numeric columns of ``sw.table``, one row per
+    (design, log) pair), ``summary.json`` (``summary``, from ``sw.summary()``) and one
+    ``<kind>.png`` per kind of ``sw.PLOT_KINDS`` into ``directory`` (created if
+    missing); returns the paths written."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    names = sw.COLUMNS
+    table = sw.array(names)
+    comment = "loadersim design-sweep v1; designs and logs by index: summary.json"
+    with open(d / "design_sweep.csv", "wb") as f:
+        write_columns(f, {c: table[:, k] for k, c in enumerate(names)}, comment=comment)
+    figures = save_figures(sw, d, dpi=SWEEP_DPI)
+    return [d / "design_sweep.csv", write_summary(d, summary, newline=True), *figures]
