@@ -141,7 +141,7 @@ def _design_sweep(mech):
     """A sweep's table built directly, 2 designs x 3 logs, one pair outside the strokes
     (the sweep itself: tests/test_design_sweep.py)."""
     from loadersim.planning.options import PlanOptions
-    from loadersim.studies.design_sweep import COLUMNS, DesignSweep
+    from loadersim.studies.sweep_result import COLUMNS, DesignSweep
 
     rng = np.random.default_rng(8)
     values = np.column_stack([np.repeat([0, 1], 3), np.tile([0, 1, 2], 2),
@@ -163,7 +163,7 @@ FACTORIES = {
     "loadersim.output.recording.Recording": _recording,
     "loadersim.motion.drive.DriveResult": _drive,
     "loadersim.planning.cueing_study.CueingStudy": _cueing_study,
-    "loadersim.studies.design_sweep.DesignSweep": _design_sweep,
+    "loadersim.studies.sweep_result.DesignSweep": _design_sweep,
 }
 
 
