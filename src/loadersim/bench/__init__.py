@@ -22,4 +22,5 @@ SUITES = {
     "live": "loadersim.bench.live",
     "loader": "loadersim.bench.loader",
     "cueing": "loadersim.bench.cueing",
+    "studies": "loadersim.bench.studies",
 }
