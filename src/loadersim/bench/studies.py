@@ -7,6 +7,9 @@
   least 1.7x on a 2-core machine. The serial in-process path is timed beside it, and
   each cluster's table is checked to be the serial one bit for bit. ``quick``: 6 designs
   x 2 rides of 10 s, the 2-worker cluster only, against the serial path.
+* The CPU per pair (this process and its workers) on 2 workers, 1 worker and in this
+  process, and from it the speed-up with a core for each worker (projected): on a
+  shared machine the kernel shares the CPU between sessions, not processes.
 * The overhead per task: an empty task through the 2-worker cluster (one Dask task
   each) against the same call in this process.
 * The transfer per task: the pickled bytes of one pair's arguments and of its result,
@@ -147,7 +150,16 @@ def run(quick: bool = False) -> list[Measurement]:
     serial = {"baseline": "the same sweep in this process (serial)",
               "baseline_value": best["serial"]}  # fmt: skip
     rows = [_speedup(best, work)]
+    cpu = {k: best[k] * cores[k] / pairs for k in best}  # CPU s per pair, workers included
     if one is not None:
+        rows.append(Measurement(
+            name="CPU per pair, 2 workers (this process and its workers)",
+            value=cpu["two"], unit="s",
+            baseline="the same in this process (serial)", baseline_value=cpu["serial"],
+            note=f"1 worker: {cpu['one'] * 1e3:.1f} ms; the speed-up with a core for each "
+            f"worker (a machine to itself), 2 x {cpu['one'] * 1e3:.1f} / "
+            f"{cpu['two'] * 1e3:.1f}: {2 * cpu['one'] / cpu['two']:.2f}x (projected)",
+        ))  # fmt: skip
         rows += [
             Measurement(name="design sweep, 1 worker (embedded local cluster)",
                         value=best["one"], unit="s", **serial,
