@@ -182,19 +182,19 @@ def run(quick: bool = False) -> list[Measurement]:
 
 
 def _speedup(best: dict, work: str) -> Measurement:
-    if "one" not in best:
-        return Measurement(
-            name="design sweep, 2 workers (quick: against this process)",
-            value=best["two"], unit="s",
-            baseline="the same sweep in this process (serial)", baseline_value=best["serial"],
-            goal=">= 1.7x against 1 worker (the full run)", note=work,
-        )  # fmt: skip
+    """2 workers against 1 (``quick``, without the 1-worker cluster: against this process)."""
+    quick = "one" not in best
     return Measurement(
-        name="design sweep, 2 workers against 1 (embedded local cluster)",
-        value=best["two"], unit="s",
-        baseline="the same sweep on a local cluster of 1 worker", baseline_value=best["one"],
-        goal=">= 1.7x on 2 cores", note=work,
-    )  # fmt: skip
+        name="design sweep, 2 workers "
+        + ("(quick: against this process)" if quick else "against 1 (embedded local cluster)"),
+        value=best["two"],
+        unit="s",
+        baseline="the same sweep "
+        + ("in this process (serial)" if quick else "on a local cluster of 1 worker"),
+        baseline_value=best["serial" if quick else "one"],
+        goal=">= 1.7x against 1 worker" + (" (the full run)" if quick else " on 2 cores"),
+        note=work,
+    )
 
 
 def _overhead(per_task: float, n: int) -> Measurement:
