@@ -87,3 +87,18 @@ def test_a_runner_keeps_its_cluster_for_several_rounds():
         handle = runner.share(shared)
         rounds = [runner.map(_noisy_sum, range(k, k + 6), shared=handle, chunk=2) for k in (0, 6)]
     assert rounds[0] + rounds[1] == [_noisy_sum(shared, s) for s in range(12)]
+
+
+def test_the_same_shared_data_in_two_rounds(local_scheduler):
+    """Two rounds each sharing equal data (a tuple) anew: the second is not confused with
+    the first's copy on the workers (Dask would name both by their content's hash)."""
+    shared = (np.arange(20.0), 2.0)
+    with Runner(Cluster(scheduler=local_scheduler)) as runner:
+        rounds = [runner.map(_scaled_sum, range(4), shared=shared) for _ in range(2)]
+    want = [_scaled_sum(shared, s) for s in range(4)]
+    assert rounds == [want, want]
+
+
+def _scaled_sum(shared, seed):
+    values, k = shared
+    return float(k * _noisy_sum(values, seed))

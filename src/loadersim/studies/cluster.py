@@ -169,7 +169,10 @@ class Runner:
         """``obj`` as the tasks receive it: on a cluster, a handle to its copy on every worker."""
         if self._client is None or obj is None:
             return obj
-        return self._client.scatter(obj, broadcast=True)
+        # In a list, so that a tuple or dict goes as one object, not item by item; not
+        # hashed, so that sharing equal data again gets a new key, never one that the
+        # workers may still be releasing from an earlier round.
+        return self._client.scatter([obj], broadcast=True, hash=False)[0]
 
     def map(
         self,
