@@ -1,7 +1,7 @@
 """Benchmark of design studies on Dask (issue 17): speed-up, overhead per task, transfer.
 
 * The speed-up of an embedded local cluster of 2 workers against 1 worker on the same
-  design sweep (40 designs x 4 seeded rides of 60 s at 200 Hz: 160 pairs), each cluster
+  design sweep (80 designs x 6 seeded rides of 60 s at 200 Hz: 480 pairs), each cluster
   started and warmed up (each worker has planned a pair: imports and compiled kernels
   loaded) before the clock starts; the start-up is reported on its own. The goal: at
   least 1.7x on a 2-core machine. The serial in-process path is timed beside it, and
@@ -37,7 +37,7 @@ from ._common import Measurement, timed
 __all__ = ["run"]
 
 #: (designs, logs, log duration [s], sweep repeats, empty tasks) of each mode.
-SIZES = {False: (40, 4, 60.0, 3, 400), True: (6, 2, 10.0, 1, 100)}
+SIZES = {False: (80, 6, 60.0, 3, 400), True: (6, 2, 10.0, 1, 100)}
 
 
 def cab_designs(n: int) -> list[Mechanism]:
