@@ -142,3 +142,8 @@ def _print(study) -> None:
         if top:
             names = ", ".join(f"{r['dimension']} ({_pct(r['effect'])} %)" for r in top)
             print(f"  tolerances that matter most for peak |C4|: {names}")
+    dims = len({r["dimension"] for r in study.sensitivities})
+    if any(r["method"] == "marginal" for r in study.sensitivities):
+        print(f"note: {s['samples']} assemblies for {dims} toleranced dimensions: the "
+              "sensitivities are one-dimension fits, rough; --samples "
+              f"{dims + 2} or more gives the joint fit (docs/tolerance.md)")  # fmt: skip
