@@ -109,3 +109,17 @@ def test_with_the_forces_the_floor_keeps_them_too(mech, spec_log):
     assert np.any(peak(free) > mech.force_max)
     assert np.all(peak(kept) <= mech.force_max)
     assert kept.rms_error_combined > free.rms_error_combined
+
+
+def test_the_floor_does_not_depend_on_where_it_starts(mech, spec_log):
+    """J depends on s, so the programme is not convex; from the reference pose and from
+    two corners of the stroke box (2 cm inside) the iteration reaches the same floor.
+    Tolerance 1e-3 relative: the iteration stops at a 0.1 % change."""
+    st = np.asarray(mech.stroke)
+    floors = [
+        fidelity_floor(mech, spec_log, start=s0).rms_error_combined
+        for s0 in (None, st[:, 0] + 0.02, np.array([st[0, 0] + 0.02, st[1, 1] - 0.02]))
+    ]
+    np.testing.assert_allclose(floors, floors[0], rtol=1e-3)
+    with pytest.raises(InputError, match=r"start: give finite lengths of shape \(2,\)"):
+        fidelity_floor(mech, spec_log, start=[0.5])

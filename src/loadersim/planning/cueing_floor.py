@@ -16,7 +16,9 @@ solution, so the programme is solved again with J taken along the previous solut
 until the RMS error changes by less than 0.1 % (sequential convex programming; from J at
 the reference pose; the platform's rates are then recomputed exactly with J at the
 solution). The error it reaches is the floor of every planner's: the low-pass planner's
-(scaled or clipped into the limits) and the MPC's (docs/cueing.md, "The floor").
+(scaled or clipped into the limits) and the MPC's (docs/cueing.md, "The floor"). With J
+depending on s the programme is not convex: the iteration finds a local optimum (from
+five different starting poses the same one, docs/cueing.md).
 
 ``power_weight`` (the speed half of the MPC's power surrogate) trades the floor against
 the speed the actuators need. OSQP solves it (sparse; 4 n variables for n samples).
@@ -165,7 +167,13 @@ def _programme(mech, w, h, s, sd, power_weight: float, forces: bool):
 
 
 def fidelity_floor(
-    mech, log, *, power_weight: float = 0.0, forces: bool = False, max_iterations: int = 8
+    mech,
+    log,
+    *,
+    power_weight: float = 0.0,
+    forces: bool = False,
+    max_iterations: int = 8,
+    start=None,
 ) -> FidelityFloor:
     """The best fidelity to ``log``'s rates of any plan within ``mech``'s limits.
 
@@ -182,6 +190,8 @@ def fidelity_floor(
         forces free, a relaxation whose error is a floor of every plan's.
     max_iterations : int
         Most programmes solved.
+    start : array-like, shape (2,) or (n, 2) [m], optional
+        The lengths J is first taken at; default the reference pose's.
 
     Returns
     -------
@@ -199,7 +209,10 @@ def fidelity_floor(
         raise InputError(f"power_weight {power_weight!r}: give a finite number >= 0")
     h = float(t[1] - t[0])
     stroke = np.asarray(mech.stroke, dtype=float)
-    s = np.tile(mech.s_reference, (len(w), 1))
+    first = mech.s_reference if start is None else np.asarray(start, dtype=float)
+    if first.shape not in ((2,), (len(w), 2)) or not np.isfinite(first).all():
+        raise InputError(f"start: give finite lengths of shape (2,) or ({len(w)}, 2) [m]")
+    s = np.broadcast_to(first, (len(w), 2)).copy()
     sd = np.zeros_like(s)
     last, status, done = np.inf, "", 0
     while done < max_iterations:
