@@ -155,24 +155,40 @@ def test_a_restarted_sender_is_followed_after_resync(tx):
         src.close()
 
 
+def _wall_offset_ns() -> int:
+    """CLOCK_REALTIME - CLOCK_MONOTONIC [ns]: it changes when the wall clock is stepped."""
+    return time.time_ns() - time.monotonic_ns()
+
+
 def test_kernel_timestamps_give_the_arrival_before_the_poll(tx):
-    """A datagram that waited 50 ms in the socket arrived ~50 ms before the poll."""
+    """A datagram that waited 50 ms in the socket arrived ~50 ms before the poll.
+
+    The kernel stamps the arrival on the wall clock (CLOCK_REALTIME), the source converts
+    it to the monotonic clock at the poll: a step of the wall clock in between (time
+    synchronisation; once seen in a CI run, the arrival equal to the poll) spoils one
+    measurement, so a measurement during which the wall clock moved by more than 1 ms
+    against the monotonic one is taken again (at most 3 times)."""
     if sys.platform != "linux":
         pytest.skip("kernel time stamps (SO_TIMESTAMPNS) are Linux's")
-    src = UdpSource(max_per_poll=1, resync_s=0.0)
-    src.open()
-    try:
-        tx.sendto(datagram(777), src.address)
-        time.sleep(0.05)
-        src.wait(DEADLINE_S)
-        now = time.monotonic_ns()
-        s = src.poll(now)
-        while s is not None and s.seq != 777:  # a stray datagram of an earlier test's sender
+    for _ in range(3):
+        src = UdpSource(max_per_poll=1, resync_s=0.0)
+        src.open()
+        try:
+            before = _wall_offset_ns()
+            tx.sendto(datagram(777), src.address)
+            time.sleep(0.05)
+            src.wait(DEADLINE_S)
+            now = time.monotonic_ns()
             s = src.poll(now)
-        # At least the 50 ms slept (the clocks' steps are 1 ns); at most the deadline.
-        assert 0.05e9 <= now - s.arrival_ns <= DEADLINE_S * 1e9
-    finally:
-        src.close()
+            while s is not None and s.seq != 777:  # a stray datagram of an earlier test's
+                s = src.poll(now)
+            stepped = abs(_wall_offset_ns() - before) > 1_000_000
+        finally:
+            src.close()
+        if not stepped:
+            break
+    # At least the 50 ms slept (the clocks' steps are 1 ns); at most the deadline.
+    assert 0.05e9 <= now - s.arrival_ns <= DEADLINE_S * 1e9
 
 
 #: A sender process: 10^5 datagrams, every tenth garbage, as fast as it can for at most
