@@ -33,6 +33,7 @@ from scipy import sparse
 
 from .._core._records import AsDictMixin
 from ..errors import InputError
+from .mpc import FD_STEP, MARGIN  # the MPC's force differences and margin
 
 __all__ = ["FidelityFloor", "fidelity_floor"]
 
@@ -41,11 +42,9 @@ CONVERGED = 1e-3
 #: OSQP's tolerances: the rows are O(1) (speeds in m/s, lengths in m, rates in rad/s)
 #: and 1e-6 puts the solution's error well below the 0.1 % the iteration resolves.
 EPS = 1e-6
-#: Step of the forward differences of the forces in s [m] and sd [m/s] (the MPC's).
-FD_STEP = 1e-6
 #: The force rows' share of the force limit: the linearisation's error between
-#: programmes (the MPC's 0.98).
-FORCE_MARGIN = 0.98
+#: programmes (the MPC's, 1 - MARGIN: 0.98).
+FORCE_MARGIN = 1.0 - MARGIN
 
 
 @dataclass(frozen=True)

@@ -97,6 +97,11 @@ class Cluster:
         return f"embedded Dask local cluster, {n} worker{'s' if n != 1 else ''}"
 
 
+def _check_chunk(chunk) -> None:
+    if not (isinstance(chunk, int) and chunk >= 1):
+        raise InputError(f"chunk {chunk!r}: give a positive whole number")
+
+
 def _chunks(n: int, chunk: int) -> list[range]:
     return [range(i, min(i + chunk, n)) for i in range(0, n, chunk)]
 
@@ -188,8 +193,7 @@ class Runner:
         ``shared`` is an object or what :meth:`share` returned; ``stage`` (optional) is
         told of each finished task. The other parameters are those of :func:`run_tasks`.
         """
-        if not (isinstance(chunk, int) and chunk >= 1):
-            raise InputError(f"chunk {chunk!r}: give a positive whole number")
+        _check_chunk(chunk)
         tasks = list(tasks)
         count = stage.update if stage is not None else (lambda n=1: None)
         if self._client is None:
@@ -255,8 +259,7 @@ def run_tasks(
     """
     tasks = list(tasks)
     runner = Runner(cluster)
-    if not (isinstance(chunk, int) and chunk >= 1):
-        raise InputError(f"chunk {chunk!r}: give a positive whole number")
+    _check_chunk(chunk)  # before a cluster is started for nothing
     with Stage(desc, total=len(tasks), unit=unit, enabled=progress) as stage:
         if not tasks:
             return []
