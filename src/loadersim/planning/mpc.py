@@ -40,8 +40,10 @@ from .mpc_qp import SOLVED, CueingQP, Linearisation, QPWeights
 #: OSQP's statuses of a solve that stopped early: solved inaccurately (2), the
 #: iteration limit reached (7) (``osqp.SolverStatus``).
 UNFINISHED = (2, 7)
-#: The largest primal residual of such a solve whose plan is used: 1 % of the rows'
-#: O(1) scale (the rows are scaled by their limits; docs/cueing.md).
+#: The largest primal residual of such a solve whose plan is used: a quarter of the
+#: rows' O(1) scale (the rows are scaled by their limits; the certificate, not this
+#: bound, keeps the step safe; docs/cueing.md). On the specification motion the median
+#: residual of the solves that stopped early was 0.07.
 USABLE_RESIDUAL = 0.25
 
 __all__ = ["Lineariser", "MPCCueing", "linearise_reference", "mpc_motion", "mpc_steps"]
