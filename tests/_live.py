@@ -117,3 +117,36 @@ def check_limits(mech, R, fs: float) -> None:
     assert np.all(np.abs(sdd) <= amax * (1 + eps))
     assert np.all(np.abs(np.diff(s, axis=0)) <= vmax * h * (1 + 1e-9))
     assert np.all(np.abs(np.diff(sd, axis=0)) <= amax * h * (1 + 1e-9))
+
+
+class Still:
+    """A plug-in source (``--source _live:Still``, docs/live.md "Sources"): a cab standing
+    still, one sample a poll, seq 1, 2, ..."""
+
+    name = "still"
+
+    def __init__(self):
+        from loadersim.live.sources import new_counters
+
+        self.counters = new_counters()
+
+    def open(self):
+        pass
+
+    def start(self, now_ns):
+        pass
+
+    def poll(self, now_ns):
+        seq = self.counters["accepted"] = self.counters["accepted"] + 1
+        self.counters["received"] += 1
+        return packets.InputSample(seq, now_ns * 1e-9, (0.0, 0.0, 0.0), (0.0, 0.0, 9.81), 0,
+                                   now_ns)  # fmt: skip
+
+    def wait(self, timeout_s):
+        time.sleep(min(timeout_s, 1e-3))
+        return True
+
+    finished = False
+
+    def close(self):
+        pass

@@ -1,7 +1,8 @@
 """The live dashboard in a real headless Chromium (Debian's ``chromium``, Playwright), during
 a live run from a replayed log: the page shows RUNNING, its counters move, the 3D scene
 follows the commanded lengths, a drive key is refused once (a replay takes no controls),
-and its emergency-stop button brings the supervisor to ESTOP. Skips without
+its emergency-stop button brings the supervisor to ESTOP, and its reset button asks
+for a confirmation before it parks the platform (which stays parked). Skips without
 /usr/bin/chromium (the line says how to install it); fails under CI=true.
 """
 
@@ -65,7 +66,6 @@ def dashboard_in_browser(server, messages: list, height: int = 900):
     _need_browser()
     from playwright.sync_api import sync_playwright
 
-    host, port = server.address
     with sync_playwright() as pw:
         ctx = pw.chromium.launch_persistent_context(
             tempfile.mkdtemp(), executable_path=str(CHROMIUM), args=ARGS, headless=True,
@@ -75,7 +75,7 @@ def dashboard_in_browser(server, messages: list, height: int = 900):
             page = ctx.new_page()
             page.on("console", lambda m: messages.append((m.type, m.text)))
             page.on("pageerror", lambda e: messages.append(("pageerror", str(e))))
-            page.goto(f"http://{host}:{port}/")
+            page.goto(server.url)
             yield page
         finally:
             ctx.close()
@@ -116,6 +116,18 @@ def test_the_dashboard_shows_the_run_and_its_estop_stops_it(live_run):
         )
         assert loop.sv.state == 4  # ESTOP
         assert loop.counters["command_estop"] == 1
+        # Reset asks first: one press sends nothing, the second (within 5 s) resets; the
+        # platform fades and parks, and stays parked while the replay goes on.
+        page.click("#live-reset")
+        assert "Confirm" in page.text_content("#live-reset")
+        time.sleep(0.2)  # ten status periods: a reset sent now would be seen
+        assert loop.sv.state == 4 and "command_reset" not in loop.counters
+        page.click("#live-reset")
+        page.wait_for_function(
+            "document.getElementById('live-state').textContent === 'PARKED'", timeout=10_000
+        )
+        time.sleep(0.5)  # the replay's samples keep coming: no restart by itself
+        assert loop.sv.state == 0 and loop.counters["command_reset"] == 1  # PARKED
     errors = [m for m in messages if m[0] in ("error", "pageerror")]
     assert errors == []
     # Headless Chromium renders WebGL in software here: the page draws each new snapshot

@@ -59,8 +59,14 @@ def test_sizes_and_layout():
     data = C.encode_control(3, 0.5, 0.25, 0.0, -1.0, -1)
     assert len(data) == C.CONTROL_SIZE == 56
     assert len(C.encode_control(3, 0.5, 0.25, 0.0, -1.0, key=KEY)) == 56 + 32
-    # The documented layout "<4sHHIId4d": magic, version, flags, seq, reserved, t, ...
+    # The documented layout "<4sHHIId4d": magic, version, flags, seq, session, t, ...
     assert data[:4] == b"LSCT" and data[4:6] == b"\x01\x00" and data[12:16] == bytes(4)
+    session = C.encode_control(3, 0.5, 0.25, 0.0, -1.0, -1, session=0x01020304)[12:16]
+    assert session == b"\x04\x03\x02\x01"
+    for encode in (C.encode_control, C.encode_control_json):
+        for key in (None, KEY):
+            sent = encode(3, 0.5, 0.25, 0.0, -1.0, -1, key=key, session=2**32 - 1)
+            assert C.decode_control(sent, key).session == 2**32 - 1
     assert np.frombuffer(data[16:], "<f8").tolist() == [0.5, 0.25, 0.0, -1.0, -1.0]
 
 
@@ -92,11 +98,6 @@ BINARY_REFUSALS = [
         KEY,
         "auth",
     ),  # a payload changed after signing
-    (
-        C.encode_control(*GOOD)[:12] + b"\x01\x00\x00\x00" + C.encode_control(*GOOD)[16:],
-        None,
-        "malformed",
-    ),  # reserved not 0
     (C.encode_control(*GOOD, flags=2), None, "flags"),
     (C.encode_control(*GOOD, flags=0x8001), None, "flags"),
 ]

@@ -24,11 +24,10 @@ def test_status_frames_and_an_emergency_stop_over_the_websocket(mech):
     server = DashboardServer("127.0.0.1", 0, on_command=lt.loop.command)
     lt.loop.set_status(server.publish)
     try:
-        host, port = server.address
-        page = urllib.request.urlopen(f"http://{host}:{port}/", timeout=5).read()
+        page = urllib.request.urlopen(server.url, timeout=5).read()
         assert b"EMERGENCY STOP" in page and b"<script" in page
         lt.start()
-        with websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws:
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
             send(lt.address, datagrams(ride(duration=1.0, fs=500.0, seed=71)), fs=500.0)
             frames = [json.loads(ws.recv(timeout=5)) for _ in range(20)]
             assert frames[-1]["state"] == "RUNNING"
@@ -78,8 +77,7 @@ def test_valid_controls_reach_the_source_as_sent():
     got = []
     server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=lambda *c: got.append(c))
     try:
-        host, port = server.address
-        with websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws:
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
             for c in sent:
                 ws.send(_control(*c))
             _wait_for(lambda: len(got) == len(sent), "the controls did not all arrive")
@@ -117,12 +115,11 @@ def test_invalid_controls_are_answered_counted_and_not_passed_on():
         (json.dumps({"control": [0.5, 0, 0, 1]}), "give an object"),
     ]
     try:
-        host, port = server.address
-        with websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws:
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
             for text, want in messages:
                 ws.send(text)
                 reply = json.loads(ws.recv(timeout=5))
-                assert reply["refused"] == "control" and want in reply["error"], (text, reply)
+                assert reply.get("refused") == "control" and want in reply["error"], (text, reply)
             ws.send(_control(0.25))  # the connection goes on: a valid one still passes
             _wait_for(lambda: got, "a valid control after the bad ones did not arrive")
     finally:
@@ -134,8 +131,7 @@ def test_invalid_controls_are_answered_counted_and_not_passed_on():
 def test_a_source_that_is_not_driven_refuses_controls():
     server = DashboardServer("127.0.0.1", 0, on_command=print)  # no on_control
     try:
-        host, port = server.address
-        with websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws:
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
             ws.send(_control())
             reply = json.loads(ws.recv(timeout=5))
     finally:
@@ -152,8 +148,7 @@ def test_a_source_that_refuses_controls_is_heard():
 
     server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=refuse)
     try:
-        host, port = server.address
-        with websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws:
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
             replies = []
             for _ in range(2):
                 ws.send(_control())
@@ -171,10 +166,9 @@ def test_the_control_socket_takes_controls_and_sends_no_snapshots():
     server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=lambda *c: got.append(c))
     server.publish({"t": 1.5, "state": "RUNNING"})
     try:
-        host, port = server.address
         with (
-            websockets.connect(f"ws://{host}:{port}/ws/controls", open_timeout=5) as ctl,
-            websockets.connect(f"ws://{host}:{port}/ws", open_timeout=5) as ws,
+            websockets.connect(server.ws_url("/ws/controls"), open_timeout=5) as ctl,
+            websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws,
         ):
             assert json.loads(ws.recv(timeout=5)) == {"t": 1.5, "state": "RUNNING"}
             ctl.send(_control(0.75))

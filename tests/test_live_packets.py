@@ -148,8 +148,18 @@ def test_auth_wrong_key_no_tag_bad_tag_changed_payload():
     assert P.decode_input(bytes(changed), 0, KEY) == "auth"
 
 
-def test_reserved_field_not_zero_is_malformed():
-    assert P.decode_input(raw(reserved=1), 0) == "malformed"
+def test_the_session_field_is_read_both_forms_and_round_trips():
+    # Bytes 12..15 (the field was "reserved, 0" before sessions): the sender's session.
+    assert P.decode_input(raw(reserved=0xDEADBEEF), 0).session == 0xDEADBEEF
+    for encode in (P.encode_input, P.encode_input_json):
+        for key in (None, KEY):
+            data = encode(7, 0.5, OMEGA, ACCEL, 0, key, session=2**32 - 1)
+            assert P.decode_input(data, 0, key).session == 2**32 - 1
+    assert P.decode_input(P.encode_input(7, 0.5, OMEGA), 0).session == 0  # none given
+    assert b"session" not in P.encode_input_json(7, 0.5, OMEGA)  # 0 is left out
+    for bad in ("-1", "4294967296", "1.5", "true", '"7"'):
+        text = b'{"version":1,"seq":1,"t":0,"omega":[0,0,0],"session":' + bad.encode() + b"}"
+        assert P.decode_input(text, 0) == "malformed", bad
 
 
 @pytest.mark.parametrize("flags", [8, 16, 0x8000, 0xFFFF])

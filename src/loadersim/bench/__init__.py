@@ -20,6 +20,7 @@ SUITES = {
     "servo": "loadersim.bench.servo",
     "startup": "loadersim.bench.startup",
     "live": "loadersim.bench.live",
+    "attack": "loadersim.bench.attack",
     "loader": "loadersim.bench.loader",
     "cueing": "loadersim.bench.cueing",
     "studies": "loadersim.bench.studies",

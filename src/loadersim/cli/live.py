@@ -144,6 +144,30 @@ def live_command(
         Path | None,
         typer.Option("--key-file", help="Shared key: authenticate datagrams (HMAC-SHA256)."),
     ] = None,
+    token_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--token-file",
+            help="The dashboard's token (its page and sockets need it) from this file "
+            "(default: a new random token each run, printed in the URL at start).",
+        ),
+    ] = None,
+    allow_origin: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--allow-origin",
+            help="Also let pages of this origin (http://HOST:PORT) use the dashboard and "
+            "status servers (repeatable; default: their own origin only).",
+        ),
+    ] = None,
+    allow_source_reset: Annotated[
+        bool,
+        typer.Option(
+            "--allow-source-reset",
+            help="Let a RESET datagram of the motion source leave an e-stop (default: "
+            "refused and counted; only the dashboard's confirmed reset does).",
+        ),
+    ] = False,
     allow_remote: Annotated[
         bool, typer.Option("--allow-remote", help="Listen and send beyond the loopback address.")
     ] = False,
@@ -164,6 +188,7 @@ def live_command(
     Ctrl-C or SIGTERM fades to neutral, parks and exits 0; a second one stops at once
     (controlled stop, then hold) and exits when the actuators stand still.
     """
+    from ..live.guard import read_token_file
     from .live_run import LiveRequest, run_live
 
     req = LiveRequest(
@@ -173,5 +198,25 @@ def live_command(
         park=park, status=status, virtual=virtual, key=read_key_file(key_file),
         dashboard=dashboard_at if dashboard else None, realtime=realtime, spin=spin,
         allow_remote=allow_remote, force=force, site=site, controls=controls, cueing=cueing,
+        token=read_token_file(token_file), origins=_origins(allow_origin),
+        source_reset=allow_source_reset,
     )  # fmt: skip
     run_live(load_design(design), req, signals=(signal.SIGINT, signal.SIGTERM))
+
+
+def _origins(values: list[str] | None) -> list[str]:
+    """The ``--allow-origin`` values, checked: each ``http(s)://HOST[:PORT]``, no path."""
+    from urllib.parse import urlsplit
+
+    from ..errors import InputError
+
+    out = []
+    for value in values or []:
+        parts = urlsplit(value)
+        if parts.scheme not in ("http", "https") or not parts.netloc or parts.path.strip("/"):
+            raise InputError(
+                f"--allow-origin {value}: give an origin, scheme://HOST[:PORT] with no path, "
+                "e.g. --allow-origin http://127.0.0.1:8000"
+            )
+        out.append(value)
+    return out

@@ -52,6 +52,9 @@ class LiveRequest:
     site: Path | None = None
     controls: str | None = None
     cueing: str = "lowpass"
+    token: str | None = None
+    origins: list = field(default_factory=list)
+    source_reset: bool = False
 
 
 def _park(text: str | None):
@@ -66,7 +69,7 @@ def _park(text: str | None):
     return vals
 
 
-def _status_server(spec: str, allow_remote: bool):
+def _status_server(spec: str, allow_remote: bool, origins=()):
     from ..live.outputs import StatusServer
 
     kind, _, rest = spec.partition(":")
@@ -74,7 +77,7 @@ def _status_server(spec: str, allow_remote: bool):
     if kind != "http" or not host or not port.isdigit() or int(port) > 65535:
         raise InputError(f"--status {spec}: give http:HOST:PORT, e.g. http:127.0.0.1:8765")
     try:
-        return StatusServer(host, int(port), allow_remote=allow_remote)
+        return StatusServer(host, int(port), allow_remote=allow_remote, origins=origins)
     except OSError as exc:
         raise InputError(f"--status {spec}: cannot listen there ({exc.strerror or exc})") from None
 
@@ -120,7 +123,7 @@ def dashboard_view(mech) -> tuple[str, object]:
     return page, scene
 
 
-def _dashboard(spec: str, loop, mech, allow_remote: bool):
+def _dashboard(spec: str, loop, mech, req: LiveRequest):
     from ..live.dashboard import DashboardServer, dashboard_page
 
     host, _, port = spec.rpartition(":")
@@ -132,7 +135,8 @@ def _dashboard(spec: str, loop, mech, allow_remote: bool):
     try:
         page = dashboard_page(viewer)
         return DashboardServer(host, int(port), on_command=loop.command, on_control=on_control,
-                               page=page, scene=scene, allow_remote=allow_remote)  # fmt: skip
+                               page=page, scene=scene, allow_remote=req.allow_remote,
+                               token=req.token, origins=req.origins)  # fmt: skip
     except OSError as exc:
         raise InputError(
             f"--dashboard-at {spec}: cannot listen there ({exc.strerror or exc})"
@@ -144,8 +148,8 @@ def _source_options(req: LiveRequest) -> dict:
     options = {}
     if req.site is not None:
         options["site"] = req.site
-    if req.controls is not None:
-        options.update(controls=req.controls, key=req.key, allow_remote=req.allow_remote)
+    if req.controls is not None:  # the key and --allow-remote go with it (open_source)
+        options["controls"] = req.controls
     if options and req.source.partition(":")[0] in ("udp", "replay"):
         given = " and ".join(f"--{k}" for k in ("site", "controls") if k in options)
         raise InputError(f"{given}: for a driven source (--source loader), not {req.source}")
@@ -177,7 +181,7 @@ def build(mech, req: LiveRequest, on_row=None):
     settings = LiveSettings(
         fs=fs, duration_s=req.duration_s, timeout_s=req.timeout_s, clock=req.clock,
         hold=req.hold, park=_park(req.park), realtime=req.realtime,
-        spin=req.spin,
+        spin=req.spin, source_reset=req.source_reset,
     )  # fmt: skip
     settings.check()
     platform = None
@@ -190,9 +194,9 @@ def build(mech, req: LiveRequest, on_row=None):
         from ..live.online_mpc import OnlineMPCPlanner
 
         loop.planner = OnlineMPCPlanner(mech, fs, options)
-    servers = [_status_server(req.status, req.allow_remote)] if req.status else []
+    servers = [_status_server(req.status, req.allow_remote, req.origins)] if req.status else []
     if req.dashboard:
-        servers.append(_dashboard(req.dashboard, loop, mech, req.allow_remote))
+        servers.append(_dashboard(req.dashboard, loop, mech, req))
     loop.outputs = [UdpOutput(host, port, key=req.key) for host, port in targets]
     if servers:
         publish = [s.publish for s in servers]
@@ -230,8 +234,9 @@ def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
     failed = None
     try:
         if not req.quiet:
-            print(_banner(req, loop), file=sys.stderr, flush=True)
+            print(_banner(req, loop, servers), file=sys.stderr, flush=True)
         summary = loop.run()
+        summary["servers"] = _server_reports(servers)
     except BaseException as exc:  # keep what was recorded, then let it go on
         failed = exc
         summary = {**loop.summary(), "ended_by": f"error: {type(exc).__name__}"}
@@ -254,11 +259,21 @@ def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
     return summary
 
 
-def _banner(req: LiveRequest, loop) -> str:
+def _server_reports(servers) -> dict:
+    """What the status and dashboard servers counted (refusals ...), by server."""
+    from ..live.dashboard import DashboardServer
+
+    return {
+        ("dashboard" if isinstance(s, DashboardServer) else "status"): s.report() for s in servers
+    }
+
+
+def _banner(req: LiveRequest, loop, servers=()) -> str:
     where = getattr(loop.source, "address", None)
     src = f"udp:{where[0]}:{where[1]}" if where else req.source
     outs = ", ".join(req.outputs) or "the virtual platform only"
-    board = f"; dashboard at http://{req.dashboard}/" if req.dashboard else ""
+    urls = [s.url for s in servers if hasattr(s, "url")]
+    board = f"; dashboard (with its token) at {urls[0]}" if urls else ""
     return (
         f"live: {src} -> {outs} at {loop.settings.fs:g} Hz; Ctrl-C fades to park and ends "
         f"(a second Ctrl-C stops at once){board}"
@@ -314,5 +329,21 @@ def print_summary(s: dict) -> None:
         f"deadline misses {s['counters']['deadline_misses']} "
         f"({100 * tm['deadline_miss_fraction']:.3f} %)"
     )
+    for name, r in s.get("servers", {}).items():
+        refused = {k: v for k, v in r["refused"].items() if v}
+        extra = ""
+        if name == "dashboard":
+            extra = (
+                f", {r['commands']} commands, {r['controls']} controls, rejected "
+                f"{r['rejected_commands']} commands and {r['rejected_controls']} controls, "
+                f"{r['slow_dropped']} slow readers dropped, {r['messages_ignored']} messages "
+                f"ignored ({r['flood_closed']} floods closed)"
+            )
+        print(f"{name}: refused {refused or 'none'}{extra}")
+    if s["counters"].get("source_resets_refused"):
+        print(
+            f"source RESET refused {s['counters']['source_resets_refused']} times (only the "
+            "operator resets an e-stop; --allow-source-reset lets the source)"
+        )
     if "recording" in s:
         print(f"recording written to {s['recording']}")

@@ -3,10 +3,10 @@
 For a cab's real pedals and joystick (docs/live.md, "Control datagram"). Binary,
 little-endian, version 1, 56 bytes (``"<4sHHIId4d"``): magic ``b"LSCT"``, uint16
 version, uint16 flags (bit 0 :data:`CONTROL_ESTOP`: the sender's e-stop button), uint32
-seq, uint32 reserved (0), float64 t [s], accelerator (0..1), brake (0..1), steering
-(-1 full right .. 1 full left) and direction (-1, 0, 1, as a float64 so that the JSON
-form maps 1:1); with a shared key followed by the 32 bytes of HMAC-SHA256(key, bytes
-0..55). The JSON form is UTF-8 text starting with ``{`` (at most
+seq, uint32 session (the sender's, 0 for none), float64 t [s], accelerator (0..1),
+brake (0..1), steering (-1 full right .. 1 full left) and direction (-1, 0, 1, as a
+float64 so that the JSON form maps 1:1); with a shared key followed by the 32 bytes of
+HMAC-SHA256(key, bytes 0..55). The JSON form is UTF-8 text starting with ``{`` (at most
 :data:`~loadersim.live.packets.MAX_JSON` bytes), with a key followed by the HMAC of the
 text::
 
@@ -30,10 +30,10 @@ from typing import NamedTuple
 
 from ..errors import InputError
 from .addresses import parse_udp
-from .framing import VERSION, hmac_tag, json_object, unpack_checked
+from .framing import VERSION, hmac_tag, json_object, new_session, unpack_checked, whole_u32
 from .packets import T_MAX
 from .sender import send_paced
-from .sources import UdpSource
+from .udp_source import UdpSource
 
 __all__ = [
     "CONTROL_ESTOP",
@@ -55,7 +55,7 @@ CONTROL_ESTOP = 1
 _U32 = 0xFFFFFFFF
 _CONTROL = struct.Struct("<4sHHIId4d")
 _JSON_REQUIRED = frozenset(("version", "seq", "t", "accelerator", "brake", "steering"))
-_JSON_KEYS = _JSON_REQUIRED | {"direction", "flags"}
+_JSON_KEYS = _JSON_REQUIRED | {"direction", "flags", "session"}
 assert _CONTROL.size == CONTROL_SIZE
 
 
@@ -67,7 +67,7 @@ class ControlInput(NamedTuple):
     (released) .. 1 (pressed fully); ``steering``, -1 (full right) .. 1 (full left);
     ``direction`` as an int, 1 forward, 0 neutral, -1 reverse; ``flags``,
     :data:`CONTROL_ESTOP` or 0; ``arrival_ns``, when it arrived on the receiver's clock
-    [ns].
+    [ns]; ``session``, the sender's (uint32 drawn when it started, 0: none).
     """
 
     seq: int
@@ -78,10 +78,20 @@ class ControlInput(NamedTuple):
     direction: int
     flags: int
     arrival_ns: int
+    session: int = 0
 
 
 def encode_control(
-    seq, t, accelerator, brake, steering, direction=1, *, flags=0, key: bytes | None = None
+    seq,
+    t,
+    accelerator,
+    brake,
+    steering,
+    direction=1,
+    *,
+    flags=0,
+    key: bytes | None = None,
+    session: int = 0,
 ) -> bytes:
     """A binary control datagram, version 1 (56 bytes, 88 with a key).
 
@@ -102,6 +112,8 @@ def encode_control(
         :data:`CONTROL_ESTOP` or 0 (uint16).
     key : bytes, optional
         Shared key: HMAC-SHA256(key, the 56 bytes) is appended.
+    session : int
+        The sender's session (uint32, drawn once per start; 0: none).
 
     Returns
     -------
@@ -110,7 +122,7 @@ def encode_control(
     """
     values = (t, accelerator, brake, steering, direction)
     try:
-        data = _CONTROL.pack(CONTROL_MAGIC, VERSION, flags, seq & _U32, 0, *values)
+        data = _CONTROL.pack(CONTROL_MAGIC, VERSION, flags, seq & _U32, session, *values)
     except (struct.error, TypeError) as exc:
         raise InputError(
             f"control datagram: cannot be packed ({exc}); give seq as a whole number, "
@@ -120,7 +132,16 @@ def encode_control(
 
 
 def encode_control_json(
-    seq, t, accelerator, brake, steering, direction=1, *, flags=0, key: bytes | None = None
+    seq,
+    t,
+    accelerator,
+    brake,
+    steering,
+    direction=1,
+    *,
+    flags=0,
+    key: bytes | None = None,
+    session: int = 0,
 ) -> bytes:
     """The JSON form of a control datagram (UTF-8; with a key + HMAC-SHA256 of the text).
 
@@ -139,11 +160,13 @@ def encode_control_json(
         "direction": int(d) if d.is_integer() else d,
         "flags": int(flags),
     }
+    if session:
+        obj["session"] = int(session)
     data = json.dumps(obj, separators=(",", ":")).encode()
     return data if key is None else data + hmac_tag(key, data)
 
 
-def _checked(seq, t, accelerator, brake, steering, direction, flags, arrival_ns):
+def _checked(seq, t, accelerator, brake, steering, direction, flags, arrival_ns, session=0):
     """The input, or "flags", "nonfinite" or "range" (values already numbers)."""
     if flags & ~CONTROL_ESTOP:
         return "flags"
@@ -157,7 +180,9 @@ def _checked(seq, t, accelerator, brake, steering, direction, flags, arrival_ns)
     ):
         values = (t, accelerator, brake, steering, direction)
         return "range" if all(math.isfinite(x) for x in values) else "nonfinite"
-    return ControlInput(seq, t, accelerator, brake, steering, int(direction), flags, arrival_ns)
+    return ControlInput(
+        seq, t, accelerator, brake, steering, int(direction), flags, arrival_ns, session
+    )
 
 
 def decode_control(data, key: bytes | None = None, arrival_ns: int = 0):
@@ -165,8 +190,8 @@ def decode_control(data, key: bytes | None = None, arrival_ns: int = 0):
 
     Never raises on any bytes. The checks, in order: size ("truncated", "oversize";
     with a key a datagram without its tag is "auth"), "magic", "version", "auth" (the
-    HMAC, compared in constant time), "malformed" (reserved field not 0; JSON that does
-    not parse or has missing, unknown or mistyped fields), "flags" (a bit other than
+    HMAC, compared in constant time), "malformed" (JSON that does not parse or has
+    missing, unknown or mistyped fields), "flags" (a bit other than
     :data:`CONTROL_ESTOP`), "nonfinite" (NaN, inf), "range" (pedals outside 0..1,
     steering outside -1..1, a direction other than -1, 0, 1, \\|t\\| beyond
     :data:`~loadersim.live.packets.T_MAX`). "stale" is decided by the receiver.
@@ -190,8 +215,8 @@ def decode_control(data, key: bytes | None = None, arrival_ns: int = 0):
     fields = unpack_checked(data, _CONTROL, CONTROL_MAGIC, key)
     if fields.__class__ is str:
         return fields
-    _, _, flags, seq, _, *values = fields
-    return _checked(seq, *values, flags, arrival_ns)
+    _, _, flags, seq, session, *values = fields
+    return _checked(seq, *values, flags, arrival_ns, session)
 
 
 def _whole_in(x, high: int) -> bool:
@@ -209,10 +234,10 @@ def _decode_json(data, key, arrival_ns: int):
         return "malformed"
     if obj["version"] != VERSION:
         return "version"
-    seq, flags = obj["seq"], obj.get("flags", 0)
+    seq, flags, session = obj["seq"], obj.get("flags", 0), obj.get("session", 0)
     names = ("t", "accelerator", "brake", "steering", "direction")
     values = [obj.get(name, 1) for name in names]  # direction: 1 (forward) when absent
-    if not (_whole_in(seq, _U32) and type(flags) is int):
+    if not (_whole_in(seq, _U32) and type(flags) is int and whole_u32(session)):
         return "malformed"
     if not all(type(v) in (int, float) for v in values):
         return "malformed"
@@ -222,7 +247,7 @@ def _decode_json(data, key, arrival_ns: int):
         values = [float(v) for v in values]
     except OverflowError:  # an integer beyond any double
         return "range"
-    return _checked(seq, *values, flags, arrival_ns)
+    return _checked(seq, *values, flags, arrival_ns, session)
 
 
 class ControlReceiver(UdpSource):
@@ -315,7 +340,9 @@ def send_controls(
     if stop_after is not None:
         t = [ti for ti in t if ti - t[0] <= stop_after]
     encode = encode_control_json if json else encode_control
+    session = new_session()  # a restarted sender is told from a replay of this one
     result = send_paced(
-        t, lambda i: encode(i + 1, t[i], *rows[i], key=key), host, port, speed=speed, stop=stop
-    )
+        t, lambda i: encode(i + 1, t[i], *rows[i], key=key, session=session), host, port,
+        speed=speed, stop=stop,
+    )  # fmt: skip
     return result["sent"]

@@ -5,13 +5,16 @@ The input, setpoint and control datagrams (:mod:`loadersim.live.packets`,
 the :data:`TAG_SIZE` bytes of HMAC-SHA256(key, payload) after their payload, and are
 refused for the same reasons in the same order (``packets.REASONS``): size, magic,
 version, auth, then what the payload holds. A JSON form is at most :data:`MAX_JSON`
-bytes of text. Sequence numbers compare by serial-number arithmetic (:func:`newer`).
+bytes of text. Sequence numbers compare by serial-number arithmetic (:func:`newer`);
+a sender's session (a uint32 it draws at random when it starts, :func:`new_session`)
+tells a restarted sender from a replay of an old one.
 """
 
 from __future__ import annotations
 
 import hmac
 import json
+import secrets
 import struct
 
 __all__ = [
@@ -20,6 +23,7 @@ __all__ = [
     "VERSION",
     "hmac_tag",
     "json_object",
+    "new_session",
     "newer",
     "size_reason",
     "tag_matches",
@@ -40,6 +44,16 @@ def hmac_tag(key: bytes, msg) -> bytes:
 def tag_matches(key: bytes, payload, tag) -> bool:
     """Whether ``tag`` is HMAC-SHA256(key, payload), compared in constant time."""
     return hmac.compare_digest(hmac_tag(key, payload), bytes(tag))
+
+
+def new_session() -> int:
+    """A sender's session: a random uint32 other than 0 (0 is a sender without one)."""
+    return secrets.randbelow(_U32) + 1
+
+
+def whole_u32(x) -> bool:
+    """Whether a parsed JSON value is a whole number (not a bool) in 0..2^32-1."""
+    return type(x) is int and 0 <= x <= _U32
 
 
 def newer(seq: int, last: int) -> bool:
@@ -67,10 +81,9 @@ def size_reason(n: int, size: int, key) -> str | None:
 def unpack_checked(data, layout: struct.Struct, magic: bytes, key: bytes | None):
     """The fields of a binary datagram whose header passes, or the reason it does not.
 
-    For the layouts that begin ``"<4sHHII"`` (magic, version, flags, seq, reserved:
-    the input and control datagrams). The checks, in order: size (:func:`size_reason`),
-    "magic", "version", "auth" (with a ``key``: the tag after the layout's bytes),
-    "malformed" (reserved not 0).
+    For the layouts that begin ``"<4sHHII"`` (magic, version, flags, seq, session: the
+    input and control datagrams). The checks, in order: size (:func:`size_reason`),
+    "magic", "version", "auth" (with a ``key``: the tag after the layout's bytes).
 
     Returns
     -------
@@ -88,7 +101,7 @@ def unpack_checked(data, layout: struct.Struct, magic: bytes, key: bytes | None)
         return "version"
     if key is not None and not tag_matches(key, data[:size], data[size:]):
         return "auth"
-    return "malformed" if fields[4] else fields
+    return fields
 
 
 def json_object(data, key: bytes | None = None):

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import InputError
 from .packets import FLAG_ESTOP, FLAG_STOP, InputSample
-from .sources import Source
+from .source_base import Source
 
 __all__ = ["CONTROL_TIMEOUT_S", "LOST_BRAKE", "MAX_STEPS_PER_POLL", "LoaderSource"]
 

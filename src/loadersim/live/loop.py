@@ -3,7 +3,9 @@
 Each cycle k (period h = 1 / fs, loop time t = k h):
 
 1. the newest accepted sample of the source, if any (its flags: STOP fades, ESTOP
-   stops, RESET leaves the e-stop); new input wakes a parked platform (STARTING);
+   stops; RESET is refused and counted unless ``source_reset``); new input wakes a
+   parked platform (STARTING), except after an e-stop's reset or an operator's fade
+   (parked until "start");
 2. in RUNNING, the online planner's sample of the held (or interpolated) input;
 3. the supervisor's command (every state's command passes its envelope);
 4. the setpoint to every output, then the virtual platform's step, the recording's row
@@ -23,6 +25,7 @@ cycle; a UDP source is waited for), so a replay gives exactly the offline causal
 from __future__ import annotations
 
 import gc
+import sys
 import time
 from collections import deque
 
@@ -58,6 +61,12 @@ from .timing import (
 )
 
 __all__ = ["RECORD_COLUMNS", "LiveLoop", "LiveSettings"]  # the first and last from .settings
+
+#: The interpreter's switch interval during a run [s] (default 5 ms): a server thread
+#: (the dashboard's, the status server's) that holds the GIL gives it to the loop's
+#: thread within this time, a fifth of a 1 kHz loop's half period, so a browser's work
+#: does not make the loop miss its deadline.
+SWITCH_S = 1e-4
 
 
 class LiveLoop:
@@ -106,7 +115,8 @@ class LiveLoop:
         self._held_parked = False  # an operator's fade: stay parked until "start"
         self.ending: str | None = None
         self.counters = {"cycles": 0, "inputs_not_running": 0, "stop_requests": 0,
-                         "deadline_misses": 0, "resyncs": 0, "input_lost": 0}  # fmt: skip
+                         "deadline_misses": 0, "resyncs": 0, "input_lost": 0,
+                         "source_resets_refused": 0}  # fmt: skip
         self.compute, self.latency, self.late = Histogram(), Histogram(), Histogram()
         self._active = False
         self._last_input_k = 0
@@ -134,7 +144,8 @@ class LiveLoop:
         """An operator's command, from any thread (the dashboard's buttons): "start" (from
         park, to neutral: RUNNING), "fade" (to neutral, then park, and stay parked until
         "start": new input does not wake the platform), "estop", "reset" (leave the
-        e-stop by a fade, then stay parked until "start"). Taken at the next cycle."""
+        e-stop by a fade, then stay parked until "start"; the dashboard sends it only
+        confirmed). Taken at the next cycle."""
         if name not in COMMANDS:
             raise InputError(f"command {name!r}: choose one of {', '.join(COMMANDS)}")
         self._commands.append(name)
@@ -157,8 +168,11 @@ class LiveLoop:
         self.source.open()
         policy = realtime_begin() if s.realtime else None
         was_enabled = gc.isenabled()
+        switch = sys.getswitchinterval()
         gc.collect()
+        gc.freeze()  # what exists now is never looked at again (live.reclaim)
         gc.disable()  # no collector pauses inside the loop; nothing cyclic is made there
+        sys.setswitchinterval(SWITCH_S)  # the loop's thread waits this long for the GIL
         try:
             self._warm_up()
             self.sv.begin()
@@ -188,6 +202,8 @@ class LiveLoop:
                     self.ending = self._halt_reason
                     break
         finally:
+            sys.setswitchinterval(switch)
+            gc.unfreeze()
             if was_enabled:
                 gc.enable()
             if policy is not None:
@@ -261,8 +277,13 @@ class LiveLoop:
         sv, f = self.sv, sample.flags
         if f & FLAG_ESTOP:
             sv.emergency_stop("e-stop datagram")
-        if f & FLAG_RESET:
-            sv.reset("reset datagram")
+        if f & FLAG_RESET:  # only the operator leaves an e-stop (ISO 13850), then parks
+            if self.settings.source_reset:
+                if sv.state == ESTOP:
+                    self._held_parked = True
+                sv.reset("reset datagram")
+            else:
+                self.counters["source_resets_refused"] += 1
         if f & FLAG_STOP:
             self.counters["stop_requests"] += 1
             sv.stop("stop datagram")
@@ -331,8 +352,9 @@ class LiveLoop:
         elif name == "estop":
             sv.emergency_stop("operator e-stop")
             self._active = False
-        else:  # reset
-            self._held_parked = True
+        else:  # reset: parked afterwards until "start"
+            if sv.state == ESTOP:
+                self._held_parked = True
             sv.reset("operator reset")
 
     def _waiting_replay(self) -> bool:

@@ -6,7 +6,9 @@
   HTTP on the loopback address, for a browser: ``GET /status`` the latest as JSON,
   ``GET /events`` a server-sent-event stream of every snapshot (50 a second). It runs in
   a daemon thread; the loop only swaps in the newest snapshot (:class:`Snapshots`), which
-  the server's threads encode.
+  the server's threads encode. Every request passes the Host and Origin checks of
+  :class:`~loadersim.live.guard.RequestGuard` (it moves nothing: no token); at most
+  :data:`MAX_STREAMS` event streams at once.
 """
 
 from __future__ import annotations
@@ -20,8 +22,14 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 from . import packets
 from .addresses import check_loopback
+from .guard import RequestGuard
+from .reclaim import Reclaimer
 
-__all__ = ["Snapshots", "StatusServer", "UdpOutput", "status_json"]
+__all__ = ["MAX_STREAMS", "Snapshots", "StatusServer", "UdpOutput", "status_json"]
+
+#: Event streams (``GET /events``) open at once at most; beyond, HTTP 503 (each holds
+#: a thread of the server).
+MAX_STREAMS = 8
 
 
 class UdpOutput:
@@ -82,40 +90,105 @@ class Snapshots:
 
 
 class StatusServer:
-    """The status over HTTP on (host, port) (port 0: any free port, see :attr:`address`)."""
+    """The status over HTTP on (host, port) (port 0: any free port, see :attr:`address`).
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 0, *, allow_remote: bool = False):
+    Parameters
+    ----------
+    host : str
+        Address to listen on; loopback only unless ``allow_remote``.
+    port : int
+        TCP port; 0 picks a free one.
+    allow_remote : bool
+        Listen beyond the loopback address.
+    origins : sequence of str
+        Origins allowed besides the server's own (``--allow-origin``).
+
+    Attributes
+    ----------
+    guard : RequestGuard
+        Its ``refused`` counts the requests refused, by reason.
+    """
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 0, *, allow_remote: bool = False,
+                 origins=()):  # fmt: skip
         check_loopback(host, f"--status http:{host}:{port}", allow_remote)  # the view's too
         self.snapshots = Snapshots()
         self.publish = self.snapshots.publish
+        self.guard = RequestGuard(host, port, None, origins)
+        self._streams = threading.BoundedSemaphore(MAX_STREAMS)
+        self._lock = threading.Lock()  # the guard's counters, from the server's threads
+        self.reclaim = Reclaimer()  # closed connections' garbage while the loop runs
         server = self
 
         class Handler(BaseHTTPRequestHandler):
             def log_message(self, *args):  # quiet
                 pass
 
+            def finish(self):
+                try:
+                    super().finish()
+                finally:
+                    server.reclaim.closed()
+                    server.reclaim.collect()
+
+            def _refused(self, method: str) -> bool:
+                with server._lock:
+                    refusal = server.guard.check(method, self.path, self.headers,
+                                                 needs_token=False)  # fmt: skip
+                if refusal is not None:
+                    self.send_error(refusal[0], refusal[2].strip())
+                return refusal is not None
+
+            def do_HEAD(self):
+                if not self._refused("HEAD"):
+                    self._answer(head=True)
+
             def do_GET(self):
+                if not self._refused("GET"):
+                    self._answer(head=False)
+
+            def do_POST(self):  # and every other method: 405, counted
+                self._refused("POST")
+
+            do_PUT = do_DELETE = do_PATCH = do_OPTIONS = do_POST
+
+            def _answer(self, head: bool):
                 if self.path == "/status":
                     body = status_json(server.snapshots.latest)
                     self.send_response(200)
                     self.send_header("Content-Type", "application/json")
                     self.send_header("Content-Length", str(len(body)))
                     self.end_headers()
-                    self.wfile.write(body)
+                    if not head:
+                        self.wfile.write(body)
                 elif self.path == "/events":
-                    self.send_response(200)
-                    self.send_header("Content-Type", "text/event-stream")
-                    self.send_header("Cache-Control", "no-cache")
-                    self.end_headers()
-                    server._stream(self.wfile)
+                    if not server._streams.acquire(blocking=False):
+                        with server._lock:
+                            status, _, text = server.guard.full()
+                        self.send_error(status, text.strip())
+                        return
+                    try:
+                        self.send_response(200)
+                        self.send_header("Content-Type", "text/event-stream")
+                        self.send_header("Cache-Control", "no-cache")
+                        self.end_headers()
+                        if not head:
+                            server._stream(self.wfile)
+                    finally:
+                        server._streams.release()
                 else:
                     self.send_error(404, "GET /status or /events")
 
         self.httpd = ThreadingHTTPServer((host, port), Handler)
         self.httpd.daemon_threads = True
         self.address = self.httpd.server_address[:2]
+        self.guard.port = self.address[1]
         self._thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
         self._thread.start()
+
+    def report(self) -> dict:
+        """The refusals, for the run's summary."""
+        return {"refused": dict(self.guard.refused)}
 
     def _stream(self, wfile) -> None:
         seen = -1

@@ -7,8 +7,8 @@ microseconds.
 
 Input datagram, version 1, little-endian, 72 bytes (``"<4sHHIId6d"``): magic
 ``b"LSIM"``, version, flags (:data:`FLAG_STOP`, :data:`FLAG_ESTOP`,
-:data:`FLAG_RESET`), seq, reserved (0), t [s], omega_x, omega_y, omega_z [rad/s],
-a_x, a_y, a_z [m/s^2]; with a shared key followed by the 32 bytes of
+:data:`FLAG_RESET`), seq, session (the sender's, 0 for none), t [s], omega_x,
+omega_y, omega_z [rad/s], a_x, a_y, a_z [m/s^2]; with a shared key followed by the 32 bytes of
 HMAC-SHA256(key, bytes 0..71). The JSON form is UTF-8 text starting with ``{``
 (at most :data:`MAX_JSON` bytes), with a key followed by HMAC-SHA256(key, text).
 
@@ -35,6 +35,7 @@ from .framing import (
     newer,
     tag_matches,
     unpack_checked,
+    whole_u32,
 )
 
 __all__ = [
@@ -111,7 +112,7 @@ SP_LIMITED, SP_HELD, SP_NO_TARGET, SP_ESTOP_LATCHED, SP_INTERPOLATED = 1, 2, 4, 
 _U32 = 0xFFFFFFFF
 _INPUT = struct.Struct("<4sHHIId6d")
 _SETPOINT = struct.Struct("<4sHHIIII9d")
-_JSON_KEYS = frozenset(("version", "seq", "t", "omega", "a", "flags"))
+_JSON_KEYS = frozenset(("version", "seq", "t", "omega", "a", "flags", "session"))
 _ZERO3 = (0.0, 0.0, 0.0)
 assert _INPUT.size == INPUT_SIZE and _SETPOINT.size == SETPOINT_SIZE
 
@@ -133,6 +134,9 @@ class InputSample(NamedTuple):
         :data:`FLAG_STOP`, :data:`FLAG_ESTOP`, :data:`FLAG_RESET` or'ed.
     arrival_ns : int
         When it arrived, on the receiver's clock [ns].
+    session : int
+        The sender's session (uint32, drawn at random when it started; 0: none): a
+        new session is a restarted sender, whose seq begins again.
     """
 
     seq: int
@@ -141,6 +145,7 @@ class InputSample(NamedTuple):
     accel: tuple[float, float, float]
     flags: int
     arrival_ns: int
+    session: int = 0
 
 
 def _pack_error(what: str, exc: Exception) -> InputError:
@@ -150,7 +155,9 @@ def _pack_error(what: str, exc: Exception) -> InputError:
     )
 
 
-def encode_input(seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = None) -> bytes:
+def encode_input(
+    seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = None, session: int = 0
+) -> bytes:
     """A binary input datagram, version 1 (72 bytes, 104 with a key).
 
     The values are packed as given (NaN and inf too, to test receivers); ``seq`` is
@@ -170,6 +177,9 @@ def encode_input(seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = None)
         Input flags (uint16).
     key : bytes, optional
         Shared key: HMAC-SHA256(key, the 72 bytes) is appended.
+    session : int
+        The sender's session (uint32; :func:`~loadersim.live.framing.new_session` once
+        per start; 0: none).
 
     Returns
     -------
@@ -178,18 +188,23 @@ def encode_input(seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = None)
     try:
         wx, wy, wz = omega
         ax, ay, az = accel
-        data = _INPUT.pack(MAGIC_INPUT, VERSION, flags, seq & _U32, 0, t, wx, wy, wz, ax, ay, az)
+        data = _INPUT.pack(
+            MAGIC_INPUT, VERSION, flags, seq & _U32, session, t, wx, wy, wz, ax, ay, az
+        )
     except (struct.error, TypeError, ValueError) as exc:
         raise _pack_error("input datagram", exc) from None
     return data if key is None else data + hmac_tag(key, data)
 
 
-def encode_input_json(seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = None) -> bytes:
+def encode_input_json(
+    seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = None, session: int = 0
+) -> bytes:
     """The JSON form of an input datagram (UTF-8; with a key + HMAC-SHA256 of the text).
 
     ``{"version": 1, "seq": 7, "t": 0.007, "omega": [wx, wy, wz], "a": [ax, ay, az],
-    "flags": 0}``; parameters as :func:`encode_input`. NaN and inf are written as
-    JSON's extensions ``NaN``, ``Infinity`` (which the receiver refuses, "nonfinite").
+    "flags": 0, "session": 1234}`` (``session`` only when not 0); parameters as
+    :func:`encode_input`. NaN and inf are written as JSON's extensions ``NaN``,
+    ``Infinity`` (which the receiver refuses, "nonfinite").
     """
     obj = {
         "version": VERSION,
@@ -199,6 +214,8 @@ def encode_input_json(seq, t, omega, accel=_ZERO3, flags=0, key: bytes | None = 
         "a": [float(x) for x in accel],
         "flags": int(flags),
     }
+    if session:
+        obj["session"] = int(session)
     data = json.dumps(obj, separators=(",", ":")).encode()
     return data if key is None else data + hmac_tag(key, data)
 
@@ -215,8 +232,8 @@ def decode_input(data, arrival_ns: int, key: bytes | None = None):
 
     Never raises on any bytes. The checks, in order: size ("truncated", "oversize";
     with a key a datagram without its tag is "auth"), "magic", "version", "auth" (the
-    HMAC, compared in constant time), "malformed" (reserved field not 0; JSON that does
-    not parse or has missing, unknown or mistyped fields), "flags" (unknown bits),
+    HMAC, compared in constant time), "malformed" (JSON that does not parse or has
+    missing, unknown or mistyped fields), "flags" (unknown bits),
     "nonfinite" (NaN, inf), "range" (beyond :data:`OMEGA_MAX`, :data:`ACCEL_MAX`,
     :data:`T_MAX`). "stale" is not decided here (the source knows the order).
 
@@ -240,7 +257,7 @@ def decode_input(data, arrival_ns: int, key: bytes | None = None):
     fields = unpack_checked(data, _INPUT, MAGIC_INPUT, key)
     if fields.__class__ is str:
         return fields
-    _, _, flags, seq, _, t, wx, wy, wz, ax, ay, az = fields
+    _, _, flags, seq, session, t, wx, wy, wz, ax, ay, az = fields
     if flags & ~_FLAGS_KNOWN:
         return "flags"
     om, am = OMEGA_MAX, ACCEL_MAX
@@ -255,7 +272,7 @@ def decode_input(data, arrival_ns: int, key: bytes | None = None):
         and -T_MAX <= t <= T_MAX
     ):
         return _out_of_range(t, (wx, wy, wz, ax, ay, az))
-    return InputSample(seq, t, (wx, wy, wz), (ax, ay, az), flags, arrival_ns)
+    return InputSample(seq, t, (wx, wy, wz), (ax, ay, az), flags, arrival_ns, session)
 
 
 def _whole(x) -> bool:
@@ -271,7 +288,7 @@ def _triple(x) -> bool:
 
 
 def _json_fields(obj):
-    """(seq, t, omega, accel, flags) of a parsed JSON datagram, or a reason."""
+    """(seq, t, omega, accel, flags, session) of a parsed JSON datagram, or a reason."""
     if not isinstance(obj, dict) or not obj.keys() <= _JSON_KEYS:
         return "malformed"
     version = obj.get("version")
@@ -281,7 +298,8 @@ def _json_fields(obj):
         return "version"
     seq, t, omega = obj.get("seq"), obj.get("t"), obj.get("omega")
     accel, flags = obj.get("a", [0.0, 0.0, 0.0]), obj.get("flags", 0)
-    if not (_whole(seq) and 0 <= seq <= _U32 and _whole(flags)):
+    session = obj.get("session", 0)
+    if not (whole_u32(seq) and _whole(flags) and whole_u32(session)):
         return "malformed"
     if not (_number(t) and _triple(omega) and _triple(accel)):
         return "malformed"
@@ -291,7 +309,7 @@ def _json_fields(obj):
         values = [float(v) for v in (t, *omega, *accel)]
     except OverflowError:  # an integer beyond any double
         return "range"
-    return seq, values[0], tuple(values[1:4]), tuple(values[4:]), flags
+    return seq, values[0], tuple(values[1:4]), tuple(values[4:]), flags, session
 
 
 def _decode_json(data, arrival_ns: int, key):
@@ -301,14 +319,14 @@ def _decode_json(data, arrival_ns: int, key):
     fields = _json_fields(obj)
     if isinstance(fields, str):
         return fields
-    seq, t, omega, accel, flags = fields
+    seq, t, omega, accel, flags, session = fields
     if not (
         all(-OMEGA_MAX <= x <= OMEGA_MAX for x in omega)
         and all(-ACCEL_MAX <= x <= ACCEL_MAX for x in accel)
         and -T_MAX <= t <= T_MAX
     ):
         return _out_of_range(t, (*omega, *accel))
-    return InputSample(seq, t, omega, accel, flags, arrival_ns)
+    return InputSample(seq, t, omega, accel, flags, arrival_ns, session)
 
 
 def encode_setpoint(seq, input_seq, state, flags, t, s, sd, sdd, F, key=None) -> bytes:

@@ -9,6 +9,7 @@ import socket
 import time
 
 from ..errors import InputError
+from .framing import new_session
 from .packets import FLAG_STOP, encode_input, encode_input_json
 
 __all__ = ["LATE_S", "send_log", "send_paced"]
@@ -107,7 +108,9 @@ def send_log(
     """Send every sample of ``log`` as a version-1 input datagram, on the log's clock.
 
     Sample i goes at ``(t[i] - t[0]) / speed`` after the start (:func:`send_paced`),
-    with seq i + 1, the log's t, omega and accelerations (zeros for a gyro-only log).
+    with seq i + 1, the log's t, omega and accelerations (zeros for a gyro-only log),
+    and one random session for the whole call (a receiver with a key takes a
+    restarted sender at once, and never an old datagram again).
 
     Parameters
     ----------
@@ -138,12 +141,13 @@ def send_log(
     t = log.t.tolist()
     omega = log.omega.tolist()
     acc = log.acc.tolist() if log.acc is not None else [(0.0, 0.0, 0.0)] * len(t)
-    final = None
+    final, session = None, new_session()
     if stop_flag_at_end:
-        final = encode(len(t) + 1, t[-1] + log.dt, (0.0, 0.0, 0.0), flags=FLAG_STOP, key=key)
+        zero = (0.0, 0.0, 0.0)
+        final = encode(len(t) + 1, t[-1] + log.dt, zero, zero, FLAG_STOP, key, session)
     return send_paced(
         t,
-        lambda i: encode(i + 1, t[i], omega[i], acc[i], 0, key),
+        lambda i: encode(i + 1, t[i], omega[i], acc[i], 0, key, session),
         host,
         port,
         speed=speed,

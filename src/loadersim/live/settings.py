@@ -54,6 +54,12 @@ class LiveSettings:
         Spin through each period but its first tenth instead of sleeping until 0.3 ms
         before the deadline (``--spin``): one core busy, far less latency on a virtual
         or busy machine (a CPU woken from sleep runs the next cycle several times slower).
+    source_reset : bool
+        Let a RESET flag of the motion source leave an e-stop (``--allow-source-reset``:
+        the operator makes the source's sender a reset input on purpose). By default
+        such a RESET is refused and counted ("source_resets_refused"): the process that
+        sends the motion is not the operator. Either way the platform stays parked after
+        a reset until an explicit start.
     """
 
     fs: float = 1000.0
@@ -64,6 +70,7 @@ class LiveSettings:
     park: tuple | None = None
     realtime: bool = False
     spin: bool = False
+    source_reset: bool = False
 
     def check(self) -> None:
         if not (np.isfinite(self.fs) and 1.0 <= self.fs <= 20000.0):
