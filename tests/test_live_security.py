@@ -146,7 +146,7 @@ def _until(cond, what: str, timeout_s: float = 10.0) -> None:
 @pytest.fixture
 def board():
     calls = []
-    server = DashboardServer("127.0.0.1", 0, on_command=calls.append)
+    server = DashboardServer("127.0.0.1", 0, on_command=calls.append, slow_s=0.5)
     server.calls = calls
     try:
         yield server
@@ -225,7 +225,8 @@ def test_connections_are_capped_and_none_is_kept_after_closing(board):
 
 def test_a_slow_reader_is_dropped_and_a_flood_closed(board):
     # A client that never reads (a 4 kB receive buffer) while large snapshots come 200
-    # times a second: its unsent data pass the limit and it is dropped, within 10 s.
+    # times a second: it falls behind (snapshots skipped, its queue bounded), and after
+    # slow_s (0.5 s here) behind it is dropped, within 10 s.
     s = _open_ws(board, rcvbuf=4096)
     big = {"t": 0.0, "pad": list(range(50_000))}  # 340 kB of JSON a snapshot
     end = time.monotonic() + 10
@@ -248,6 +249,7 @@ def test_a_slow_reader_is_dropped_and_a_flood_closed(board):
             time.sleep(0.01)
     c = board.counters
     assert c["flood_closed"] == 1 and c["messages_ignored"] == FLOOD_LIMIT
+    assert c["snapshots_skipped"] > 0
     # Passed on: at most the burst and the rate over the flood's time, the e-stop too.
     assert "estop" in board.calls and len(board.calls) <= 2 * MESSAGE_RATE_HZ + 1
 

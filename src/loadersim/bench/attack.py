@@ -34,7 +34,7 @@ from ..live.outputs import UdpOutput
 from ..live.sources import UdpSource
 from ..mechanism.geometry import Mechanism
 from ._common import Measurement
-from .live import FS, _load, _sender, _sink, _stop
+from .live import FS, load_note, sink_socket, start_sender, stop_process
 
 __all__ = ["attacked_run", "run"]
 
@@ -169,7 +169,7 @@ def attacked_run(mech: Mechanism, seconds: float, churn: int, attack: bool) -> d
     from ..cli.live_run import dashboard_view
 
     source = UdpSource("127.0.0.1", 0)
-    sink = _sink()
+    sink = sink_socket()
     output = UdpOutput(*sink.getsockname())
     page, scene = dashboard_view(mech)
     loop = LiveLoop(mech, source, LiveSettings(fs=FS, duration_s=seconds), outputs=[output],
@@ -184,7 +184,7 @@ def attacked_run(mech: Mechanism, seconds: float, churn: int, attack: bool) -> d
     out = {}
     try:
         source.open()
-        proc = _sender(source.address[1], seconds)
+        proc = start_sender(source.address[1], seconds)
         viewer.start()
         if attack:
             args = [*map(str, board.address), board.token, str(churn), "20000"]
@@ -204,7 +204,7 @@ def attacked_run(mech: Mechanism, seconds: float, churn: int, attack: bool) -> d
             attacker.kill()
             attacker.wait()
         if proc is not None:
-            _stop(proc)
+            stop_process(proc)
         board.close()
         viewer.join(5)
         source.close()
@@ -224,7 +224,7 @@ def run(quick: bool = False) -> list[Measurement]:
     """The two runs (quick: 8 s each, 1 000 churn cycles; full: 40 s each, 10 000)."""
     mech = Mechanism.reference()
     seconds, churn = (8.0, 1000) if quick else (40.0, 10_000)
-    load0 = _load()
+    load0 = load_note()
     base = attacked_run(mech, seconds, churn, attack=False)
     hit = attacked_run(mech, seconds, churn, attack=True)
     miss_b = 100 * base["summary"]["timing"]["deadline_miss_fraction"]
@@ -244,7 +244,7 @@ def run(quick: bool = False) -> list[Measurement]:
             note=f"{hit['summary']['counters']['deadline_misses']} misses in "
             f"{hit['summary']['cycles']} cycles ({base['summary']['counters']['deadline_misses']}"
             f" in {base['summary']['cycles']} without); attacker: {a}; before: {load0}; "
-            f"after: {_load()}",
+            f"after: {load_note()}",
         ),
         Measurement(
             "longest cycle stall under attack",

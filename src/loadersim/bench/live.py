@@ -43,7 +43,16 @@ from ..planning.filters import washout_design
 from ..planning.options import PlanOptions
 from ._common import Measurement
 
-__all__ = ["NumpyCycle", "echo_floor", "live_run", "run"]
+__all__ = [
+    "NumpyCycle",
+    "echo_floor",
+    "live_run",
+    "load_note",
+    "run",
+    "sink_socket",
+    "start_sender",
+    "stop_process",
+]
 
 FS = 1000.0
 #: The share of datagrams the lossy sender drops.
@@ -77,7 +86,7 @@ _SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform == "linux
 _TIMESPEC = struct.Struct("@ll")
 
 
-def _load() -> str:
+def load_note() -> str:
     return "load average {:.2f} / {:.2f} / {:.2f} (1 / 5 / 15 min)".format(*os.getloadavg())
 
 
@@ -229,7 +238,7 @@ def compute_rows(mech: Mechanism, seconds: float, paced_s: float) -> list[Measur
             note=f"{us * t_ls:.3g} us/cycle (NumPy {us * t_np:.3g} us/cycle) over "
             f"{len(demand)} cycles of a seeded ride (seed 13), best of 3; {limited} cycles "
             "limited by the supervisor; the NumPy cycle's s, sd, sdd, F agree with the "
-            f"planner's to {agree:.1e} of each one's peak; {_load()}",
+            f"planner's to {agree:.1e} of each one's peak; {load_note()}",
         ),
         Measurement(
             "planner + supervisor per cycle, paced at 1 kHz (p50)",
@@ -256,13 +265,13 @@ def compute_rows(mech: Mechanism, seconds: float, paced_s: float) -> list[Measur
 # ---------------------------------------------------------------------------- transport
 
 
-def _sender(port: int, seconds: float, loss: float = 0.0):
+def start_sender(port: int, seconds: float, loss: float = 0.0):
     """The paced sender (:data:`_SENDER`) in its own process, to 127.0.0.1:port."""
     args = ["127.0.0.1", port, FS, seconds + _SENDER_EXTRA_S, loss, 13]
     return subprocess.Popen([sys.executable, "-c", _SENDER, *map(str, args)])
 
 
-def _stop(proc: subprocess.Popen) -> None:
+def stop_process(proc: subprocess.Popen) -> None:
     """Stop the sender and reap it (killed if it does not end within a second)."""
     proc.terminate()  # nothing if it has ended
     try:
@@ -272,7 +281,7 @@ def _stop(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-def _sink() -> socket.socket:
+def sink_socket() -> socket.socket:
     """A bound UDP socket on 127.0.0.1 that nobody reads (where setpoints go)."""
     sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sink.bind(("127.0.0.1", 0))
@@ -291,7 +300,7 @@ def _arrival(anc, now_ns: int, wall_ns: int) -> int:
 def echo_floor(seconds: float) -> Histogram:
     """The bare echo loop fed by the sender for ``seconds``: arrival-to-send [us]."""
     hist = Histogram()
-    sock, sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM), _sink()
+    sock, sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM), sink_socket()
     proc = None
     try:
         sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
@@ -299,7 +308,7 @@ def echo_floor(seconds: float) -> Histogram:
         sock.setblocking(False)
         buf, anc_size = bytearray(2048), socket.CMSG_SPACE(_TIMESPEC.size)
         reply, to = bytes(96), sink.getsockname()
-        proc = _sender(sock.getsockname()[1], seconds)
+        proc = start_sender(sock.getsockname()[1], seconds)
         end = time.perf_counter_ns() + round(seconds * 1e9)
         while (now := time.perf_counter_ns()) < end:
             if not select.select([sock], [], [], min(0.05, (end - now) * 1e-9))[0]:
@@ -311,7 +320,7 @@ def echo_floor(seconds: float) -> Histogram:
             hist.add((time.perf_counter_ns() - arrival) * 1e-3)
     finally:
         if proc is not None:
-            _stop(proc)
+            stop_process(proc)
         sock.close()
         sink.close()
     return hist
@@ -332,7 +341,7 @@ def live_run(mech: Mechanism, seconds: float, loss: float = 0.0, spin: bool = Fa
     """``seconds`` of ``loadersim live`` on the real clock at 1 kHz (``spin``: ``--spin``),
     fed by the sender: (the loop's summary, its achieved rate [Hz] = cycles / wall time)."""
     source = _FirstPoll("127.0.0.1", 0)
-    sink = _sink()
+    sink = sink_socket()
     output = UdpOutput(*sink.getsockname())
     proc = None
     try:
@@ -340,12 +349,12 @@ def live_run(mech: Mechanism, seconds: float, loss: float = 0.0, spin: bool = Fa
         settings = LiveSettings(fs=FS, duration_s=seconds, spin=spin)
         loop = LiveLoop(mech, source, settings, outputs=[output], platform=platform)
         source.open()
-        proc = _sender(source.address[1], seconds, loss)
+        proc = start_sender(source.address[1], seconds, loss)
         summary = loop.run()
         rate = (summary["cycles"] - 1) / ((time.perf_counter_ns() - source.first_ns) * 1e-9)
     finally:
         if proc is not None:
-            _stop(proc)
+            stop_process(proc)
         source.close()
         output.close()
         sink.close()
@@ -377,7 +386,7 @@ def transport_rows(mech: Mechanism, seconds: float, spin: bool = False) -> list[
     """Latency, deadline misses and the rate with 10 % loss, each over ``seconds``, of the
     loop as it waits by default (sleeping until 0.3 ms before each deadline) or with
     ``--spin`` (busy-waiting through the period)."""
-    load0 = _load()
+    load0 = load_note()
     echo = echo_floor(seconds).summary()
     clean, rate = live_run(mech, seconds, spin=spin)
     lossy, rate_lossy = live_run(mech, seconds, LOSS, spin=spin)
@@ -412,7 +421,7 @@ def transport_rows(mech: Mechanism, seconds: float, spin: bool = False) -> list[
             100 * tm["deadline_miss_fraction"],
             "%",
             goal="<= 0.1 %",
-            note=f"{_misses(clean)}; after: {_load()}",
+            note=f"{_misses(clean)}; after: {load_note()}",
         ),
         Measurement(
             f"loop rate, {100 * LOSS:g} % datagram loss ({where})",

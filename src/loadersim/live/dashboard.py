@@ -15,8 +15,9 @@ takes the same messages and sends no snapshots.
 Every request passes the :class:`~loadersim.live.guard.RequestGuard` first (Host,
 Origin, token; HTTP 403, counted). The server is one thread running one asyncio event
 loop, whatever the number of browsers: at most ``max_clients`` sockets at once (503
-beyond), each snapshot encoded once for all of them, a client whose unsent snapshots
-pass :data:`SLOW_BYTES` dropped, at most :data:`MESSAGE_RATE_HZ` messages a second read
+beyond), each snapshot encoded once for all of them, a client with more than
+:data:`BEHIND_BYTES` unsent skipped (the newest snapshot only, never a queue) and
+dropped after :data:`SLOW_S` behind, at most :data:`MESSAGE_RATE_HZ` messages a second read
 from a socket (beyond: ignored and counted, an e-stop never; :data:`FLOOD_LIMIT`
 ignored and the socket is closed). The loop only swaps in the newest snapshot and never
 waits for a browser.
@@ -67,9 +68,12 @@ MAX_CLIENTS = 8
 MAX_MESSAGE = 4096
 #: Largest message read at all [bytes]; a longer one closes its socket (code 1009).
 MAX_FRAME = 256 * 1024
-#: Snapshots waiting unsent to one client beyond which it is dropped as a slow reader
-#: [bytes]: about 30 snapshots of 2 kB, 0.6 s at 50 a second.
-SLOW_BYTES = 64 * 1024
+#: Unsent data to one client [bytes] beyond which it gets no new snapshot (it is behind:
+#: the newest is sent once it has caught up): about ten snapshots with the 3D scene.
+BEHIND_BYTES = 32 * 1024
+#: Time [s] a client may stay behind; then it is dropped as a slow reader (a page in a
+#: browser stalled for seconds on a loaded machine is not; one that never reads is).
+SLOW_S = 5.0
 #: Messages a second read from one socket (and as many at once): the page sends at
 #: most one control per animation frame (60 a second) and its repeats; beyond, a
 #: message is ignored and counted ("messages_ignored"), unless it is an e-stop.
@@ -214,36 +218,39 @@ class DashboardServer:
         Origins allowed besides the server's own (``--allow-origin``).
     max_clients : int
         Sockets open at once at most.
+    slow_s : float
+        Time [s] a client may stay behind before it is dropped (:data:`SLOW_S`).
 
     Attributes
     ----------
     counters : dict of str to int
         "controls" (passed on), "commands", "rejected_commands", "rejected_controls",
-        "connections" (accepted), "slow_dropped", "messages_ignored", "flood_closed".
+        "connections" (accepted), "snapshots_skipped" (to clients behind),
+        "slow_dropped", "messages_ignored", "flood_closed".
     guard : RequestGuard
         Its ``refused`` counts the requests refused, by reason.
     """
 
     def __init__(self, host="127.0.0.1", port=0, *, on_command, on_control=None, page=None,
                  scene=None, allow_remote=False, token=None, origins=(),
-                 max_clients=MAX_CLIENTS):  # fmt: skip
+                 max_clients=MAX_CLIENTS, slow_s=SLOW_S):  # fmt: skip
         check_loopback(host, f"--dashboard {host}:{port}", allow_remote)
         self.token = token or new_token()
         page = dashboard_page() if page is None else page
         meta = f'<meta name="loadersim-token" content="{self.token}">'.encode()
         self._page = page.replace(b"<head>", b"<head>" + meta, 1)
         self._on_command, self._on_control, self._scene = on_command, on_control, scene
-        self.max_clients = int(max_clients)
+        self.max_clients, self.slow_s = int(max_clients), float(slow_s)
         self.snapshots = Snapshots()
         self.publish = self.snapshots.publish  # the loop's: no encoding, no copy
         self.counters = dict.fromkeys(
             ("controls", "commands", "rejected_commands", "rejected_controls", "connections",
-             "slow_dropped", "messages_ignored", "flood_closed"), 0,
+             "snapshots_skipped", "slow_dropped", "messages_ignored", "flood_closed"), 0,
         )  # fmt: skip
         self.guard = RequestGuard(host, int(port), self.token, origins)
         self.reclaim = Reclaimer()  # closed sockets' garbage while the loop runs
         self._sockets: set = set()  # every open socket
-        self._viewers: set = set()  # those that get the snapshots (/ws)
+        self._viewers: dict = {}  # those that get the snapshots (/ws): since when behind
         self._text: tuple = (-1, None)  # (version, JSON text) of the newest snapshot sent
         self._loop = asyncio.new_event_loop()
         self._server = None
@@ -349,7 +356,7 @@ class DashboardServer:
         bucket, ignored = _Bucket(), 0
         try:
             if urlsplit(ws.request.path).path == "/ws":
-                self._viewers.add(ws)
+                self._viewers[ws] = None
                 text = self._encoded()
                 if text:  # the newest snapshot at once: a page shows the state as it joins
                     await ws.send(text)
@@ -370,11 +377,12 @@ class DashboardServer:
             pass
         finally:
             self._sockets.discard(ws)
-            self._viewers.discard(ws)
+            self._viewers.pop(ws, None)
             self.reclaim.closed()
 
     async def _broadcast(self) -> None:
-        """Each new snapshot, encoded once, to every viewer; slow readers dropped."""
+        """Each new snapshot, encoded once, to every viewer not behind; slow readers
+        (behind for :attr:`slow_s`) dropped."""
         from websockets.asyncio.server import broadcast
 
         seen = -1
@@ -388,15 +396,23 @@ class DashboardServer:
             text = self._encoded()
             if not text:
                 continue
-            for ws in list(self._viewers):
+            now, ready = time.monotonic(), []
+            for ws, behind in list(self._viewers.items()):
                 transport = ws.transport
-                if transport is None or transport.get_write_buffer_size() > SLOW_BYTES:
+                if transport is not None and transport.get_write_buffer_size() <= BEHIND_BYTES:
+                    self._viewers[ws] = None
+                    ready.append(ws)
+                    continue
+                self.counters["snapshots_skipped"] += 1
+                if behind is None:
+                    self._viewers[ws] = now
+                elif now - behind >= self.slow_s:  # behind for too long: a slow reader
                     self.counters["slow_dropped"] += 1
-                    self._viewers.discard(ws)
+                    self._viewers.pop(ws, None)
                     self._sockets.discard(ws)
                     if transport is not None:
                         transport.abort()
-            broadcast(self._viewers, text)
+            broadcast(ready, text)
 
     def _encoded(self) -> str | None:
         """The newest snapshot as JSON text with the scene's fields, encoded once per
