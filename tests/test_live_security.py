@@ -165,7 +165,7 @@ def test_a_foreign_page_cannot_drive(board):
     assert _raw(board, "/", token=False)[0] == 403  # the page too: it holds the token
     with pytest.raises(Exception, match="403"):
         websockets.connect(board.ws_url(), origin="http://evil.example", open_timeout=5)
-    assert board.guard.refused == {"host": 1, "origin": 3, "token": 3, "full": 0, "method": 0}
+    assert board.refused == {"host": 1, "origin": 3, "token": 3, "full": 0, "method": 0}
     assert board.calls == [] and board.counters["connections"] == 0
     # The server's own page works, with its origin, and so does a script with the token.
     own = f"http://127.0.0.1:{board.address[1]}"
@@ -211,16 +211,16 @@ def test_connections_are_capped_and_none_is_kept_after_closing(board):
     socks = [websockets.connect(board.ws_url(), open_timeout=5).__enter__()
              for _ in range(MAX_CLIENTS)]  # fmt: skip
     try:
-        assert _raw(board)[0] == 503 and board.guard.refused["full"] == 1
+        assert _raw(board)[0] == 503 and board.refused["full"] == 1
     finally:
         for ws in socks:
             ws.close()
-    _until(lambda: not board._sockets, "closed sockets were kept")
-    assert not board._viewers
+    _until(lambda: board.stats()["sockets"] == 0, "closed sockets were kept")
+    assert board.stats()["viewers"] == 0
     # Churn: each connection leaves nothing the server holds.
     _churn(board, 300)
     _until(lambda: board.counters["connections"] == MAX_CLIENTS + 300, "handshakes lost")
-    _until(lambda: not board._sockets, "churned sockets were kept")
+    _until(lambda: board.stats()["sockets"] == 0, "churned sockets were kept")
 
 
 def test_a_slow_reader_is_dropped_and_a_flood_closed(board):
@@ -254,15 +254,47 @@ def test_a_slow_reader_is_dropped_and_a_flood_closed(board):
     assert "estop" in board.calls and len(board.calls) <= 2 * MESSAGE_RATE_HZ + 1
 
 
+def test_the_dashboard_serves_from_a_process_of_its_own_whose_end_is_reported(mech):
+    # The browsers' traffic never shares the loop's interpreter: another process, and
+    # if it dies while it should serve, the loop is told (loadersim live e-stops).
+    lost = []
+    server = DashboardServer("127.0.0.1", 0, on_command=print, on_lost=lost.append)
+    try:
+        assert server._proc.pid != os.getpid() and server._proc.poll() is None
+        server._proc.kill()
+        _until(lambda: lost, "the end of the server's process was not reported", 5)
+    finally:
+        server.close()
+    assert "dashboard lost" in lost[0]
+    lt = LiveThread(mech, fs=FS, duration_s=3.0)
+    server = DashboardServer("127.0.0.1", 0, on_command=lt.loop.command,
+                             on_lost=lt.loop.emergency_stop)  # fmt: skip
+    try:
+        lt.start()
+        server._proc.kill()
+        _until(lambda: lt.loop.sv.state == ESTOP, "no e-stop when the dashboard was lost")
+        reason = lt.loop.sv.reason
+        R = lt.join()
+    finally:
+        server.close()
+    check_limits(mech, R, FS)
+    assert reason.startswith("dashboard lost")
+
+
 def test_closed_connections_garbage_is_collected_while_the_collector_is_off():
-    # The loop turns the collector off for its run; a closed connection's cycles are
-    # collected by the server's thread in batches (counted), so none pile up.
-    server = DashboardServer("127.0.0.1", 0, on_command=print)
+    # The loop turns the collector off for its run; the status server (threads of the
+    # loop's process) collects the cycles its closed connections leave, in batches.
+    server = StatusServer("127.0.0.1", 0)
     gc.collect()
     gc.freeze()
     gc.disable()
     try:
-        _churn(server, 100)
+        for _ in range(100):
+            with socket.create_connection(server.address, timeout=5) as s:
+                s.sendall(f"GET /status HTTP/1.1\r\nHost: 127.0.0.1:{server.address[1]}\r\n"
+                          "Connection: close\r\n\r\n".encode())  # fmt: skip
+                while s.recv(65536):
+                    pass
         _until(lambda: server.reclaim.collections >= 100 // 16, "no collections", 5)
         time.sleep(0.3)  # the last batch: EVERY_S after its first
         left = gc.collect()
@@ -271,7 +303,7 @@ def test_closed_connections_garbage_is_collected_while_the_collector_is_off():
         gc.unfreeze()
         server.close()
     assert server.reclaim.collections >= 100 // 16
-    assert left < 100  # about 8 objects a connection when none is collected: 800
+    assert left < 100  # what none collected leaves: several objects a request
     r = Reclaimer()
     r.closed()
     r.collect()  # the collector is on here: nothing to do, nothing counted

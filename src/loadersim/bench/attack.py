@@ -13,8 +13,9 @@ the same length, one after the other:
   attacker has the token (a careless local program: the worst case; without the token
   every handshake is refused at once).
 
-Reported: the deadline-miss rate of each run (goal: under attack within 0.5
-percentage points of the baseline), the longest cycle stall under attack (the latest
+Both with ``--spin`` (the recommended way to run the loop, docs/live.md) and, in the
+full suite, sleeping. Reported: the deadline-miss rate of each run (goal: under attack
+within 0.5 percentage points of the baseline), the longest cycle stall under attack (the latest
 start or the longest compute, goal <= 20 ms), the dashboard's counters, and the live
 process's resident memory before and after the churn (goal: 10 000 cycles grow it by
 under 5 MB). No goal is asserted.
@@ -36,7 +37,7 @@ from ..mechanism.geometry import Mechanism
 from ._common import Measurement
 from .live import FS, load_note, sink_socket, start_sender, stop_process
 
-__all__ = ["attacked_run", "run"]
+__all__ = ["attacked_run", "rows", "run"]
 
 #: The attacker (a fresh interpreter, standard library only): argv host, port, token,
 #: churn cycles, flood messages. Prints a JSON line of what it saw.
@@ -163,17 +164,19 @@ def _viewer(url: str, stop: threading.Event) -> None:
         return
 
 
-def attacked_run(mech: Mechanism, seconds: float, churn: int, attack: bool) -> dict:
-    """``seconds`` of the loop with its dashboard, attacked or not: the loop's summary,
-    the dashboard's report, the attacker's (None without), RSS before and after [MB]."""
+def attacked_run(mech: Mechanism, seconds: float, churn: int, attack: bool,
+                 spin: bool = True) -> dict:  # fmt: skip
+    """``seconds`` of the loop with its dashboard (``spin``: ``--spin``), attacked or not:
+    the loop's summary, the dashboard's report, the attacker's (None without), RSS
+    before and after [MB]."""
     from ..cli.live_run import dashboard_view
 
     source = UdpSource("127.0.0.1", 0)
     sink = sink_socket()
     output = UdpOutput(*sink.getsockname())
     page, scene = dashboard_view(mech)
-    loop = LiveLoop(mech, source, LiveSettings(fs=FS, duration_s=seconds), outputs=[output],
-                    platform=VirtualPlatform(mech, FS))  # fmt: skip
+    settings = LiveSettings(fs=FS, duration_s=seconds, spin=spin)
+    loop = LiveLoop(mech, source, settings, outputs=[output], platform=VirtualPlatform(mech, FS))
     from ..live.dashboard import dashboard_page
 
     board = DashboardServer(on_command=loop.command, page=dashboard_page(page), scene=scene)
@@ -220,22 +223,21 @@ def _stall_ms(summary: dict) -> float:
     return max(tm["late"]["max_us"], tm["compute"]["max_us"]) * 1e-3
 
 
-def run(quick: bool = False) -> list[Measurement]:
-    """The two runs (quick: 8 s each, 1 000 churn cycles; full: 40 s each, 10 000)."""
-    mech = Mechanism.reference()
-    seconds, churn = (8.0, 1000) if quick else (40.0, 10_000)
+def rows(mech: Mechanism, seconds: float, churn: int, spin: bool) -> list[Measurement]:
+    """The three figures of one pair of runs (without, then under attack)."""
     load0 = load_note()
-    base = attacked_run(mech, seconds, churn, attack=False)
-    hit = attacked_run(mech, seconds, churn, attack=True)
+    base = attacked_run(mech, seconds, churn, attack=False, spin=spin)
+    hit = attacked_run(mech, seconds, churn, attack=True, spin=spin)
     miss_b = 100 * base["summary"]["timing"]["deadline_miss_fraction"]
     miss_a = 100 * hit["summary"]["timing"]["deadline_miss_fraction"]
     d, a = hit["dashboard"], hit.get("attacker", {})
     refused = {k: v for k, v in d["refused"].items() if v}
     grown = hit["rss_after_mb"] - hit["rss_before_mb"]
     grown_b = base["rss_after_mb"] - base["rss_before_mb"]
+    mode = "--spin" if spin else "sleeping"
     return [
         Measurement(
-            f"deadline misses under attack ({seconds:g} s at 1 kHz, sleeping)",
+            f"deadline misses under attack ({seconds:g} s at 1 kHz, {mode})",
             miss_a,
             "%",
             baseline="the same run without the attack, just before",
@@ -247,25 +249,40 @@ def run(quick: bool = False) -> list[Measurement]:
             f"after: {load_note()}",
         ),
         Measurement(
-            "longest cycle stall under attack",
+            f"longest cycle stall under attack ({mode})",
             1e-3 * _stall_ms(hit["summary"]),
             "s",
             baseline="the same run without the attack",
             baseline_value=1e-3 * _stall_ms(base["summary"]),
             goal="<= 20 ms",
             note="the latest start of a cycle after its deadline, or the longest compute; "
-            f"{hit['summary']['counters']['resyncs']} resyncs",
+            f"{hit['summary']['counters']['resyncs']} resyncs "
+            f"({base['summary']['counters']['resyncs']} without)",
         ),
         Measurement(
-            f"resident memory grown over {a.get('churned', 0)} connect/close cycles",
+            f"resident memory grown over {a.get('churned', 0)} connect/close cycles ({mode})",
             grown,
             "MB",
             baseline="the same run without the attack",
             baseline_value=grown_b,
             goal="< 5 MB for 10 000 cycles",
             note=f"dashboard: {d['connections']} connections, refused {refused}, "
+            f"{d['snapshots_skipped']} snapshots skipped to clients behind, "
             f"{d['slow_dropped']} slow readers dropped, {d['messages_ignored']} messages "
             f"ignored, {d['flood_closed']} floods closed, {d['rejected_commands']} commands "
             f"rejected; {d['gc_collections']} collections, the longest {d['gc_max_us']:.0f} us",
         ),
     ]
+
+
+def run(quick: bool = False) -> list[Measurement]:
+    """The pairs of runs (quick: 8 s each with --spin, 1 000 churn cycles; full: 40 s
+    each, with --spin and sleeping, 10 000). A short run of the loop first loads the
+    compiled kernels, so that neither measured run pays for it."""
+    mech = Mechanism.reference()
+    attacked_run(mech, 1.0, 0, attack=False)  # warm-up: kernels, imports
+    seconds, churn = (8.0, 1000) if quick else (40.0, 10_000)
+    out = rows(mech, seconds, churn, spin=True)
+    if not quick:
+        out += rows(mech, seconds, churn, spin=False)
+    return out

@@ -93,11 +93,11 @@ def loop_rate(req: LiveRequest, source) -> float:
     return DEFAULT_RATE_HZ
 
 
-def dashboard_view(mech) -> tuple[str, object]:
+def dashboard_view(mech) -> tuple[str, dict]:
     """The dashboard's viewer page (the design's scene; its charts fed live) and the
-    function that turns a status snapshot into the scene's frame (in the server's thread:
-    the forward problem of the commanded lengths, the joint centres)."""
-    from ..mechanism.kinematics import forward, pose_from_angles
+    scene's specification for the dashboard's server (:class:`DashboardServer`'s
+    ``scene``: the design and the joint centres its process computes for each snapshot
+    by the forward problem of the commanded lengths)."""
     from ..output.view import render_view
     from ..output.view_model import POINTS
     from .view import view_model_of
@@ -107,24 +107,11 @@ def dashboard_view(mech) -> tuple[str, object]:
     cols = {"t": np.array([0.0, 1.0]), "roll": z, "pitch": z, "sd1": z, "sd4": z, "F1": z,
             "F4": z, "s1": np.full(2, s0[0]), "s4": np.full(2, s0[1])}  # fmt: skip
     page = render_view(view_model_of(mech, cols, title="loadersim live", kind="live"))
-
-    def scene(status: dict) -> dict:
-        s, sd, F = status["s"], status["sd"], status["F"]
-        pose = forward(mech, np.asarray(s, dtype=float), strict=False)
-        if not bool(np.all(pose.assembled)):
-            return {}
-        pts = pose_from_angles(mech, pose.q, strict=False).points
-        roll, pitch = (float(x) for x in pose.q)
-        frame = {"t": status["t"], "s1": s[0], "s4": s[1], "sd1": sd[0], "sd4": sd[1],
-                 "F1": F[0], "F4": F[1], "roll": roll, "pitch": pitch}  # fmt: skip
-        frame["points"] = {n: np.asarray(pts[n], dtype=float).tolist() for n in POINTS}
-        return {"frame": frame}
-
-    return page, scene
+    return page, {"design": mech.to_dict(), "points": list(POINTS)}
 
 
 def _dashboard(spec: str, loop, mech, req: LiveRequest):
-    from ..live.dashboard import DashboardServer, dashboard_page
+    from ..live.dashboard import DashboardError, DashboardServer, dashboard_page
 
     host, _, port = spec.rpartition(":")
     if not host or not port.isdigit() or int(port) > 65535:
@@ -136,11 +123,10 @@ def _dashboard(spec: str, loop, mech, req: LiveRequest):
         page = dashboard_page(viewer)
         return DashboardServer(host, int(port), on_command=loop.command, on_control=on_control,
                                page=page, scene=scene, allow_remote=req.allow_remote,
-                               token=req.token, origins=req.origins)  # fmt: skip
-    except OSError as exc:
-        raise InputError(
-            f"--dashboard-at {spec}: cannot listen there ({exc.strerror or exc})"
-        ) from None
+                               token=req.token, origins=req.origins,
+                               on_lost=loop.emergency_stop)  # fmt: skip
+    except DashboardError as exc:
+        raise InputError(f"--dashboard-at {spec}: cannot listen there ({exc})") from None
 
 
 def _source_options(req: LiveRequest) -> dict:

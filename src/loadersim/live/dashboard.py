@@ -13,34 +13,37 @@ source's ``set_controls`` (a driven source: ``--source loader``); ``/ws/controls
 takes the same messages and sends no snapshots.
 
 Every request passes the :class:`~loadersim.live.guard.RequestGuard` first (Host,
-Origin, token; HTTP 403, counted). The server is one thread running one asyncio event
-loop, whatever the number of browsers: at most ``max_clients`` sockets at once (503
-beyond), each snapshot encoded once for all of them, a client with more than
+Origin, token; HTTP 403, counted). The server runs in a process of its own
+(:mod:`loadersim.live.dashboard_server`): the browsers' traffic never holds the live
+loop's interpreter lock nor leaves garbage in its heap. It is one asyncio event loop,
+whatever the number of browsers: at most ``max_clients`` sockets at once (503 beyond),
+each snapshot encoded once for all of them, a client with more than
 :data:`BEHIND_BYTES` unsent skipped (the newest snapshot only, never a queue) and
-dropped after :data:`SLOW_S` behind, at most :data:`MESSAGE_RATE_HZ` messages a second read
-from a socket (beyond: ignored and counted, an e-stop never; :data:`FLOOD_LIMIT`
-ignored and the socket is closed). The loop only swaps in the newest snapshot and never
-waits for a browser.
+dropped after :data:`SLOW_S` behind, at most :data:`MESSAGE_RATE_HZ` messages a second
+read from a socket (beyond: ignored and counted, an e-stop never; :data:`FLOOD_LIMIT`
+ignored and the socket is closed). The loop writes each snapshot to the server's pipe
+without waiting (a full pipe drops it, counted); a thread of the loop's process hands
+the commands and controls that come back to the loop.
 """
 
 from __future__ import annotations
 
-import asyncio
 import json
 import math
+import os
+import subprocess
+import sys
 import threading
-import time
 from importlib import resources
-from urllib.parse import urlsplit
 
 from .addresses import check_loopback
-from .guard import RequestGuard, new_token
-from .outputs import Snapshots, status_json
-from .reclaim import Reclaimer
+from .guard import REFUSALS, new_token
+from .outputs import status_json
 
 __all__ = [
     "CONTROL_RANGES",
     "MAX_CLIENTS",
+    "DashboardError",
     "DashboardServer",
     "check_command",
     "check_control",
@@ -82,6 +85,12 @@ MESSAGE_RATE_HZ = 200.0
 FLOOD_LIMIT = 1000
 #: How often the server looks for a new snapshot [s]: a fifth of the 20 ms between them.
 POLL_S = 0.004
+#: How long the server process may take to bind its port [s] (a loaded machine).
+START_TIMEOUT_S = 30.0
+
+
+class DashboardError(OSError):
+    """The dashboard's server could not start (its port taken, its process gone)."""
 
 
 def check_control(control) -> tuple[float, float, float, int]:
@@ -161,54 +170,31 @@ def check_command(msg) -> str:
     return name
 
 
-def _parse(message):
-    """A message's JSON, or None when it does not parse (however deep: RecursionError)."""
-    try:
-        return json.loads(message)
-    except (ValueError, RecursionError, TypeError):
-        return None
-
-
-class _Bucket:
-    """A token bucket of :data:`MESSAGE_RATE_HZ` messages a second, as many at once."""
-
-    __slots__ = ("level", "t")
-
-    def __init__(self) -> None:
-        self.level, self.t = MESSAGE_RATE_HZ, time.monotonic()
-
-    def take(self) -> bool:
-        now = time.monotonic()
-        self.level = min(MESSAGE_RATE_HZ, self.level + (now - self.t) * MESSAGE_RATE_HZ)
-        self.t = now
-        if self.level < 1.0:
-            return False
-        self.level -= 1.0
-        return True
-
-
 class DashboardServer:
-    """The dashboard on (host, port) (port 0: a free one, see :attr:`address`).
+    """The dashboard on (host, port) (port 0: a free one, see :attr:`address`), served by
+    a process of its own (:mod:`loadersim.live.dashboard_server`).
 
     Parameters
     ----------
     on_command : callable
-        Called (in the server's thread) with each command's name; it must be
-        thread-safe (:meth:`LiveLoop.command` is). Unknown commands are answered with an
-        error message and counted (``counters["rejected_commands"]``), not passed on.
+        Called (in a thread of this process) with each command's name (one of
+        :data:`loadersim.live.settings.COMMANDS`; others are answered with an error and
+        counted, ``counters["rejected_commands"]``); it must be thread-safe
+        (:meth:`LiveLoop.command` is).
     on_control : callable, optional
-        ``on_control(accelerator, brake, steering, direction)``, called (in the server's
-        thread) with each valid control message; it must be thread-safe (a driven
-        source's ``set_controls`` is). Invalid ones (:func:`check_control`) are answered
-        with an error and counted (``counters["rejected_controls"]``), not passed on;
-        without ``on_control`` (a source that is not driven) every control message is
-        answered ``{"error": "this source takes no controls", "refused": "control"}``.
+        ``on_control(accelerator, brake, steering, direction)``, called (in that thread)
+        with each valid control message; it must be thread-safe (a driven source's
+        ``set_controls`` is). Invalid ones (:func:`check_control`) are answered with an
+        error and counted (``counters["rejected_controls"]``); without ``on_control`` (a
+        source that is not driven) every control message is answered ``{"error": "this
+        source takes no controls", "refused": "control"}``.
     page : bytes, optional
         The page served at ``/`` (default :func:`dashboard_page`); the token goes into
         its ``<head>``.
-    scene : callable, optional
-        ``scene(status) -> dict`` of extra fields for each snapshot sent (the 3D view's
-        joint positions), computed in the server's thread, once a snapshot.
+    scene : dict, optional
+        ``{"design": mech.to_dict(), "points": [names]}``: each snapshot sent gets the
+        3D view's frame of the commanded lengths (joint centres), computed by the
+        server's process (:func:`loadersim.cli.live_run.dashboard_view` makes it).
     allow_remote : bool
         Listen beyond the loopback address.
     token : str, optional
@@ -220,57 +206,64 @@ class DashboardServer:
         Sockets open at once at most.
     slow_s : float
         Time [s] a client may stay behind before it is dropped (:data:`SLOW_S`).
+    on_lost : callable, optional
+        Called (once, in that thread) with a reason if the server's process ends while
+        it should run (``loadersim live`` e-stops: the operator's station is gone).
 
     Attributes
     ----------
     counters : dict of str to int
-        "controls" (passed on), "commands", "rejected_commands", "rejected_controls",
-        "connections" (accepted), "snapshots_skipped" (to clients behind),
-        "slow_dropped", "messages_ignored", "flood_closed".
-    guard : RequestGuard
-        Its ``refused`` counts the requests refused, by reason.
+        The server's counts, fetched from its process when read: "controls" (passed
+        on), "commands", "rejected_commands", "rejected_controls", "connections"
+        (accepted), "snapshots_skipped" (to clients behind), "slow_dropped",
+        "messages_ignored", "flood_closed"; and this side's "snapshots_dropped" (the
+        pipe full).
+    refused : dict of str to int
+        Requests refused, by reason (:data:`~loadersim.live.guard.REFUSALS`).
+
+    Raises
+    ------
+    DashboardError
+        The port cannot be bound (its reason), or the process did not start.
     """
 
     def __init__(self, host="127.0.0.1", port=0, *, on_command, on_control=None, page=None,
                  scene=None, allow_remote=False, token=None, origins=(),
-                 max_clients=MAX_CLIENTS, slow_s=SLOW_S):  # fmt: skip
+                 max_clients=MAX_CLIENTS, slow_s=SLOW_S, on_lost=None):  # fmt: skip
         check_loopback(host, f"--dashboard {host}:{port}", allow_remote)
         self.token = token or new_token()
         page = dashboard_page() if page is None else page
-        meta = f'<meta name="loadersim-token" content="{self.token}">'.encode()
-        self._page = page.replace(b"<head>", b"<head>" + meta, 1)
-        self._on_command, self._on_control, self._scene = on_command, on_control, scene
-        self.max_clients, self.slow_s = int(max_clients), float(slow_s)
-        self.snapshots = Snapshots()
-        self.publish = self.snapshots.publish  # the loop's: no encoding, no copy
-        self.counters = dict.fromkeys(
-            ("controls", "commands", "rejected_commands", "rejected_controls", "connections",
-             "snapshots_skipped", "slow_dropped", "messages_ignored", "flood_closed"), 0,
+        self._on_command, self._on_control, self._on_lost = on_command, on_control, on_lost
+        self._stats = {"counters": {}, "refused": dict.fromkeys(REFUSALS, 0)}
+        self._dropped = 0
+        self._pending = b""  # a snapshot's rest the pipe did not take at once
+        self._write = threading.Lock()  # the loop's snapshots and a test's syncs
+        self._synced = threading.Condition()
+        self._sync_seen = self._sync_sent = 0
+        self._closing = False
+        config = {"host": host, "port": int(port), "token": self.token,
+                  "origins": list(origins), "page": page.decode("utf-8"), "scene": scene,
+                  "max_clients": int(max_clients), "slow_s": float(slow_s),
+                  "controls": on_control is not None}  # fmt: skip
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "loadersim.live.dashboard_server"], stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE, start_new_session=True,
         )  # fmt: skip
-        self.guard = RequestGuard(host, int(port), self.token, origins)
-        self.reclaim = Reclaimer()  # closed sockets' garbage while the loop runs
-        self._sockets: set = set()  # every open socket
-        self._viewers: dict = {}  # those that get the snapshots (/ws): since when behind
-        self._text: tuple = (-1, None)  # (version, JSON text) of the newest snapshot sent
-        self._loop = asyncio.new_event_loop()
-        self._server = None
-        self._failed: BaseException | None = None
-        ready = threading.Event()
-        self._thread = threading.Thread(
-            target=self._serve, args=(host, int(port), ready), daemon=True, name="dashboard"
-        )
-        self._thread.start()
-        ready.wait()
-        if self._failed is not None:
-            self._thread.join()
-            raise self._failed
-        self.address = self._server.sockets[0].getsockname()[:2]
-        self.guard.port = self.address[1]
+        self._proc.stdin.write(json.dumps(config).encode() + b"\n")
+        self._proc.stdin.flush()
+        self._fd = self._proc.stdin.fileno()
+        first = self._proc.stdout.readline()
+        answer = json.loads(first) if first.strip() else {"failed": "the process ended"}
+        if "ready" not in answer:
+            self._proc.kill()
+            self._proc.wait()
+            raise DashboardError(answer["failed"])
+        self.address = tuple(answer["ready"])
+        os.set_blocking(self._fd, False)  # the loop never waits for the server
+        self._reader = threading.Thread(target=self._read, daemon=True, name="dashboard")
+        self._reader.start()
 
-    # The counters under their names before the server had a dict of them.
-    rejected_commands = property(lambda self: self.counters["rejected_commands"])
-    rejected_controls = property(lambda self: self.counters["rejected_controls"])
-    controls = property(lambda self: self.counters["controls"])
+    # ------------------------------------------------------------------ addresses
 
     @property
     def url(self) -> str:
@@ -283,194 +276,133 @@ class DashboardServer:
         """A socket's address with the token (``path``: ``/ws`` or ``/ws/controls``)."""
         return "ws" + self.url[4:].replace("/?token=", f"{path}?token=", 1)
 
+    # ------------------------------------------------------------------ the loop's side
+
+    def publish(self, status: dict) -> None:
+        """Hand the server the newest snapshot (the loop's thread; never blocks: while
+        the pipe is full, snapshots are dropped, counted)."""
+        data = status_json(status) + b"\n"
+        with self._write:
+            if self._pending:  # the rest of one the pipe took in part: it goes first
+                self._pending = self._put(self._pending)
+                if self._pending:
+                    self._dropped += 1
+                    return
+            rest = self._put(data)
+            if rest is data:  # none of it went: dropped whole, the stream stays whole
+                self._dropped += 1
+            else:
+                self._pending = rest
+
+    def _put(self, data: bytes) -> bytes:
+        """Write what the pipe takes now; the rest (``data`` itself: nothing went)."""
+        try:
+            n = os.write(self._fd, data)
+        except BlockingIOError:
+            return data
+        except OSError:  # the process is gone: the reader says so
+            return b""
+        return data[n:] if n else data
+
+    # ------------------------------------------------------------------ the server's side
+
+    def _read(self) -> None:
+        for line in self._proc.stdout:
+            msg = json.loads(line)
+            if "cmd" in msg:
+                self._call(self._on_command, msg["cmd"])
+            elif "control" in msg:
+                try:
+                    self._on_control(*msg["control"])
+                except Exception as exc:  # the source refused it: the page is told
+                    self._tell(f"!refused {msg.get('id', 0)} {str(exc).splitlines()[0]}\n")
+            if "stats" in msg:
+                self._stats = msg["stats"]
+            if "synced" in msg:
+                with self._synced:
+                    self._sync_seen = max(self._sync_seen, msg["synced"])
+                    if msg["synced"] < 0:
+                        self._sync_seen = float("inf")
+                    self._synced.notify_all()
+        with self._synced:
+            self._sync_seen = float("inf")
+            self._synced.notify_all()
+        if not self._closing and self._on_lost is not None:
+            self._on_lost("dashboard lost (its server's process ended)")
+
+    @staticmethod
+    def _call(fn, *args) -> None:
+        try:
+            fn(*args)
+        except Exception:  # the loop refused it (ended): nothing for the server to do
+            pass
+
+    def _tell(self, line: str) -> None:
+        """A request line to the server's process (blocking: a few bytes)."""
+        with self._write:
+            try:
+                os.set_blocking(self._fd, True)
+                if self._pending:
+                    os.write(self._fd, self._pending)
+                    self._pending = b""
+                os.write(self._fd, line.encode("utf-8"))
+            except OSError:
+                pass
+            finally:
+                try:
+                    os.set_blocking(self._fd, False)
+                except OSError:
+                    pass
+
+    def _sync(self) -> dict:
+        """The server's newest counts: asks its process and waits (at most 2 s); once
+        closed, its last."""
+        if self._closing or self._proc.poll() is not None:
+            return self._stats
+        with self._write:
+            self._sync_sent += 1
+            n = self._sync_sent
+        self._tell(f"!sync {n}\n")
+        with self._synced:
+            self._synced.wait_for(lambda: self._sync_seen >= n, 2.0)
+        return self._stats
+
+    @property
+    def counters(self) -> dict:
+        return {**self._sync()["counters"], "snapshots_dropped": self._dropped}
+
+    @property
+    def refused(self) -> dict:
+        return dict(self._sync()["refused"])
+
+    def stats(self) -> dict:
+        """The server's counts and its open sockets ("sockets", "viewers")."""
+        return self._sync()
+
+    # The counters under their names before the server had a dict of them.
+    rejected_commands = property(lambda self: self.counters["rejected_commands"])
+    rejected_controls = property(lambda self: self.counters["rejected_controls"])
+    controls = property(lambda self: self.counters["controls"])
+
     def report(self) -> dict:
         """The counters and the refusals, for the run's summary (no token)."""
-        gc_ = {"gc_collections": self.reclaim.collections, "gc_max_us": self.reclaim.max_us}
-        return {**self.counters, **gc_, "refused": dict(self.guard.refused)}
-
-    # ------------------------------------------------------------------ the thread
-
-    def _serve(self, host: str, port: int, ready: threading.Event) -> None:
-        asyncio.set_event_loop(self._loop)
-        try:
-            self._server = self._loop.run_until_complete(self._listen(host, port))
-        except BaseException as exc:  # an OSError: port taken; handed back
-            self._failed = exc
-            ready.set()
-            self._loop.close()
-            return
-        ready.set()
-        self._broadcaster = self._loop.create_task(self._broadcast())
-        try:
-            self._loop.run_forever()
-        finally:
-            self._loop.close()
-
-    async def _listen(self, host: str, port: int):
-        from websockets.asyncio.server import serve
-
-        return await serve(
-            self._handler, host, port, process_request=self._http, max_size=MAX_FRAME,
-            compression=None, ping_interval=5.0, ping_timeout=5.0, close_timeout=1.0,
-            open_timeout=5.0, server_header=None,
-        )  # fmt: skip
-
-    def _http(self, connection, request):
-        from websockets.datastructures import Headers
-        from websockets.http11 import Response
-
-        method = getattr(request, "method", "GET")
-        path = urlsplit(request.path).path
-        socket_path = path in ("/ws", CONTROLS_PATH)
-        known = socket_path or path in ("/", "/index.html", "/favicon.ico")
-        needs = path != "/favicon.ico"
-        refusal = self.guard.check(method, request.path, request.headers, needs_token=needs)
-        if refusal is None and socket_path and len(self._sockets) >= self.max_clients:
-            refusal = self.guard.full()
-        if refusal is not None:
-            self.reclaim.closed()  # a refused handshake leaves its garbage too
-            status, _, text = refusal
-            return connection.respond(status, text)
-        if socket_path:
-            return None  # the WebSocket handshake goes on
-        if not known:
-            return connection.respond(404, "GET /?token=... or the WebSocket /ws\n")
-        if path == "/favicon.ico":  # asked for by every browser: none, no error
-            return Response(204, "No Content", Headers([("Content-Length", "0")]), b"")
-        headers = Headers(
-            [("Content-Type", "text/html; charset=utf-8"),
-             ("Content-Length", str(len(self._page))), ("Cache-Control", "no-store"),
-             ("Referrer-Policy", "no-referrer")]
-        )  # fmt: skip
-        return Response(200, "OK", headers, b"" if method == "HEAD" else self._page)
-
-    async def _handler(self, ws) -> None:
-        from websockets.exceptions import ConnectionClosed
-
-        if len(self._sockets) >= self.max_clients:  # handshakes that raced past the check
-            self.guard.full()
-            await ws.close(1013, "too many connections")
-            return
-        self.counters["connections"] += 1
-        self._sockets.add(ws)
-        bucket, ignored = _Bucket(), 0
-        try:
-            if urlsplit(ws.request.path).path == "/ws":
-                self._viewers[ws] = None
-                text = self._encoded()
-                if text:  # the newest snapshot at once: a page shows the state as it joins
-                    await ws.send(text)
-            async for message in ws:
-                estop = isinstance(message, str) and "estop" in message
-                if not (bucket.take() or estop):
-                    self.counters["messages_ignored"] += 1
-                    ignored += 1
-                    if ignored >= FLOOD_LIMIT:
-                        self.counters["flood_closed"] += 1
-                        await ws.close(1008, "too many messages")
-                        return
-                    continue
-                reply = self._message(message)
-                if reply is not None:
-                    await ws.send(json.dumps(reply))
-        except ConnectionClosed:
-            pass
-        finally:
-            self._sockets.discard(ws)
-            self._viewers.pop(ws, None)
-            self.reclaim.closed()
-
-    async def _broadcast(self) -> None:
-        """Each new snapshot, encoded once, to every viewer not behind; slow readers
-        (behind for :attr:`slow_s`) dropped."""
-        from websockets.asyncio.server import broadcast
-
-        seen = -1
-        while not self.snapshots.closed:
-            await asyncio.sleep(POLL_S)
-            self.reclaim.collect()
-            version = self.snapshots.version
-            if version == seen or not self._viewers:  # nothing new, or nobody to send to
-                continue
-            seen = version
-            text = self._encoded()
-            if not text:
-                continue
-            now, ready = time.monotonic(), []
-            for ws, behind in list(self._viewers.items()):
-                transport = ws.transport
-                if transport is not None and transport.get_write_buffer_size() <= BEHIND_BYTES:
-                    self._viewers[ws] = None
-                    ready.append(ws)
-                    continue
-                self.counters["snapshots_skipped"] += 1
-                if behind is None:
-                    self._viewers[ws] = now
-                elif now - behind >= self.slow_s:  # behind for too long: a slow reader
-                    self.counters["slow_dropped"] += 1
-                    self._viewers.pop(ws, None)
-                    self._sockets.discard(ws)
-                    if transport is not None:
-                        transport.abort()
-            broadcast(ready, text)
-
-    def _encoded(self) -> str | None:
-        """The newest snapshot as JSON text with the scene's fields, encoded once per
-        snapshot (None: none yet, or one the scene cannot draw)."""
-        version, status = self.snapshots.version, self.snapshots.latest
-        if self._text[0] != version:
-            text = None
-            if status:
-                try:
-                    extra = self._scene(status) if self._scene else {}
-                    text = status_json({**status, **extra}).decode()
-                except Exception:  # a snapshot the scene cannot draw: skip it
-                    text = None
-            self._text = (version, text)
-        return self._text[1]
-
-    def _message(self, message) -> dict | None:
-        """What a message from the page does, and the answer (None: no answer; a valid
-        control message, sent ten times a second, is answered by the next snapshots)."""
-        if len(message) > MAX_MESSAGE:
-            self.counters["rejected_commands"] += 1
-            return {"error": f"a message of {len(message)} bytes: at most {MAX_MESSAGE}"}
-        msg = _parse(message)
-        if isinstance(msg, dict) and "control" in msg:
-            return self._control(msg["control"])
-        try:
-            name = check_command(msg)
-            self._on_command(name)
-        except Exception as exc:  # a bad message: say so, count it, go on
-            self.counters["rejected_commands"] += 1
-            return {"error": str(exc) if msg is not None else "give a JSON object"}
-        self.counters["commands"] += 1
-        return {"ack": name}
-
-    def _control(self, control) -> dict | None:
-        try:
-            if self._on_control is None:
-                raise ValueError(NO_CONTROLS)
-            self._on_control(*check_control(control))
-        except Exception as exc:  # refused here or by the source: say so, go on
-            self.counters["rejected_controls"] += 1
-            return {"error": str(exc), "refused": "control"}
-        self.counters["controls"] += 1
-        return None
+        stats = self._sync()
+        return {**stats["counters"], "snapshots_dropped": self._dropped,
+                "refused": dict(stats["refused"])}  # fmt: skip
 
     def close(self) -> None:
-        """Close every socket and stop the server's thread (waits at most a few seconds)."""
-        self.snapshots.close()
-        if self._thread.is_alive() and not self._loop.is_closed():
-            future = asyncio.run_coroutine_threadsafe(self._shutdown(), self._loop)
+        """Stop the server's process (its sockets close; at most a few seconds)."""
+        self._closing = True
+        with self._write:
             try:
-                future.result(5.0)
-            except Exception:  # a loop already stopping: nothing to wait for
+                os.set_blocking(self._fd, True)
+                self._proc.stdin.write(b"!close\n")
+                self._proc.stdin.close()
+            except (OSError, ValueError):
                 pass
-            self._loop.call_soon_threadsafe(self._loop.stop)
-        self._thread.join(5.0)
-
-    async def _shutdown(self) -> None:
-        self._broadcaster.cancel()
-        self._server.close()
-        await self._server.wait_closed()
+        try:
+            self._proc.wait(5.0)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.wait()
+        self._reader.join(5.0)
