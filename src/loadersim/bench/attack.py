@@ -13,17 +13,23 @@ the same length, one after the other:
   attacker has the token (a careless local program: the worst case; without the token
   every handshake is refused at once).
 
-Both with ``--spin`` (the recommended way to run the loop, docs/live.md) and, in the
-full suite, sleeping. Reported: the deadline-miss rate of each run (goal: under attack
-within 0.5 percentage points of the baseline), the longest cycle stall under attack (the latest
-start or the longest compute, goal <= 20 ms), the dashboard's counters, and the live
-process's resident memory before and after the churn (goal: 10 000 cycles grow it by
-under 5 MB). No goal is asserted.
+With ``--spin`` (the recommended way to run the loop, docs/live.md), with ``--spin
+--realtime`` where this process may use SCHED_FIFO (root), and, in the full suite,
+sleeping. The dashboard's server is a process of its own
+(:mod:`loadersim.live.dashboard_server`), so what the attack costs reaches the loop
+only as CPU time taken on the machine: ``--realtime`` keeps the loop's core for it.
+
+Reported: the deadline-miss rate of each run (goal: under attack within 0.5 percentage
+points of the baseline), the longest cycle stall under attack (the latest start or the
+longest compute, goal <= 20 ms), the dashboard's counters, and the live process's
+resident memory before and after the churn (goal: 10 000 cycles grow it by under 5 MB).
+No goal is asserted.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import threading
@@ -37,7 +43,7 @@ from ..mechanism.geometry import Mechanism
 from ._common import Measurement
 from .live import FS, load_note, sink_socket, start_sender, stop_process
 
-__all__ = ["attacked_run", "rows", "run"]
+__all__ = ["attacked_run", "realtime_allowed", "rows", "run"]
 
 #: The attacker (a fresh interpreter, standard library only): argv host, port, token,
 #: churn cycles, flood messages. Prints a JSON line of what it saw.
@@ -133,6 +139,7 @@ for t in threads:
     t.start()
 for t in threads:
     t.join()
+seen["cpu_s"] = round(time.process_time(), 2)
 print(json.dumps(seen))
 """
 
@@ -165,17 +172,17 @@ def _viewer(url: str, stop: threading.Event) -> None:
 
 
 def attacked_run(mech: Mechanism, seconds: float, churn: int, attack: bool,
-                 spin: bool = True) -> dict:  # fmt: skip
-    """``seconds`` of the loop with its dashboard (``spin``: ``--spin``), attacked or not:
-    the loop's summary, the dashboard's report, the attacker's (None without), RSS
-    before and after [MB]."""
+                 spin: bool = True, realtime: bool = False) -> dict:  # fmt: skip
+    """``seconds`` of the loop with its dashboard (``spin``: ``--spin``, ``realtime``:
+    ``--realtime``), attacked or not: the loop's summary, the dashboard's report, the
+    attacker's (None without), RSS before and after [MB]."""
     from ..cli.live_run import dashboard_view
 
     source = UdpSource("127.0.0.1", 0)
     sink = sink_socket()
     output = UdpOutput(*sink.getsockname())
     page, scene = dashboard_view(mech)
-    settings = LiveSettings(fs=FS, duration_s=seconds, spin=spin)
+    settings = LiveSettings(fs=FS, duration_s=seconds, spin=spin, realtime=realtime)
     loop = LiveLoop(mech, source, settings, outputs=[output], platform=VirtualPlatform(mech, FS))
     from ..live.dashboard import dashboard_page
 
@@ -223,18 +230,32 @@ def _stall_ms(summary: dict) -> float:
     return max(tm["late"]["max_us"], tm["compute"]["max_us"]) * 1e-3
 
 
-def rows(mech: Mechanism, seconds: float, churn: int, spin: bool) -> list[Measurement]:
+def realtime_allowed() -> bool:
+    """Whether this process may run a thread under SCHED_FIFO (``--realtime``)."""
+    from ..errors import InputError
+    from ..live.timing import realtime_begin, realtime_end
+
+    try:
+        realtime_end(realtime_begin())
+    except InputError:
+        return False
+    return True
+
+
+def rows(mech: Mechanism, seconds: float, churn: int, spin: bool,
+         realtime: bool = False) -> list[Measurement]:  # fmt: skip
     """The three figures of one pair of runs (without, then under attack)."""
     load0 = load_note()
-    base = attacked_run(mech, seconds, churn, attack=False, spin=spin)
-    hit = attacked_run(mech, seconds, churn, attack=True, spin=spin)
+    base = attacked_run(mech, seconds, churn, attack=False, spin=spin, realtime=realtime)
+    hit = attacked_run(mech, seconds, churn, attack=True, spin=spin, realtime=realtime)
     miss_b = 100 * base["summary"]["timing"]["deadline_miss_fraction"]
     miss_a = 100 * hit["summary"]["timing"]["deadline_miss_fraction"]
-    d, a = hit["dashboard"], hit.get("attacker", {})
+    d, a = hit["dashboard"], dict(hit.get("attacker", {}))
+    cpu = a.pop("cpu_s", float("nan")) + d.get("cpu_s", float("nan"))
     refused = {k: v for k, v in d["refused"].items() if v}
     grown = hit["rss_after_mb"] - hit["rss_before_mb"]
     grown_b = base["rss_after_mb"] - base["rss_before_mb"]
-    mode = "--spin" if spin else "sleeping"
+    mode = ("--spin" if spin else "sleeping") + (" --realtime" if realtime else "")
     return [
         Measurement(
             f"deadline misses under attack ({seconds:g} s at 1 kHz, {mode})",
@@ -245,7 +266,9 @@ def rows(mech: Mechanism, seconds: float, churn: int, spin: bool) -> list[Measur
             goal="within 0.5 percentage points of the baseline",
             note=f"{hit['summary']['counters']['deadline_misses']} misses in "
             f"{hit['summary']['cycles']} cycles ({base['summary']['counters']['deadline_misses']}"
-            f" in {base['summary']['cycles']} without); attacker: {a}; before: {load0}; "
+            f" in {base['summary']['cycles']} without); attacker: {a}; the attacker's and the "
+            f"dashboard's processes used {cpu:.1f} CPU-s in the {seconds:g} s "
+            f"({cpu / seconds:.2f} of the {os.cpu_count()} cores); before: {load0}; "
             f"after: {load_note()}",
         ),
         Measurement(
@@ -270,19 +293,23 @@ def rows(mech: Mechanism, seconds: float, churn: int, spin: bool) -> list[Measur
             f"{d['snapshots_skipped']} snapshots skipped to clients behind, "
             f"{d['slow_dropped']} slow readers dropped, {d['messages_ignored']} messages "
             f"ignored, {d['flood_closed']} floods closed, {d['rejected_commands']} commands "
-            f"rejected; {d['gc_collections']} collections, the longest {d['gc_max_us']:.0f} us",
+            f"rejected; {d['snapshots_dropped']} snapshots dropped at the server's pipe",
         ),
     ]
 
 
 def run(quick: bool = False) -> list[Measurement]:
-    """The pairs of runs (quick: 8 s each with --spin, 1 000 churn cycles; full: 40 s
-    each, with --spin and sleeping, 10 000). A short run of the loop first loads the
-    compiled kernels, so that neither measured run pays for it."""
+    """The pairs of runs (quick: 8 s each, 1 000 churn cycles, with --spin and, where
+    allowed, --realtime; full: 40 s each, 10 000, with --spin, --spin --realtime where
+    allowed, and sleeping). A short run of the loop first loads the compiled kernels,
+    so that no measured run pays for it."""
     mech = Mechanism.reference()
     attacked_run(mech, 1.0, 0, attack=False)  # warm-up: kernels, imports
     seconds, churn = (8.0, 1000) if quick else (40.0, 10_000)
+    rt = realtime_allowed()
+    if quick:
+        return rows(mech, seconds, churn, spin=True, realtime=rt)
     out = rows(mech, seconds, churn, spin=True)
-    if not quick:
-        out += rows(mech, seconds, churn, spin=False)
-    return out
+    if rt:
+        out += rows(mech, seconds, churn, spin=True, realtime=True)
+    return out + rows(mech, seconds, churn, spin=False)

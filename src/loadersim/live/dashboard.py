@@ -388,7 +388,7 @@ class DashboardServer:
         """The counters and the refusals, for the run's summary (no token)."""
         stats = self._sync()
         return {**stats["counters"], "snapshots_dropped": self._dropped,
-                "refused": dict(stats["refused"])}  # fmt: skip
+                "refused": dict(stats["refused"]), "cpu_s": stats.get("cpu_s", 0.0)}  # fmt: skip
 
     def close(self) -> None:
         """Stop the server's process (its sockets close; at most a few seconds)."""

@@ -131,7 +131,8 @@ class Board:
 
     def stats(self) -> dict:
         return {"counters": self.counters, "refused": self.guard.refused,
-                "sockets": len(self._sockets), "viewers": len(self._viewers)}  # fmt: skip
+                "sockets": len(self._sockets), "viewers": len(self._viewers),
+                "cpu_s": time.process_time()}  # fmt: skip
 
     async def run(self, reader: asyncio.StreamReader) -> None:
         from websockets.asyncio.server import serve
