@@ -2,8 +2,9 @@
 across modules, and the stages import one way only.
 
 Walks every module under src/loadersim with :mod:`ast`: module-level and
-function-level imports alike (a lazy import is an edge too); only imports under
-``if TYPE_CHECKING:`` are left out, since they never run.
+function-level imports alike (a lazy import is an edge too), and imports under
+``if TYPE_CHECKING:`` as well: they never run, but a module that names another's type
+depends on it as much as one that calls it, and two such modules are one design.
 """
 
 from __future__ import annotations
@@ -36,22 +37,11 @@ def _modules() -> dict[str, Path]:
     return mods
 
 
-def _type_checking_nodes(tree: ast.AST) -> set[int]:
-    skip = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            skip.update(id(n) for stmt in node.body for n in ast.walk(stmt))
-    return skip
-
-
 def _imports(name: str, path: Path, mods: dict[str, Path]):
     """(target module, imported name or None) for every import of a loadersim module."""
     tree = ast.parse(path.read_text("utf-8"))
-    skip = _type_checking_nodes(tree)
     package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     for node in ast.walk(tree):
-        if id(node) in skip:
-            continue
         if isinstance(node, ast.Import):
             for a in node.names:
                 if a.name.split(".")[0] == "loadersim":

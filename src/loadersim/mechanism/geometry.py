@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import DesignError
 from .closed_form import derive_constants
 from .design_file import dict_from_mechanism, mechanism_from_dict
+from .kinematics import forward, inverse
 from .limits import (  # noqa: F401  (re-exported: the names' home before the split)
     DESIGN_POINTS,
     MAX_COORD_M,
@@ -272,14 +273,10 @@ class Mechanism:
     # ------------------------------------------------------------------ kinematics
     def forward(self, s, *, strict: bool = True):
         """Direct position problem: see :func:`loadersim.mechanism.kinematics.forward`."""
-        from .kinematics import forward
-
         return forward(self, s, strict=strict)
 
     def inverse(self, q, *, strict: bool = True):
         """Inverse position problem: see :func:`loadersim.mechanism.kinematics.inverse`."""
-        from .kinematics import inverse
-
         return inverse(self, q, strict=strict)
 
     # ------------------------------------------------------------------ files

@@ -19,9 +19,11 @@ take arrays of shape ``(..., 2)`` and loop over no samples.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
+from types import SimpleNamespace
+from typing import Protocol
 
 import numpy as np
 
@@ -30,10 +32,34 @@ from .._core._checks import check_array, check_mechanism
 from ..errors import WorkspaceError
 from .parameters import POINT_NAMES
 
-if TYPE_CHECKING:  # annotations only: the design imports this module for its methods
-    from .geometry import Mechanism
-
 __all__ = ["Pose", "forward", "inverse", "pose_from_angles"]
+
+
+class Design(Protocol):
+    """What the position problems read of a design (a
+    :class:`loadersim.mechanism.geometry.Mechanism`).
+
+    The design's class imports this module for its ``forward`` and ``inverse``
+    methods, so this module does not import it back, not even for annotations (the
+    import graph has no cycle, docs/architecture.md): it names the design by the three
+    attributes it reads. :func:`loadersim._core._checks.check_mechanism` still refuses
+    anything but a design at the public entries.
+
+    Attributes
+    ----------
+    points : mapping of str to ndarray, shape (3,) [m]
+        The joint centres at the reference pose (``POINT_NAMES``).
+    stroke : ndarray, shape (2, 2) [m]
+        Rows actuators 1 and 4, columns (min, max).
+    _k : SimpleNamespace
+        The closed form's constants (:func:`loadersim.mechanism.closed_form.derive_constants`).
+    """
+
+    points: Mapping[str, np.ndarray]
+    _k: SimpleNamespace
+
+    @property
+    def stroke(self) -> np.ndarray: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,7 +79,7 @@ class Pose:
         True where the configuration can be assembled (strokes not considered).
     """
 
-    mech: Mechanism
+    mech: Design
     roll: np.ndarray
     pitch: np.ndarray
     s: np.ndarray
@@ -187,7 +213,7 @@ def forward_block(k, s1, s4):
     return cr, sr, cp, sp, c4y, c4z, b2y, b2z, ok
 
 
-def stroke_ok(mech: Mechanism, s: np.ndarray) -> np.ndarray:
+def stroke_ok(mech: Design, s: np.ndarray) -> np.ndarray:
     st = mech.stroke
     return np.all((s >= st[:, 0]) & (s <= st[:, 1]), axis=-1)
 
@@ -222,7 +248,7 @@ def raise_first(mech, s, assembled, within):
     raise WorkspaceError(f"{lengths}{_at(where)} {loop}; {hint}")
 
 
-def check_strokes(mech: Mechanism, s: np.ndarray) -> np.ndarray:
+def check_strokes(mech: Design, s: np.ndarray) -> np.ndarray:
     """Where ``s`` (..., 2) lies within the strokes; raise WorkspaceError where not.
 
     Checked before the closed form runs, so that lengths far outside (1e308 m)
@@ -234,7 +260,7 @@ def check_strokes(mech: Mechanism, s: np.ndarray) -> np.ndarray:
     return within
 
 
-def forward(mech: Mechanism, s, *, strict: bool = True) -> Pose:
+def forward(mech: Design, s, *, strict: bool = True) -> Pose:
     """Direct position problem in closed form: actuator lengths -> pose (Fig. 2, Eq. 3.1).
 
     Parameters
@@ -328,7 +354,7 @@ def _inverse_block(k, cr, sr, cp, sp):
     return s1, s4, c4y, c4z, b2y, b2z, (h2 >= 0.0) & branch
 
 
-def pose_from_angles(mech: Mechanism, q, *, strict: bool = True) -> Pose:
+def pose_from_angles(mech: Design, q, *, strict: bool = True) -> Pose:
     """The pose at given (roll, pitch), with its actuator lengths (inverse position problem).
 
     Parameters
@@ -392,7 +418,7 @@ def pose_from_angles(mech: Mechanism, q, *, strict: bool = True) -> Pose:
     )
 
 
-def inverse(mech: Mechanism, q, *, strict: bool = True) -> np.ndarray:
+def inverse(mech: Design, q, *, strict: bool = True) -> np.ndarray:
     """Inverse position problem in closed form: (roll, pitch) -> actuator lengths.
 
     Parameters
