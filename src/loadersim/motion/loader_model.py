@@ -129,7 +129,7 @@ class LoaderModel:
     def _equilibrium(self) -> np.ndarray:
         """The ride model's static equilibrium (6,) on the terrain under the wheels at the
         current pose: K q = Bk r (all tyres touching, no motion)."""
-        from .ride_model import ride_matrices
+        from .ride_equations import ride_matrices
 
         st, w = self.state, np.zeros(8)
         K.wheel_points(self.pp, st[K.S_X], st[K.S_Y], st[K.S_PSI], st[K.S_GAMMA], w)

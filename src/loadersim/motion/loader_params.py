@@ -146,7 +146,7 @@ class LoaderParameters:
         ``K q = Q`` of the empty model (its stiffness with the gravity terms)."""
         if self.bucket_load == 0:
             return 0.0
-        from .ride_model import ride_matrices
+        from .ride_equations import ride_matrices
 
         p = self.ride
         _, _, K, *_ = ride_matrices(p)

@@ -2,8 +2,9 @@
 
 The home of the ride's public names since before issue 11, kept so that existing
 imports work. The code lives in :mod:`loadersim.motion.ride_params` (the machine's
-parameters), :mod:`loadersim.motion.ride_model` (the model, described there, and its
-discretization), :mod:`loadersim.motion.scenario` (the scenario, its defaults and
+parameters), :mod:`loadersim.motion.ride_equations` (the model's equations of motion,
+described there), :mod:`loadersim.motion.ride_model` (their discretization, the one-sided
+contacts), :mod:`loadersim.motion.scenario` (the scenario, its defaults and
 checks), :mod:`loadersim.motion.ride_generator` (the road and the generator) and
 :mod:`loadersim.motion.ride_diagnostics` (what the machine did during a ride).
 """

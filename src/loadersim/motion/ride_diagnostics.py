@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .ride_equations import NQ, tyre_contacts
 from .ride_generator import run_ride
-from .ride_model import NQ, tyre_contacts
 from .scenario import scenario_from
 
 __all__ = ["RideDiagnostics", "diagnose"]

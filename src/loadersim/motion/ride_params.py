@@ -1,6 +1,6 @@
 """Physical parameters of the ride model: machine, cab and tyres (:class:`RideParameters`).
 
-The model they feed is described in :mod:`loadersim.motion.ride_model`.
+The model they feed is described in :mod:`loadersim.motion.ride_equations`.
 """
 
 from __future__ import annotations
