@@ -57,20 +57,18 @@ from pathlib import Path
 import numpy as np
 
 from .._core._checks import check_record_length
-from .._core._csv import RowWriter, write_header
 from .._core._progress import tracked
 from .._core._scratch import ScratchColumns
 from ..errors import InputError, WorkspaceError
 from ..mechanism.kinematics import pose_from_angles
-from ..output.results import plan_csv_comment, write_summary
 
 # The whole-log planner's per-block mathematics, shared (see loadersim.planning.planner).
 from .blockdemand import Demand
-from .blockstats import MAX_LAG_S, Decimated, PlanStats, PowerStats  # noqa: F401 (MAX_LAG_S)
+from .blockoutput import PlanOutput
+from .blockstats import MAX_LAG_S, PowerStats  # noqa: F401 (MAX_LAG_S)
 from .filters import angle_accelerations, angle_rates
 from .limiter import limiter_input, limiter_target, slew_limit, too_fast
 from .method import check_method
-from .metrics import metrics_summary
 from .options import plan_options, true_spans
 from .planner import (
     MIN_PLAN_SAMPLES,
@@ -84,7 +82,6 @@ from .planner import (
     outside_strokes,
     plan_rows,
 )
-from .result import PLAN_FIGURES, Plan
 
 __all__ = ["DEFAULT_BLOCK", "plan_to_directory"]
 
@@ -160,7 +157,7 @@ def plan_to_directory(
         src = _open_log(log, scratch, read_options or {}, progress)
         try:
             job = _Job(mech, src, int(block), scratch, progress, method)
-            out = _Output(d, job, opts, plots)
+            out = PlanOutput(d, job, opts, plots)
             try:
                 _plan(job, opts, out)
                 base = None
@@ -389,63 +386,3 @@ def _plan(job: _Job, opts, sink, what: str = "plan") -> None:
         sink.scale = k
     finally:
         demand.close()
-
-
-# ---------------------------------------------------------------------- the output
-
-
-class _Output:
-    """The sink of the plan's blocks: plan.csv as it comes, the statistics, the figures'
-    samples; :meth:`finish` writes summary.json and the figures."""
-
-    def __init__(self, directory: Path, job: _Job, opts, plots: bool) -> None:
-        self.d, self.job, self.opts, self.plots = directory, job, opts, plots
-        self.stats = PlanStats(job)
-        self.sample = Decimated(job.n)
-        self.scale = 1.0
-        self._written = ["plan.csv"]
-        self._f = open(directory / "plan.csv", "wb")  # closed in finish() or abort()
-        self._rows = None
-
-    def add(self, start: int, p: Plan) -> None:
-        cols = p.columns()
-        if self._rows is None:
-            write_header(self._f, cols, plan_csv_comment(self.job.src.source))
-            self._rows = RowWriter(self._f)
-        self._rows.write(cols)
-        self.stats.add(start, p)
-        self.sample.add(start, p)
-
-    def finish(self, baseline_power: dict | None) -> dict:
-        """Complete plan.csv, draw the figures, write and return the summary."""
-        self._rows.close()
-        self._f.close()
-        job, st = self.job, self.stats
-        st.scale = self.scale
-        p = self.sample.plan(job.mech, self.opts, self.scale, st.violations.result(), job.src)
-        if self.plots:
-            self._written += [name for name, _ in PLAN_FIGURES]
-            p.save_figures(self.d)
-        metrics = metrics_summary(
-            p,
-            samples=job.n,
-            fs=job.fs,
-            duration_s=job.duration,
-            pearson=st.pearson(),
-            power=st.summary(),
-            extremes=st.ext,
-            fidelity=st.fidelity(),
-            baseline_power=baseline_power,
-        )
-        summary = p.summary(metrics, self.plots)
-        self._written.append("summary.json")
-        write_summary(self.d, summary)
-        return summary
-
-    def abort(self) -> None:
-        """Drop what was written."""
-        if self._rows is not None:
-            self._rows.abort()
-        self._f.close()
-        for name in self._written:
-            (self.d / name).unlink(missing_ok=True)
