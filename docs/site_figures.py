@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from loadersim.motion.site import flat_site
-from loadersim.motion.site_features import feature_row
 from loadersim.output.figures import pyplot
+from loadersim.site.site import flat_site
+from loadersim.site.site_features import feature_row
 
 #: (title, kind, table in file units, the section: start point, direction [deg], length)
 FEATURES = [

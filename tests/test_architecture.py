@@ -24,6 +24,14 @@ PACKAGE = SRC / "loadersim"
 #: ``loadersim.__main__`` (``python -m loadersim``) is part of ``cli``.
 STAGES = ("_core", "output", "mechanism", "motion", "planning", "control", "studies", "live")
 TOP = ("cli", "bench", "testing")
+#: The simulated world beside the stages, lowest first: the site and the vehicle that
+#: rides on it. Each imports the stages up to :data:`WORLD_ABOVE` (the ride's model, the
+#: logs, the road profiles) and the world before it; of the stages only those of
+#: :data:`WORLD_USERS` import the world (the live loop drives the loader): the
+#: mathematics never does.
+WORLD = ("site", "vehicle")
+WORLD_ABOVE = "motion"
+WORLD_USERS = ("live",)
 STAGE_OF_MODULE = {"loadersim.errors": "_core", "loadersim.__main__": "cli"}
 
 
@@ -70,7 +78,7 @@ def _stage(module: str) -> str | None:
     if module in STAGE_OF_MODULE:
         return STAGE_OF_MODULE[module]
     parts = module.split(".")
-    return parts[1] if len(parts) > 1 and parts[1] in STAGES + TOP else None
+    return parts[1] if len(parts) > 1 and parts[1] in STAGES + WORLD + TOP else None
 
 
 def test_every_module_has_a_stage():
@@ -118,18 +126,43 @@ def test_no_private_name_imported_from_another_module():
     assert private == [], "private names imported across modules:\n" + "\n".join(private)
 
 
-def test_stages_import_one_way():
+def _may_import(here: str, there: str | None) -> bool:
+    """Whether a module of stage ``here`` may import one of stage ``there``."""
     order = {s: i for i, s in enumerate(STAGES)}
+    if there is None or there == here:  # the package root (errors, lazily the names)
+        return True
+    if there in TOP:
+        return False
+    if here in WORLD:
+        if there in WORLD:
+            return WORLD.index(there) < WORLD.index(here)
+        return order[there] <= order[WORLD_ABOVE]
+    if there in WORLD:
+        return here in WORLD_USERS
+    return order[there] < order[here]
+
+
+def test_stages_import_one_way():
     wrong = []
     for name, targets in EDGES.items():
         here = _stage(name)
-        if here not in order:  # the package root, cli, bench, testing
+        if here not in STAGES + WORLD:  # the package root, cli, bench, testing
             continue
         for t in targets:
             there = _stage(t)
-            if there in TOP or (there in order and order[there] > order[here]):
+            if not _may_import(here, there):
                 wrong.append(f"{name} ({here}) imports {t} ({there})")
     assert wrong == [], "imports against the stage order:\n" + "\n".join(wrong)
+
+
+def test_the_world_rule_refuses_what_it_should():
+    """The rule itself: the mathematics never imports the world, nor the world the live loop."""
+    assert not _may_import("planning", "vehicle")
+    assert not _may_import("motion", "site")
+    assert not _may_import("site", "vehicle")
+    assert not _may_import("vehicle", "planning")
+    assert _may_import("vehicle", "site") and _may_import("vehicle", "motion")
+    assert _may_import("live", "vehicle") and not _may_import("mechanism", "motion")
 
 
 @pytest.mark.parametrize("module", ["loadersim", "loadersim.cli"])

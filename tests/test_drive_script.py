@@ -1,4 +1,4 @@
-"""Drive scripts (``loadersim.motion.drive_script``): reading, writing, resampling.
+"""Drive scripts (``loadersim.vehicle.drive_script``): reading, writing, resampling.
 
 Expected values: the round trip compares exactly (the writer prints each double in
 its shortest round-trip form, which ``float`` reads back bit for bit); the resampled
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from loadersim.errors import InputError
-from loadersim.motion.drive_script import (
+from loadersim.vehicle.drive_script import (
     CONTROL_COLUMNS,
     Controls,
     DriveScript,

@@ -22,7 +22,7 @@ from conftest import run_cli
 from loadersim.live import controls as C
 from loadersim.live.packets import REASONS, T_MAX
 from loadersim.live.sources import new_counters
-from loadersim.motion.drive_script import DriveScript, read_drive_script, write_drive_script
+from loadersim.vehicle.drive_script import DriveScript, read_drive_script, write_drive_script
 
 ROOT = Path(__file__).resolve().parents[1]
 KEY = b"shared pedal key"

@@ -16,10 +16,10 @@ from loadersim.errors import InputError
 from loadersim.live.loader import CONTROL_TIMEOUT_S, LOST_BRAKE, LoaderSource
 from loadersim.live.loop import RECORD_COLUMNS, LiveLoop, LiveSettings
 from loadersim.live.sources import open_source
-from loadersim.motion import _loader_kernel as K
-from loadersim.motion.loader_model import LoaderModel
-from loadersim.motion.site import flat_site
-from loadersim.motion.site_features import feature_row
+from loadersim.site.site import flat_site
+from loadersim.site.site_features import feature_row
+from loadersim.vehicle import _loader_kernel as K
+from loadersim.vehicle.loader_model import LoaderModel
 
 COL = {name: i for i, name in enumerate((*RECORD_COLUMNS, *LoaderSource.record_columns))}
 

@@ -5,16 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from loadersim.motion import _loader_kernel as K
-from loadersim.motion.loader_model import LoaderModel
-from loadersim.motion.loader_params import LoaderParameters, loader_parameters_from
-from loadersim.motion.loader_reference import reference_step
 from loadersim.motion.ride_generator import RoadInput
 from loadersim.motion.ride_model import RideModel, inertial_forces, ride_matrices
 from loadersim.motion.ride_params import G, RideParameters
-from loadersim.motion.site import flat_site, profile_site
-from loadersim.motion.site_features import feature_row
 from loadersim.motion.terrain import TrackGenerator
+from loadersim.site.site import flat_site, profile_site
+from loadersim.site.site_features import feature_row
+from loadersim.vehicle import _loader_kernel as K
+from loadersim.vehicle.loader_model import LoaderModel
+from loadersim.vehicle.loader_params import LoaderParameters, loader_parameters_from
+from loadersim.vehicle.loader_reference import reference_step
 
 P = LoaderParameters()
 LF, LR = P.front_axle_to_joint, P.rear_axle_to_joint

@@ -114,8 +114,8 @@ def _drive(mech):
     """A 4 s drive on a flat site: away, a turn, at 200 Hz."""
     from types import SimpleNamespace
 
-    from loadersim.motion.drive import drive
-    from loadersim.motion.site import flat_site
+    from loadersim.site.site import flat_site
+    from loadersim.vehicle.drive import drive
 
     t = np.arange(801) / 200.0
     ctl = np.column_stack([np.full(801, 0.4), np.zeros(801), np.where(t > 2, 0.5, 0.0),
@@ -187,7 +187,7 @@ FACTORIES = {
     "loadersim.mechanism.workspace.WorkspaceMap": _workspace,
     "loadersim.mechanism.statics.StaticsMap": _statics,
     "loadersim.output.recording.Recording": _recording,
-    "loadersim.motion.drive.DriveResult": _drive,
+    "loadersim.vehicle.drive.DriveResult": _drive,
     "loadersim.planning.cueing_study.CueingStudy": _cueing_study,
     "loadersim.studies.optimisation.Optimisation": _optimisation,
     "loadersim.studies.tolerance.ToleranceStudy": _tolerance_study,

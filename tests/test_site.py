@@ -14,8 +14,9 @@ import tomli_w
 from scipy.signal import csd, welch
 
 from loadersim.errors import InputError
-from loadersim.motion._site_kernel import site_height
-from loadersim.motion.site import (
+from loadersim.motion.terrain import coherence_iso8608_tracks, psd_iso8608
+from loadersim.site._site_kernel import site_height
+from loadersim.site.site import (
     FEATURE_KINDS,
     FEATURE_WIDTH,
     Site,
@@ -26,9 +27,8 @@ from loadersim.motion.site import (
     profile_site,
     site_from_dict,
 )
-from loadersim.motion.site_features import FEATURE_KEYS, feature_row
-from loadersim.motion.site_file import dict_from_site
-from loadersim.motion.terrain import coherence_iso8608_tracks, psd_iso8608
+from loadersim.site.site_features import FEATURE_KEYS, feature_row
+from loadersim.site.site_file import dict_from_site
 
 ROOT = Path(__file__).resolve().parents[1]
 

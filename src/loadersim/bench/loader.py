@@ -2,7 +2,7 @@
 
 * One model step from Python (:meth:`LoaderModel.step`, the compiled kernel) on the default
   site, per call (p50, p99, max), beside the model's NumPy reference step
-  (:func:`~loadersim.motion.loader_reference.reference_step`) in the same run. Goal: at
+  (:func:`~loadersim.vehicle.loader_reference.reference_step`) in the same run. Goal: at
   most 30 us, so that a 1 kHz loop has room for it.
 * The source's poll (the step plus what the source does around it: the controls, the
   sample), per call, as the live loop pays it.
@@ -54,8 +54,8 @@ def step_rows(n: int, n_ref: int) -> tuple[list[Measurement], float]:
     """The compiled step and the source's poll per call, beside the NumPy reference step;
     and the step's p50 [us]."""
     from ..live.loader import LoaderSource
-    from ..motion.loader_model import LoaderModel
-    from ..motion.loader_reference import reference_step
+    from ..vehicle.loader_model import LoaderModel
+    from ..vehicle.loader_reference import reference_step
 
     ctl = _drive(n)
     model = LoaderModel(fs=FS)

@@ -64,10 +64,10 @@ def drive(
     """
     from .._core._progress import Stage
     from ..errors import InputError
-    from ..motion.drive import drive as run_drive
-    from ..motion.drive_script import read_drive_script
     from ..motion.ride_model import RideRangeError
-    from ..motion.site import default_site, load_site
+    from ..site.site import default_site, load_site
+    from ..vehicle.drive import drive as run_drive
+    from ..vehicle.drive_script import read_drive_script
 
     target = output_file(output, force=force)
     figure = output_file(plot, force=force, option="--plot") if plot is not None else None

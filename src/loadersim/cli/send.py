@@ -167,7 +167,7 @@ def _send_script(path: Path, to: str, target, rate_hz: float, speed, key, as_jso
     import time
 
     from ..live.controls import send_controls
-    from ..motion.drive_script import read_drive_script
+    from ..vehicle.drive_script import read_drive_script
 
     controls = read_drive_script(path).resample(rate_hz)
     start = time.perf_counter()

@@ -2,7 +2,7 @@
 
 :class:`LoaderSource` is a plug-in of the live loop (entry point ``loader`` of the group
 ``loadersim.live_sources``): at each cycle it steps the wheel-loader model
-(:class:`~loadersim.motion.loader_model.LoaderModel`) by the time elapsed, with the
+(:class:`~loadersim.vehicle.loader_model.LoaderModel`) by the time elapsed, with the
 operator's controls, and gives the cab's motion at the sensor as the cycle's input.
 The controls come from the browser dashboard (:meth:`LoaderSource.set_controls`, its
 keyboard and gamepad) or from control datagrams (:mod:`loadersim.live.controls`, a cab's
@@ -67,8 +67,8 @@ class LoaderSource(Source):
 
     def __init__(self, site=None, controls=None, key=None, allow_remote=False, params=None):
         super().__init__()
-        from ..motion.loader_params import site_parameters
-        from ..motion.site import default_site, load_site
+        from ..site.site import default_site, load_site
+        from ..vehicle.loader_params import site_parameters
 
         if site is None:
             site = default_site()
@@ -99,7 +99,7 @@ class LoaderSource(Source):
 
     def bind(self, fs: float, clock: str) -> None:
         """The loop's rate and clock: one model step per cycle at ``fs``."""
-        from ..motion.loader_model import LoaderModel
+        from ..vehicle.loader_model import LoaderModel
 
         self._fs, self._clock = float(fs), clock
         self.model = LoaderModel(self.params, self.site, self._fs)

@@ -109,7 +109,7 @@ class RideModel:
     configuration is chosen at the start of each step, and a step in which it
     changes is taken again in ``N_SUB`` sub-steps.
 
-    With ``driving=True`` (the operator-driven loader, :mod:`loadersim.motion.loader_model`)
+    With ``driving=True`` (the operator-driven loader, :mod:`loadersim.vehicle.loader_model`)
     the input has two more rows, the frame's horizontal acceleration (a_x, a_y) at the
     machine's mass centre (:data:`NU_DRIVING`, :func:`inertial_forces`): the load transfer
     of braking and cornering. The outputs' specific force is then relative to the frame

@@ -25,8 +25,8 @@ Model (docs/drive.md; frames of docs/design.md: x forward, y left, z up):
   ``(v' - psi'^2 d - psi'' e, v psi' + psi'' d - psi'^2 e)`` for a sensor d ahead of the
   rear axle and e to its left.
 
-The step is compiled (:mod:`loadersim.motion._loader_kernel`); its NumPy reference is
-:func:`loadersim.motion.loader_reference.reference_step`.
+The step is compiled (:mod:`loadersim.vehicle._loader_kernel`); its NumPy reference is
+:func:`loadersim.vehicle.loader_reference.reference_step`.
 """
 
 from __future__ import annotations
@@ -34,16 +34,16 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..motion.ride_model import MAX_MACHINE_ANGLE, RideModel, RideRangeError
+from ..motion.ride_params import G
 from . import _loader_kernel as K
 from .loader_params import LoaderParameters
-from .ride_model import MAX_MACHINE_ANGLE, RideModel, RideRangeError
-from .ride_params import G
 
 __all__ = ["CONTROL_NAMES", "OUTPUT_NAMES", "LoaderModel"]
 
 #: The controls of a step, in order (a prescribed speed of NaN: the pedals drive).
 CONTROL_NAMES = ("accelerator", "brake", "steering", "direction", "speed_m_s")
-#: The outputs of a step, in order (:data:`loadersim.motion._loader_kernel.N_OUT`).
+#: The outputs of a step, in order (:data:`loadersim.vehicle._loader_kernel.N_OUT`).
 OUTPUT_NAMES = (
     "omega_x", "omega_y", "omega_z", "a_x", "a_y", "a_z", "speed_m_s", "heading_rad",
     "x_m", "y_m", "articulation_rad", "odometer_m", "contacts",
@@ -58,7 +58,7 @@ class LoaderModel:
     params : LoaderParameters, optional
         The machine (default: the 5-t class of the ride generator).
     site : Site, optional
-        The terrain (:mod:`loadersim.motion.site`; default :func:`default_site`).
+        The terrain (:mod:`loadersim.site.site`; default :func:`default_site`).
     fs : float [Hz]
         Step rate.
 
@@ -74,7 +74,7 @@ class LoaderModel:
         if not (np.isfinite(fs) and fs > 0):
             raise InputError(f"the loader's sample rate must be > 0 Hz, got {fs!r}")
         if site is None:
-            from .site import default_site
+            from ..site.site import default_site
 
             site = default_site()
         self.params = params or LoaderParameters()
@@ -129,7 +129,7 @@ class LoaderModel:
     def _equilibrium(self) -> np.ndarray:
         """The ride model's static equilibrium (6,) on the terrain under the wheels at the
         current pose: K q = Bk r (all tyres touching, no motion)."""
-        from .ride_equations import ride_matrices
+        from ..motion.ride_equations import ride_matrices
 
         st, w = self.state, np.zeros(8)
         K.wheel_points(self.pp, st[K.S_X], st[K.S_Y], st[K.S_PSI], st[K.S_GAMMA], w)

@@ -26,7 +26,7 @@ other, everywhere (also outside the terrain grid):
   slope is exactly rise/length (and -rise/down).
 
 :func:`feature_heights` is the NumPy reference; the compiled kernel
-(:mod:`loadersim.motion._site_kernel`) computes the same numbers.
+(:mod:`loadersim.site._site_kernel`) computes the same numbers.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """A scripted drive, faster than real time: the loader on a site, and the cab-motion log.
 
-:func:`drive` runs :class:`~loadersim.motion.loader_model.LoaderModel` over a drive
-script's controls (:mod:`loadersim.motion.drive_script`) and returns a
+:func:`drive` runs :class:`~loadersim.vehicle.loader_model.LoaderModel` over a drive
+script's controls (:mod:`loadersim.vehicle.drive_script`) and returns a
 :class:`DriveResult`: its :attr:`~DriveResult.log` is a cab-motion log that ``plan``,
 ``sweep`` and ``report`` take, and :meth:`~DriveResult.write` writes it with the
 machine's speed, heading, position and the controls as extra columns.
@@ -15,11 +15,11 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import InputError
+from ..motion.logs import CabLog, LogWriter
 from ..output.figures import new_figure, plot_kind
 from . import _loader_kernel as K
 from .loader_model import LoaderModel
 from .loader_params import LoaderParameters
-from .logs import CabLog, LogWriter
 
 __all__ = ["DRIVE_COLUMNS", "DriveResult", "drive"]
 
@@ -40,9 +40,9 @@ class DriveResult:
     ----------
     t : ndarray, shape (n,) [s]
     outputs : ndarray, shape (n, 13)
-        :data:`~loadersim.motion.loader_model.OUTPUT_NAMES`, each at its sample's start.
+        :data:`~loadersim.vehicle.loader_model.OUTPUT_NAMES`, each at its sample's start.
     controls : ndarray, shape (n, 5)
-        :data:`~loadersim.motion.loader_model.CONTROL_NAMES`.
+        :data:`~loadersim.vehicle.loader_model.CONTROL_NAMES`.
     source : str
         What was driven where (the log's source line).
     site : Site
@@ -144,10 +144,10 @@ def drive(
     Parameters
     ----------
     script : DriveScript or Controls
-        The controls (:mod:`loadersim.motion.drive_script`); a script is resampled at
+        The controls (:mod:`loadersim.vehicle.drive_script`); a script is resampled at
         ``fs`` (pedals and steering linear between its rows, direction held).
     site : Site, optional
-        The terrain (default :func:`~loadersim.motion.site.default_site`); the machine
+        The terrain (default :func:`~loadersim.site.site.default_site`); the machine
         starts at rest at the site's start (moving at the first prescribed speed, if the
         script prescribes one).
     params : LoaderParameters, optional
@@ -165,7 +165,7 @@ def drive(
     from .loader_params import site_parameters
 
     if site is None:
-        from .site import default_site
+        from ..site.site import default_site
 
         site = default_site()
     if params is None:

@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from .terrain import gd_n0, psd_iso8608
+from ..motion.terrain import gd_n0, psd_iso8608
 
 __all__ = ["N_CUT", "iso8608_field"]
 

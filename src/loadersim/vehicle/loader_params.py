@@ -3,7 +3,7 @@
 The machine, cab and tyres are the ride generator's (:class:`~loadersim.motion.ride_params.
 RideParameters`, the same calibration); this adds what driving needs: the articulated
 frames, the drive train and the brakes, and the bucket's load. The model they feed is
-described in :mod:`loadersim.motion.loader_model`.
+described in :mod:`loadersim.vehicle.loader_model`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .ride_params import G, RideParameters
+from ..motion.ride_params import G, RideParameters
 
 __all__ = ["LoaderParameters", "loader_parameters_from", "site_parameters"]
 
@@ -146,7 +146,7 @@ class LoaderParameters:
         ``K q = Q`` of the empty model (its stiffness with the gravity terms)."""
         if self.bucket_load == 0:
             return 0.0
-        from .ride_equations import ride_matrices
+        from ..motion.ride_equations import ride_matrices
 
         p = self.ride
         _, _, K, *_ = ride_matrices(p)

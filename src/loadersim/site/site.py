@@ -1,12 +1,12 @@
 """The site the loader drives on: a 2D terrain height field plus placeable features.
 
 A :class:`Site` is a grid of heights (bilinear between its nodes) and a table of
-features (bumps, potholes, kerbs, ramps; :mod:`loadersim.motion.site_features`) added
+features (bumps, potholes, kerbs, ramps; :mod:`loadersim.site.site_features`) added
 on top. Site frame: x, y horizontal, z (the height) up, right-handed; angles and the
 machine's heading from +x, counter-clockwise positive. Outside the grid its
 coordinates are clamped to the edge, so the edge's heights continue outwards; the
 features are added everywhere, also outside the grid. The vehicle model samples the
-site in its compiled step with :func:`loadersim.motion._site_kernel.site_height`, which
+site in its compiled step with :func:`loadersim.site._site_kernel.site_height`, which
 gives the numbers of :meth:`Site.height`.
 
 Sites come from a TOML file (:func:`load_site`, :func:`default_site`,
@@ -71,7 +71,7 @@ class Site:
     dx, dy : float [m]
         Spacing of the nodes, > 0.
     features : ndarray, shape (k, FEATURE_WIDTH), float64
-        The feature table (:mod:`loadersim.motion.site_features`); k may be 0.
+        The feature table (:mod:`loadersim.site.site_features`); k may be 0.
     start : tuple of 3 floats
         The machine's start: rear axle centre x, y [m] and heading [rad] (0 = +x).
     name : str
@@ -170,7 +170,7 @@ class Site:
     def height(self, x, y) -> np.ndarray:
         """Height [m] of the site at (x, y) [m]: the grid plus every feature.
 
-        The NumPy reference of :func:`loadersim.motion._site_kernel.site_height`.
+        The NumPy reference of :func:`loadersim.site._site_kernel.site_height`.
 
         Parameters
         ----------

@@ -1,4 +1,4 @@
-"""The map of a site (:meth:`loadersim.motion.site.Site.plot`): heights and outlines."""
+"""The map of a site (:meth:`loadersim.site.site.Site.plot`): heights and outlines."""
 
 from __future__ import annotations
 

@@ -3,11 +3,11 @@
 Tables: ``[site]`` name; ``[terrain]`` class (ISO 8608 "A"-"H" or "flat"), length_m,
 width_m, spacing_m, seed, origin_m; ``[start]`` x_m, y_m, heading_deg; ``[machine]`` any
 table, kept as a dict; and the features as arrays of tables ``[[bump]]``,
-``[[pothole]]``, ``[[kerb]]``, ``[[ramp]]`` (:mod:`loadersim.motion.site_features`).
+``[[pothole]]``, ``[[kerb]]``, ``[[ramp]]`` (:mod:`loadersim.site.site_features`).
 Every table refuses unknown keys; every message is one line that starts with the file
 as the user typed it and names the table, the key and the value, e.g.
 ``site.toml: [[bump]] 2: height_m = -1: give a height > 0 m`` (features counted from 1).
-:func:`site_fields` returns the fields of a :class:`~loadersim.motion.site.Site`;
+:func:`site_fields` returns the fields of a :class:`~loadersim.site.site.Site`;
 :func:`dict_from_site` is its inverse.
 """
 
@@ -18,10 +18,10 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from .ride_params import RideParameters
+from ..motion.ride_params import RideParameters
+from ..motion.terrain import ROAD_CLASSES
 from .site_features import FEATURE_KINDS, FEATURE_WIDTH, dict_from_feature, feature_row
 from .site_field import iso8608_field
-from .terrain import ROAD_CLASSES
 
 __all__ = ["MAX_NODES", "TERRAIN_DEFAULTS", "dict_from_site", "site_fields"]
 
@@ -142,7 +142,7 @@ def _features(d: dict, where: str) -> np.ndarray:
 
 
 def site_fields(d: dict, where: str = "site") -> dict:
-    """The keyword arguments of :class:`~loadersim.motion.site.Site` for the
+    """The keyword arguments of :class:`~loadersim.site.site.Site` for the
     dictionary form ``d`` of a site file; ``where`` starts every message.
 
     Raises

@@ -1,7 +1,7 @@
-"""The operator-driven loader's compiled step (Numba), see :mod:`loadersim.motion.loader_model`.
+"""The operator-driven loader's compiled step (Numba), see :mod:`loadersim.vehicle.loader_model`.
 
 Kept apart so that ``import loadersim`` does not import Numba. The NumPy reference of
-the same step is :func:`loadersim.motion.loader_reference.reference_step`
+the same step is :func:`loadersim.vehicle.loader_reference.reference_step`
 (``tests/test_loader.py`` holds the two together). The layouts of the parameter,
 state and output vectors are the ``P_*``, ``S_*`` and ``O_*`` indices below.
 """
@@ -13,8 +13,8 @@ import math
 import numba
 import numpy as np
 
-from ._ride_kernel import switched_step
-from ._site_kernel import site_height
+from ..motion._ride_kernel import switched_step
+from ..site._site_kernel import site_height
 
 # Parameters (float64 vector).
 P_LF, P_LR, P_TRACK, P_MASS, P_G = 0, 1, 2, 3, 4
@@ -118,11 +118,11 @@ def new_speed(pp, ctl, v, grade):  # pragma: no cover
 def loader_step(
     step, sub, n_sub, out, g, k, c, load, heights, geometry, features, pp, st, xv, ctl, u, work, o
 ):  # pragma: no cover
-    """One step of the loader (see :func:`loadersim.motion.loader_reference.reference_step`).
+    """One step of the loader (see :func:`loadersim.vehicle.loader_reference.reference_step`).
 
     ``step, sub, n_sub, out, g, k, c, load`` are the driven ride model's
     (:class:`~loadersim.motion.ride_model.RideModel`); ``heights, geometry, features``
-    the site's (:func:`~loadersim.motion._site_kernel.site_height`); ``pp`` the
+    the site's (:func:`~loadersim.site._site_kernel.site_height`); ``pp`` the
     parameters (``P_*``), ``st`` the state (``S_*``) and ``xv`` the ride model's state
     (12,), both updated in place; ``ctl`` (5,) the controls (accelerator, brake,
     steering, direction, prescribed speed or NaN); ``u`` (8, 1) and ``work`` (N_WORK,)

@@ -1,9 +1,9 @@
 """The loader's step in plain NumPy: the reference of the compiled kernel.
 
-:func:`reference_step` takes the same state as :class:`~loadersim.motion.loader_model.
-LoaderModel` and updates it as :func:`loadersim.motion._loader_kernel.loader_step` does,
+:func:`reference_step` takes the same state as :class:`~loadersim.vehicle.loader_model.
+LoaderModel` and updates it as :func:`loadersim.vehicle._loader_kernel.loader_step` does,
 written with vectors and rotation matrices, the site's NumPy heights
-(:meth:`~loadersim.motion.site.Site.height`) and the ride model's NumPy recursion
+(:meth:`~loadersim.site.site.Site.height`) and the ride model's NumPy recursion
 (:func:`~loadersim.motion.ride_model.reference_loop`). Slow and clear; the benchmark
 ``loadersim bench loader`` runs both, ``tests/test_loader.py`` holds them together.
 """
@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..motion.ride_model import reference_loop
 from . import _loader_kernel as K
-from .ride_model import reference_loop
 
 __all__ = ["reference_step"]
 
@@ -66,7 +66,7 @@ def _speed(pp, ctl, v: float, grade: float) -> float:
 
 
 def reference_step(model, controls) -> np.ndarray:
-    """One step of ``model`` (a :class:`~loadersim.motion.loader_model.LoaderModel`) with
+    """One step of ``model`` (a :class:`~loadersim.vehicle.loader_model.LoaderModel`) with
     ``controls`` (5,), in NumPy; updates its state and returns the outputs (13,)."""
     pp, st, xv = model.pp, model.state, model.ride_state
     ctl = np.asarray(controls, dtype=float)

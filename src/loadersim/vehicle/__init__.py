@@ -1,0 +1,9 @@
+"""The driven vehicle, beside the pipeline: the operator-driven wheel loader.
+
+Its parameters (``loader_params``), the model stepped one sample at a time
+(``loader_model``, compiled in ``_loader_kernel``, in NumPy in ``loader_reference``), the
+operator's controls over time (``drive_script``) and a drive faster than real time
+(``drive``). It rides the synthetic ride's model (``loadersim.motion.ride_model``) over a
+site (``loadersim.site``) and writes cab logs (``loadersim.motion.logs``); of the
+pipeline only the live loop imports it (docs/architecture.md).
+"""
