@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from loadersim._core._moved import MOVED
+
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = SRC / "loadersim"
 
@@ -79,6 +81,23 @@ def _stage(module: str) -> str | None:
         return STAGE_OF_MODULE[module]
     parts = module.split(".")
     return parts[1] if len(parts) > 1 and parts[1] in STAGES + WORLD + TOP else None
+
+
+def test_the_aliases_of_moved_modules_import_their_new_home_alone():
+    """An old path (``_core._moved.MOVED``) is an alias, exempt from the stage order
+    for one release: it imports the table's helper and its new home, nothing else."""
+    assert set(MOVED) <= set(MODS)
+    wrong = {
+        old: EDGES[old]
+        for old, new in MOVED.items()
+        if EDGES[old] != sorted({"loadersim._core._moved", new})
+    }
+    assert wrong == {}
+
+
+def test_no_module_imports_a_moved_path():
+    users = {name: sorted(set(t) & set(MOVED)) for name, t in EDGES.items() if name not in MOVED}
+    assert {name: old for name, old in users.items() if old} == {}
 
 
 def test_every_module_has_a_stage():
@@ -147,6 +166,8 @@ def test_stages_import_one_way():
     for name, targets in EDGES.items():
         here = _stage(name)
         if here not in STAGES + WORLD:  # the package root, cli, bench, testing
+            continue
+        if name in MOVED:  # the alias at a moved module's old path imports its new home
             continue
         for t in targets:
             there = _stage(t)

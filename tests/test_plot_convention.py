@@ -22,6 +22,7 @@ import pytest
 from matplotlib.figure import Figure
 
 import loadersim
+from loadersim._core._moved import MOVED
 from loadersim.errors import LoadersimError
 from loadersim.output.figures import pyplot
 
@@ -31,8 +32,8 @@ plt = pyplot()  # Agg, as the package draws
 def _classes_with_plot_kinds() -> dict[str, type]:
     found = {}
     for info in pkgutil.walk_packages(loadersim.__path__, "loadersim."):
-        if info.name.startswith(("loadersim.cli", "loadersim.bench")):
-            continue
+        if info.name.startswith(("loadersim.cli", "loadersim.bench")) or info.name in MOVED:
+            continue  # (an old path of a moved module is an alias: its classes are found at home)
         mod = importlib.import_module(info.name)
         for name, obj in vars(mod).items():
             if inspect.isclass(obj) and obj.__module__ == info.name and "PLOT_KINDS" in vars(obj):

@@ -6,5 +6,6 @@ re-exports the first three), a synthetic ride (``ride_params``, ``ride_equations
 from a specification (``spec_file``, ``spec_motion``), ``spectra`` and ``comfort``.
 
 The driven loader and its site left for :mod:`loadersim.vehicle` and
-:mod:`loadersim.site` (issue 25).
+:mod:`loadersim.site` (issue 25); their old paths here are aliases that warn, for one
+release (:mod:`loadersim._core._moved`).
 """

@@ -1,0 +1,9 @@
+"""Moved to :mod:`loadersim.vehicle.loader_params` (issue 25).
+
+This alias warns and goes in the next release (:mod:`loadersim._core._moved`).
+"""
+
+from .._core._moved import alias
+from ..vehicle import loader_params
+
+alias(__name__, loader_params)

@@ -1,0 +1,9 @@
+"""Moved to :mod:`loadersim.site.site` (issue 25).
+
+This alias warns and goes in the next release (:mod:`loadersim._core._moved`).
+"""
+
+from .._core._moved import alias
+from ..site import site
+
+alias(__name__, site)
