@@ -34,6 +34,10 @@ TOP = ("cli", "bench", "testing")
 WORLD = ("site", "vehicle")
 WORLD_ABOVE = "motion"
 WORLD_USERS = ("live",)
+#: The longest a module may be [lines]: one concept a module, a few hundred lines.
+MAX_LINES = 450
+#: Modules longer than that whose split is someone else's work under way, and why.
+LONG_FOR_NOW = {"loadersim.live.sources": "split with the live loop's security work (issue 25)"}
 STAGE_OF_MODULE = {"loadersim.errors": "_core", "loadersim.__main__": "cli"}
 
 
@@ -98,6 +102,12 @@ def test_the_aliases_of_moved_modules_import_their_new_home_alone():
 def test_no_module_imports_a_moved_path():
     users = {name: sorted(set(t) & set(MOVED)) for name, t in EDGES.items() if name not in MOVED}
     assert {name: old for name, old in users.items() if old} == {}
+
+
+def test_no_module_is_longer_than_max_lines():
+    lines = {name: len(p.read_text("utf-8").splitlines()) for name, p in MODS.items()}
+    long = {name: n for name, n in lines.items() if n > MAX_LINES and name not in LONG_FOR_NOW}
+    assert long == {}, f"modules over {MAX_LINES} lines: {long}"
 
 
 def test_every_module_has_a_stage():
