@@ -26,6 +26,7 @@ from typing import ClassVar
 import numpy as np
 
 from .._core._checks import check_mechanism
+from .._core._values import ValueRecord
 from ..errors import DesignError
 from .limits import DESIGN_POINTS, MAX_COORD_M, check_vec3
 from .parameters import POINT_NAMES
@@ -106,7 +107,7 @@ def _checked_axes(given) -> MappingProxyType:
 
 
 @dataclass(frozen=True, eq=False)
-class Assembly:
+class Assembly(ValueRecord):
     """The as-built mechanism: a nominal design with its real joint centres and axes.
 
     Parameters
@@ -146,6 +147,9 @@ class Assembly:
             )
         object.__setattr__(self, "points", _checked_points(self.points))
         object.__setattr__(self, "axes", _checked_axes(self.axes))
+
+    def __hash__(self) -> int:
+        return hash(self.nominal)  # equal assemblies (ValueRecord's ==) have equal designs
 
     @classmethod
     def nominal_of(cls, mech) -> Assembly:

@@ -27,6 +27,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .._core._values import ValueRecord
 from ..errors import DesignError
 from .closed_form import derive_constants
 from .design_file import dict_from_mechanism, mechanism_from_dict
@@ -153,7 +154,7 @@ def _checked_inertia(given) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class Mechanism:
+class Mechanism(ValueRecord):
     """Immutable description of the 2-DOF cab platform.
 
     Parameters
@@ -187,6 +188,13 @@ class Mechanism:
     DesignError
         If a point is missing, a link has zero length, a limit is inverted, or the
         geometry breaks the planar conditions of the closed form.
+
+    Notes
+    -----
+    Two designs are equal (``==``) when their fields are (arrays element for
+    element); a design pickles as it is, its closed form's constants included, so
+    that Dask and ``multiprocessing`` ship it without building it again
+    (:class:`loadersim._core._values.ValueRecord`).
     """
 
     #: What :func:`loadersim._core._checks.check_mechanism` asks of a design's class.
@@ -201,7 +209,7 @@ class Mechanism:
     description: str = ""
     friction: Any = None
     links: Any = None
-    _k: SimpleNamespace = field(init=False, repr=False)
+    _k: SimpleNamespace = field(init=False, repr=False, compare=False)  # from the fields
 
     # ------------------------------------------------------------------ building
     def __post_init__(self):
@@ -226,6 +234,10 @@ class Mechanism:
             raise DesignError("limits must be two ActuatorLimits (actuator 1, actuator 4)")
         object.__setattr__(self, "limits", tuple(self.limits))
         object.__setattr__(self, "_k", self._derive())
+
+    def __hash__(self) -> int:
+        # Equal designs (ValueRecord's ==, field by field) have equal names, masses, limits.
+        return hash((self.name, self.mass, self.limits))
 
     def _derive(self) -> SimpleNamespace:
         """Check the planar conditions and precompute the constants of the closed form."""

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._core._checks import check_array, check_number
+from .._core._values import ValueRecord
 from ..errors import DesignError
 
 __all__ = [
@@ -39,8 +40,8 @@ def _number(v, what: str, *, positive: bool = False) -> float:
     return check_number(v, what, positive=positive, error=DesignError)
 
 
-@dataclass(frozen=True)
-class RockerInertia:
+@dataclass(frozen=True, eq=False)
+class RockerInertia(ValueRecord):
     """Mass properties of a rocker (2 or 3), which turns about x_r through A2 (A3).
 
     Parameters
@@ -157,8 +158,8 @@ class LinkInertia:
         return {n: getattr(self, n) for n in LINK_PARTS if getattr(self, n) is not None}
 
 
-@dataclass(frozen=True)
-class Friction:
+@dataclass(frozen=True, eq=False)
+class Friction(ValueRecord):
     """Viscous and Coulomb friction in the actuators (off unless given).
 
     F_fric,i = c_i s_dot_i + F_c,i sign(s_dot_i), or with ``velocity_scale`` v_s
