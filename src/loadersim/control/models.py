@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._core._checks import check_number, check_seed
+from .._core._values import ValueRecord
 from ..errors import InputError
 from ..mechanism.dynamics import Friction
 from ..mechanism.geometry import Mechanism
@@ -36,8 +37,8 @@ def positive(v, what: str, *, allow_none: bool = False) -> float | None:
     return None if v is None and allow_none else check_number(v, what, positive=True)
 
 
-@dataclass(frozen=True)
-class ActuatorModel:
+@dataclass(frozen=True, eq=False)
+class ActuatorModel(ValueRecord):
     """Settings of the actuators in :func:`loadersim.control.servo.simulate`.
 
     Parameters
@@ -81,13 +82,17 @@ class ActuatorModel:
                 f"friction must be a Friction or None, got {type(self.friction).__name__}"
             )
 
+    def __hash__(self) -> int:
+        # Equal models (ValueRecord's ==, field by field) have these fields equal.
+        return hash((self.saturate, self.lag_hz, self.end_stop_stiffness, self.end_stop_damping))
+
     def limits(self, mech: Mechanism) -> np.ndarray:
         """The force limits used, shape (2,) [N]."""
         return mech.force_max.copy() if self.force_max is None else self.force_max.copy()
 
 
-@dataclass(frozen=True)
-class SensorModel:
+@dataclass(frozen=True, eq=False)
+class SensorModel(ValueRecord):
     """Settings of the length and rate sensors (seeded, reproducible).
 
     Measured = quantize(true + noise): noise ~ N(0, sigma) drawn at each control

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._core._values import ValueRecord
 from ..errors import InputError
 from .site_features import FEATURE_KINDS, FEATURE_WIDTH, feature_heights
 from .site_field import iso8608_field
@@ -58,7 +59,7 @@ def _points(x, y) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True, eq=False)
-class Site:
+class Site(ValueRecord):
     """A terrain height field with features, and where the machine starts on it.
 
     Attributes
@@ -130,6 +131,10 @@ class Site:
                 raise InputError(f"Site {name} must be > 0 m, got {v!r}")
             set_(self, name, v)
         set_(self, "start", tuple(_finite(s, "start") for s in self.start))
+
+    def __hash__(self) -> int:
+        # Equal sites (ValueRecord's ==, field by field) have equal names and grids.
+        return hash((self.name, self.heights.shape, self.x0, self.y0, self.dx, self.dy))
 
     @property
     def shape(self) -> tuple[int, int]:

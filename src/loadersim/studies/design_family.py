@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._core._values import ValueRecord
 from ..errors import InputError
 from ..mechanism.geometry import Mechanism
 
@@ -101,7 +102,7 @@ def _member_values(base: Mechanism) -> tuple[float, ...]:
 
 
 @dataclass(frozen=True, eq=False)
-class DesignFamily:
+class DesignFamily(ValueRecord):
     """The designs :func:`design_family` spans around a base design.
 
     Attributes
@@ -117,6 +118,9 @@ class DesignFamily:
     base: Mechanism
     values: np.ndarray
     bounds: np.ndarray
+
+    def __hash__(self) -> int:
+        return hash(self.base)  # equal families (ValueRecord's ==) have equal base designs
 
     @property
     def names(self) -> tuple[str, ...]:
