@@ -53,8 +53,9 @@ def column_name(dimension: str, unit: str) -> str:
 class _Shared:
     """What every task needs: sent to each worker once.
 
-    The design travels as its dictionary form (a ``Mechanism`` holds read-only
-    mappings, which do not pickle) and is rebuilt once per process, on first use.
+    The design travels as its dictionary form (half the bytes of the pickled
+    ``Mechanism``, which carries its closed form's constants too) and is rebuilt once
+    per process, on first use.
     """
 
     def __init__(self, design: dict, spec: ToleranceSpec, logs: tuple[NominalLog, ...]):
