@@ -2,8 +2,9 @@
 across modules, and the stages import one way only.
 
 Walks every module under src/loadersim with :mod:`ast`: module-level and
-function-level imports alike (a lazy import is an edge too); only imports under
-``if TYPE_CHECKING:`` are left out, since they never run.
+function-level imports alike (a lazy import is an edge too), and imports under
+``if TYPE_CHECKING:`` as well: they never run, but a module that names another's type
+depends on it as much as one that calls it, and two such modules are one design.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import ast
 from pathlib import Path
 
 import pytest
+
+from loadersim._core._moved import MOVED
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = SRC / "loadersim"
@@ -23,6 +26,18 @@ PACKAGE = SRC / "loadersim"
 #: ``loadersim.__main__`` (``python -m loadersim``) is part of ``cli``.
 STAGES = ("_core", "output", "mechanism", "motion", "planning", "control", "studies", "live")
 TOP = ("cli", "bench", "testing")
+#: The simulated world beside the stages, lowest first: the site and the vehicle that
+#: rides on it. Each imports the stages up to :data:`WORLD_ABOVE` (the ride's model, the
+#: logs, the road profiles) and the world before it; of the stages only those of
+#: :data:`WORLD_USERS` import the world (the live loop drives the loader): the
+#: mathematics never does.
+WORLD = ("site", "vehicle")
+WORLD_ABOVE = "motion"
+WORLD_USERS = ("live",)
+#: The longest a module may be [lines]: one concept a module, a few hundred lines.
+MAX_LINES = 450
+#: Modules longer than that whose split is someone else's work under way, and why.
+LONG_FOR_NOW = {"loadersim.live.sources": "split with the live loop's security work (issue 25)"}
 STAGE_OF_MODULE = {"loadersim.errors": "_core", "loadersim.__main__": "cli"}
 
 
@@ -36,22 +51,11 @@ def _modules() -> dict[str, Path]:
     return mods
 
 
-def _type_checking_nodes(tree: ast.AST) -> set[int]:
-    skip = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            skip.update(id(n) for stmt in node.body for n in ast.walk(stmt))
-    return skip
-
-
 def _imports(name: str, path: Path, mods: dict[str, Path]):
     """(target module, imported name or None) for every import of a loadersim module."""
     tree = ast.parse(path.read_text("utf-8"))
-    skip = _type_checking_nodes(tree)
     package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     for node in ast.walk(tree):
-        if id(node) in skip:
-            continue
         if isinstance(node, ast.Import):
             for a in node.names:
                 if a.name.split(".")[0] == "loadersim":
@@ -80,7 +84,30 @@ def _stage(module: str) -> str | None:
     if module in STAGE_OF_MODULE:
         return STAGE_OF_MODULE[module]
     parts = module.split(".")
-    return parts[1] if len(parts) > 1 and parts[1] in STAGES + TOP else None
+    return parts[1] if len(parts) > 1 and parts[1] in STAGES + WORLD + TOP else None
+
+
+def test_the_aliases_of_moved_modules_import_their_new_home_alone():
+    """An old path (``_core._moved.MOVED``) is an alias, exempt from the stage order
+    for one release: it imports the table's helper and its new home, nothing else."""
+    assert set(MOVED) <= set(MODS)
+    wrong = {
+        old: EDGES[old]
+        for old, new in MOVED.items()
+        if EDGES[old] != sorted({"loadersim._core._moved", new})
+    }
+    assert wrong == {}
+
+
+def test_no_module_imports_a_moved_path():
+    users = {name: sorted(set(t) & set(MOVED)) for name, t in EDGES.items() if name not in MOVED}
+    assert {name: old for name, old in users.items() if old} == {}
+
+
+def test_no_module_is_longer_than_max_lines():
+    lines = {name: len(p.read_text("utf-8").splitlines()) for name, p in MODS.items()}
+    long = {name: n for name, n in lines.items() if n > MAX_LINES and name not in LONG_FOR_NOW}
+    assert long == {}, f"modules over {MAX_LINES} lines: {long}"
 
 
 def test_every_module_has_a_stage():
@@ -128,18 +155,45 @@ def test_no_private_name_imported_from_another_module():
     assert private == [], "private names imported across modules:\n" + "\n".join(private)
 
 
-def test_stages_import_one_way():
+def _may_import(here: str, there: str | None) -> bool:
+    """Whether a module of stage ``here`` may import one of stage ``there``."""
     order = {s: i for i, s in enumerate(STAGES)}
+    if there is None or there == here:  # the package root (errors, lazily the names)
+        return True
+    if there in TOP:
+        return False
+    if here in WORLD:
+        if there in WORLD:
+            return WORLD.index(there) < WORLD.index(here)
+        return order[there] <= order[WORLD_ABOVE]
+    if there in WORLD:
+        return here in WORLD_USERS
+    return order[there] < order[here]
+
+
+def test_stages_import_one_way():
     wrong = []
     for name, targets in EDGES.items():
         here = _stage(name)
-        if here not in order:  # the package root, cli, bench, testing
+        if here not in STAGES + WORLD:  # the package root, cli, bench, testing
+            continue
+        if name in MOVED:  # the alias at a moved module's old path imports its new home
             continue
         for t in targets:
             there = _stage(t)
-            if there in TOP or (there in order and order[there] > order[here]):
+            if not _may_import(here, there):
                 wrong.append(f"{name} ({here}) imports {t} ({there})")
     assert wrong == [], "imports against the stage order:\n" + "\n".join(wrong)
+
+
+def test_the_world_rule_refuses_what_it_should():
+    """The rule itself: the mathematics never imports the world, nor the world the live loop."""
+    assert not _may_import("planning", "vehicle")
+    assert not _may_import("motion", "site")
+    assert not _may_import("site", "vehicle")
+    assert not _may_import("vehicle", "planning")
+    assert _may_import("vehicle", "site") and _may_import("vehicle", "motion")
+    assert _may_import("live", "vehicle") and not _may_import("mechanism", "motion")
 
 
 @pytest.mark.parametrize("module", ["loadersim", "loadersim.cli"])

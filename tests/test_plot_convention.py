@@ -22,6 +22,7 @@ import pytest
 from matplotlib.figure import Figure
 
 import loadersim
+from loadersim._core._moved import MOVED
 from loadersim.errors import LoadersimError
 from loadersim.output.figures import pyplot
 
@@ -31,8 +32,8 @@ plt = pyplot()  # Agg, as the package draws
 def _classes_with_plot_kinds() -> dict[str, type]:
     found = {}
     for info in pkgutil.walk_packages(loadersim.__path__, "loadersim."):
-        if info.name.startswith(("loadersim.cli", "loadersim.bench")):
-            continue
+        if info.name.startswith(("loadersim.cli", "loadersim.bench")) or info.name in MOVED:
+            continue  # (an old path of a moved module is an alias: its classes are found at home)
         mod = importlib.import_module(info.name)
         for name, obj in vars(mod).items():
             if inspect.isclass(obj) and obj.__module__ == info.name and "PLOT_KINDS" in vars(obj):
@@ -114,8 +115,8 @@ def _drive(mech):
     """A 4 s drive on a flat site: away, a turn, at 200 Hz."""
     from types import SimpleNamespace
 
-    from loadersim.motion.drive import drive
-    from loadersim.motion.site import flat_site
+    from loadersim.site.site import flat_site
+    from loadersim.vehicle.drive import drive
 
     t = np.arange(801) / 200.0
     ctl = np.column_stack([np.full(801, 0.4), np.zeros(801), np.where(t > 2, 0.5, 0.0),
@@ -187,7 +188,7 @@ FACTORIES = {
     "loadersim.mechanism.workspace.WorkspaceMap": _workspace,
     "loadersim.mechanism.statics.StaticsMap": _statics,
     "loadersim.output.recording.Recording": _recording,
-    "loadersim.motion.drive.DriveResult": _drive,
+    "loadersim.vehicle.drive.DriveResult": _drive,
     "loadersim.planning.cueing_study.CueingStudy": _cueing_study,
     "loadersim.studies.optimisation.Optimisation": _optimisation,
     "loadersim.studies.tolerance.ToleranceStudy": _tolerance_study,
