@@ -37,7 +37,7 @@ WORLD_USERS = ("live",)
 #: The longest a module may be [lines]: one concept a module, a few hundred lines.
 MAX_LINES = 450
 #: Modules longer than that whose split is someone else's work under way, and why.
-LONG_FOR_NOW = {"loadersim.live.sources": "split with the live loop's security work (issue 25)"}
+LONG_FOR_NOW: dict[str, str] = {}
 STAGE_OF_MODULE = {"loadersim.errors": "_core", "loadersim.__main__": "cli"}
 
 
