@@ -102,6 +102,14 @@ def send(address, data, fs: float = 500.0, burst: int = 1) -> None:
         sock.close()
 
 
+def recording_rows(path) -> np.ndarray:
+    """The rows (n, 26) of the recording ``path`` (``loadersim live --record``)."""
+    from loadersim.output.recording import read_recording
+
+    rec = read_recording(path)
+    return np.stack([rec.columns[name] for name in COL], axis=1)
+
+
 def check_limits(mech, R, fs: float) -> None:
     """The recorded commands (rows R) never left the design's limits, and their sequence
     is consistent: |s_k - s_(k-1)| <= v_max h, |sd_k - sd_(k-1)| <= a_max h."""

@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from _live import COL, check_limits, datagrams, ride, send
+from _live import recording_rows as _rows
 from conftest import run_cli, write_sine_log
 from loadersim.live.supervisor import ESTOP, FADING, FLAG_HELD, PARKED, RUNNING, STARTING
 from loadersim.output.recording import read_recording
@@ -30,11 +31,6 @@ DOCS = Path(__file__).resolve().parents[1] / "docs" / "live.md"
 #: Longest a subprocess may take to start (imports NumPy, SciPy, loads the kernels) and
 #: to end after its input: generous for a loaded CI machine; the runs stop by themselves.
 DEADLINE_S = 60
-
-
-def _rows(path) -> np.ndarray:
-    rec = read_recording(path)
-    return np.stack([rec.columns[name] for name in COL], axis=1)
 
 
 def _free_port() -> int:

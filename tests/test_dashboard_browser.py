@@ -15,8 +15,9 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 
+from _browser import ARGS, CHROMIUM
+from _browser import need_browser as _need_browser
 from _live import check_limits, ride
-from test_view_browser import ARGS, CHROMIUM, _need_browser
 
 FS = 500.0
 

@@ -597,8 +597,7 @@ def test_live_mpc_commands_pass_the_envelope(mech):
 def test_cli_live_cueing_mpc(mech, tmp_path, capsys):
     """``loadersim live --cueing mpc``: the replay runs through the MPC planner; the
     recorded commands stay within the limits."""
-    from _live import check_limits
-    from test_cli_live import _rows
+    from _live import check_limits, recording_rows
 
     log = write_sine_log(tmp_path / "sine.csv", 400)
     rec = tmp_path / "rec.csv"
@@ -607,7 +606,7 @@ def test_cli_live_cueing_mpc(mech, tmp_path, capsys):
         "--record", rec,
     )  # fmt: skip
     assert code == 0, err
-    check_limits(mech, _rows(rec), 200.0)
+    check_limits(mech, recording_rows(rec), 200.0)
 
 
 # ---------------------------------------------------------------------- command line

@@ -11,42 +11,22 @@ from __future__ import annotations
 import io
 import os
 import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from _browser import ARGS, CHROMIUM, need_browser
 from conftest import write_sine_log
 
-CHROMIUM = Path("/usr/bin/chromium")
-ARGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-]  # fmt: skip
 #: Speed limit of the test design [m/s]: the sine plan's |sd| peaks near 0.29 m/s on the
 #: reference geometry, so 0.3 puts some samples above 0.9 v_max and most below.
 SLOW_SPEED = 0.3
 
 
-def _need_browser():
-    missing = None
-    if not CHROMIUM.exists():
-        missing = "no browser: apt-get install chromium (the browser tests drive Debian's chromium)"
-    else:
-        try:
-            import playwright.sync_api  # noqa: F401
-        except ImportError:
-            missing = "no playwright: pip install -e '.[dev]' (the browser tests' client)"
-    if missing and os.environ.get("CI") == "true":
-        pytest.fail(missing)
-    if missing:
-        pytest.skip(missing)
-
-
 @pytest.fixture(scope="module")
 def viewed(tmp_path_factory, mech):
     """(the plan, the page, the console messages, the requests) of the page opened offline."""
-    _need_browser()
+    need_browser()
     from playwright.sync_api import sync_playwright
 
     from loadersim import Mechanism
