@@ -30,7 +30,7 @@ from loadersim.motion.site_features import FEATURE_KEYS, feature_row
 from loadersim.motion.site_file import dict_from_site
 from loadersim.motion.terrain import coherence_iso8608_tracks, psd_iso8608
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _site(*features, **kw) -> Site:

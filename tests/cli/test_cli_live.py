@@ -27,7 +27,7 @@ from conftest import run_cli, write_sine_log
 from loadersim.live.supervisor import ESTOP, FADING, FLAG_HELD, PARKED, RUNNING, STARTING
 from loadersim.output.recording import read_recording
 
-DOCS = Path(__file__).resolve().parents[1] / "docs" / "live.md"
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "live.md"
 #: Longest a subprocess may take to start (imports NumPy, SciPy, loads the kernels) and
 #: to end after its input: generous for a loaded CI machine; the runs stop by themselves.
 DEADLINE_S = 60

@@ -24,7 +24,7 @@ from loadersim.live.packets import REASONS, T_MAX
 from loadersim.live.sources import new_counters
 from loadersim.motion.drive_script import DriveScript, read_drive_script, write_drive_script
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 KEY = b"shared pedal key"
 DEADLINE_S = 5.0  # loopback delivers in microseconds; a loaded machine stalls for less
 ENCODERS = [C.encode_control, C.encode_control_json]

@@ -21,7 +21,7 @@ from conftest import write_sine_log
 from loadersim import Mechanism
 from loadersim.cli import _group, main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 #: Fragments of Python that a message at the command line must not show: advice for
 #: the library's caller, NumPy reprs, Python argument names.

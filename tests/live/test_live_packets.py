@@ -21,7 +21,7 @@ import pytest
 from loadersim.errors import InputError
 from loadersim.live import packets as P
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 KEY = b"shared secret"
 OMEGA = (0.125, -0.25, 0.0625)
 ACCEL = (0.5, -1.0, 9.81)

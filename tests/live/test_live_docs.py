@@ -16,7 +16,7 @@ from pathlib import Path
 
 from loadersim.live.sources import UdpSource, open_source
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DEADLINE_S = 5.0  # the patched sender runs 0.3 s; a loaded machine adds less than this
 
 
