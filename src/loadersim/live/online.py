@@ -3,10 +3,11 @@
 The same mathematics as :func:`loadersim.planning.planner.plan` with
 ``zero_phase=False``, written per sample so that the live loop runs it each cycle:
 
-1. the Butterworth low-pass f_gr, the same second-order sections (``scipy.signal.butter``
-   at the loop's rate), run as ``sosfilt`` runs them (direct form II transposed), the
-   state carried from cycle to cycle and started in the steady state of the first
-   sample (``sosfilt_zi``), as the offline causal filter is;
+1. the Butterworth low-pass f_gr, the same second-order sections (``scipy.signal.butter``'s
+   arithmetic at the loop's rate, :mod:`loadersim._core._iir`), run as ``sosfilt`` runs
+   them (direct form II transposed), the state carried from cycle to cycle and started
+   in the steady state of the first sample (``sosfilt_zi``), as the offline causal
+   filter is;
 2. the washout of roll and pitch (Tustin, the same coefficients as
    :func:`loadersim.planning.filters.washout_design`, run as ``lfilter`` runs them) or
    the trapezoidal integral without it; pitch_dot = omega_y / cos(roll);
@@ -24,9 +25,9 @@ the offline ones from the log's time base, which may differ in the last bits).
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 from .._core._checks import check_cutoff
+from .._core._iir import butter_sos, sosfilt_zi
 from ..control._fast_servo import friction_force, friction_vector
 from ..errors import InputError
 from ..mechanism._design_vector import C_S1_MAX, C_S1_MIN, C_S4_MAX, C_S4_MIN, constants, jit
@@ -186,10 +187,10 @@ class OnlinePlanner:
             self._sos, self._zi = np.zeros((0, 6)), np.zeros((0, 2))
         else:
             check_cutoff(opts.f_gr, self.fs, opts.order)
-            self._sos = signal.butter(
-                int(opts.order), opts.f_gr, btype="low", fs=self.fs, output="sos"
-            )
-            self._zi = np.ascontiguousarray(signal.sosfilt_zi(self._sos))
+            # scipy.signal.butter's and sosfilt_zi's arithmetic, without importing SciPy's
+            # filters (2 s of the start-up): loadersim._core._iir.
+            self._sos = butter_sos(int(opts.order), opts.f_gr, self.fs)
+            self._zi = np.ascontiguousarray(sosfilt_zi(self._sos))
         design = washout_design(
             self.fs, opts.washout_hz if opts.washout else None, opts.washout_damping
         )

@@ -14,9 +14,9 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 from .._core._checks import check_cutoff
+from .._core._iir import bilinear
 from ..errors import InputError
 from .options import PlanOptions
 
@@ -55,6 +55,8 @@ def lowpass(
     if f_gr is None:
         return x.copy()
     check_cutoff(f_gr, fs, order)  # within (0, Nyquist) and realisable at this order
+    from scipy import signal  # here: the live loop imports this module, not SciPy's filters
+
     sos = signal.butter(int(order), f_gr, btype="low", fs=fs, output="sos")
     if zero_phase:
         return signal.sosfiltfilt(sos, x, axis=0, padlen=padlen)
@@ -103,9 +105,9 @@ def washout_design(fs: float, corner_hz: float | None, damping: float):
         raise InputError(f"washout damping {damping:g}: give a positive damping ratio")
     w = 2.0 * np.pi * corner_hz
     den = [1.0, 2.0 * damping * w, w * w]
-    return (
-        signal.bilinear([1.0, 0.0], den, fs=fs),
-        signal.bilinear([1.0, 0.0, 0.0], den, fs=fs),
+    return (  # scipy.signal.bilinear's arithmetic (loadersim._core._iir)
+        bilinear([1.0, 0.0], den, fs=fs),
+        bilinear([1.0, 0.0, 0.0], den, fs=fs),
     )
 
 
@@ -126,6 +128,8 @@ def washout_run(rate, fs: float, design, state=None, commit: int | None = None):
         angle = np.cumsum(np.concatenate([[last_angle], steps]))[ext.size - rate.size :]
         after = (rate[m - 1], angle[m - 1]) if m else state
         return angle, rate.copy(), after
+    from scipy import signal
+
     zi = [np.zeros(len(a) - 1) for _, a in design] if state is None else state
     out, after = [], []
     for (b, a), z in zip(design, zi, strict=True):
