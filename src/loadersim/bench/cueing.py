@@ -71,8 +71,11 @@ def _steps(quick: bool) -> dict:
     return out
 
 
-def run(quick: bool = False) -> list[Measurement]:
-    """The QP of each MPC step over the default ride, warm and cold (``quick``: 10 s)."""
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
+    """The QP of each MPC step over the default ride, warm and cold (``quick``: 10 s).
+
+    ``smoke``: as ``quick`` (the test suite's smoke test, tests/bench)."""
+    quick = quick or smoke
     r = _steps(quick)
     warm, cold, lab = r["warm"], r["cold"], r["label"]
     iters = f"iterations: mean {r['it_warm'].mean():.1f} warm, {r['it_cold'].mean():.1f} cold"

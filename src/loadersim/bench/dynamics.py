@@ -47,8 +47,11 @@ def _skipped(name: str, why: str) -> Measurement:
     return Measurement(name, float("nan"), "states/s", note=f"skipped: {why}")
 
 
-def run(quick: bool = False) -> list[Measurement]:
-    """Inverse dynamics of 10^6 states (2 * 10^4 with ``quick``) beside MuJoCo's per-state cost."""
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
+    """Inverse dynamics of 10^6 states (2 * 10^4 with ``quick``) beside MuJoCo's per-state cost.
+
+    ``smoke``: as ``quick`` (the test suite's smoke test, tests/bench)."""
+    quick = quick or smoke
     mech = Mechanism.reference()
     n = 20_000 if quick else 1_000_000
     n_mj = 200 if quick else 2_000

@@ -125,8 +125,11 @@ def root_forward(mech: Mechanism, s: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
-def run(quick: bool = False) -> list[Measurement]:
-    """Forward kinematics of 10^6 poses (10^5 with ``quick``) against both baselines."""
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
+    """Forward kinematics of 10^6 poses (10^5 with ``quick``) against both baselines.
+
+    ``smoke``: as ``quick`` (the test suite's smoke test, tests/bench)."""
+    quick = quick or smoke
     mech = Mechanism.reference()
     n = 100_000 if quick else 1_000_000
     n_loop = 2_000 if quick else 20_000

@@ -435,10 +435,15 @@ def transport_rows(mech: Mechanism, seconds: float, spin: bool = False) -> list[
     ]
 
 
-def run(quick: bool = False) -> list[Measurement]:
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
     """The compute, latency, deadline and loss figures (quick: 3 s runs with --spin, about
-    15 s; full: 60 s runs sleeping and spinning, about 9 minutes)."""
+    15 s; full: 60 s runs sleeping and spinning, about 9 minutes).
+
+    ``smoke``: the smallest sizes that still run every code path (the test suite's smoke
+    test, tests/bench): 0.5 s runs, sleeping (no core kept busy); the figures mean little."""
     mech = Mechanism.reference()
+    if smoke:
+        return compute_rows(mech, 0.5, 0.1) + transport_rows(mech, 0.5)
     rows = compute_rows(mech, 3.0 if quick else 60.0, 0.5 if quick else 10.0)
     if quick:  # the recommended way to run it (docs/live.md); both in the full suite
         return rows + transport_rows(mech, 3.0, spin=True)

@@ -217,9 +217,15 @@ def loop_rows(mech: Mechanism, seconds: float, step_p50_us: float) -> list[Measu
     return rows
 
 
-def run(quick: bool = False) -> list[Measurement]:
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
     """The step and poll figures and the loop's (quick: 3000 steps, 1.5 s loops; full:
-    60 000 steps, 30 s loops, about a minute and a half)."""
+    60 000 steps, 30 s loops, about a minute and a half).
+
+    ``smoke``: the smallest sizes that still run every code path (the test suite's smoke
+    test, tests/bench): 300 steps, 0.3 s loops; the figures mean little."""
     mech = Mechanism.reference()
+    if smoke:
+        steps, p50 = step_rows(300, 10)
+        return steps + loop_rows(mech, 0.3, p50)
     steps, p50 = step_rows(3000, 100) if quick else step_rows(60000, 1000)
     return steps + loop_rows(mech, 1.5 if quick else 30.0, p50)

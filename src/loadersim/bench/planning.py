@@ -164,9 +164,9 @@ def _hours(seconds: float) -> str:
     return f"{seconds / 3600:g} h" if seconds >= 3600 else f"{seconds:g} s"
 
 
-def _cli_memory(quick: bool) -> list[Measurement]:
+def _cli_memory(quick: bool, smoke: bool = False) -> list[Measurement]:
     """Peak memory and time of ``loadersim plan`` on logs of growing length."""
-    lengths = (20.0, 40.0) if quick else (3600.0, 4 * 3600.0, 8 * 3600.0)
+    lengths = (2.0, 4.0) if smoke else (20.0, 40.0) if quick else (3600.0, 4 * 3600.0, 8 * 3600.0)
     rows: list[Measurement] = []
     with tempfile.TemporaryDirectory(prefix="loadersim-bench-") as tmp:
         tmp = Path(tmp)
@@ -212,11 +212,15 @@ def _cli_memory(quick: bool) -> list[Measurement]:
     return rows
 
 
-def run(quick: bool = False) -> list[Measurement]:
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
     """The sweep (10 min of 1 kHz, 40 cut-offs) and the hour-long plan; quick: 1/20 size;
-    the CLI's memory on 1, 4 and 8 h (quick: 20 and 40 s)."""
-    sweep_s = 30.0 if quick else 600.0
-    hour_s = 180.0 if quick else 3600.0
+    the CLI's memory on 1, 4 and 8 h (quick: 20 and 40 s).
+
+    ``smoke``: the smallest sizes that still run every code path (the test suite's smoke
+    test, tests/bench): a 3 s sweep, a 6 s plan, the CLI on 2 and 4 s; the figures mean
+    little."""
+    sweep_s = 3.0 if smoke else 30.0 if quick else 600.0
+    hour_s = 6.0 if smoke else 180.0 if quick else 3600.0
     t_sw, mb_sw = _measure("sweep", sweep_s, 40)
     t_ref4, _ = _measure("sweep", sweep_s, 4, fast=False)
     t_ref = t_ref4 * 10.0
@@ -241,5 +245,5 @@ def run(quick: bool = False) -> list[Measurement]:
             goal="< 2 GB peak memory (1 h of 1 kHz)",
             note=f"peak memory {mb_pl:.0f} MB (reference kernel: {mb_plr:.0f} MB)",
         ),
-        *_cli_memory(quick),
+        *_cli_memory(quick, smoke),
     ]

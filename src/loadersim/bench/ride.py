@@ -24,8 +24,11 @@ from ._common import Measurement, peak_memory_mb, timed
 __all__ = ["run"]
 
 
-def run(quick: bool = False) -> list[Measurement]:
-    """Generate+write and read back one hour at 1 kHz (``quick``: 20 s) of the default ride."""
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
+    """Generate+write and read back one hour at 1 kHz (``quick``: 20 s) of the default ride.
+
+    ``smoke``: as ``quick`` (the test suite's smoke test, tests/bench)."""
+    quick = quick or smoke
     duration = 20.0 if quick else 3600.0
     fs = 1000.0
     d = DEFAULT_SCENARIO

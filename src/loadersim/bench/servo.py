@@ -66,8 +66,11 @@ def _per_call(fn, n: int) -> float:
     return best
 
 
-def run(quick: bool = False) -> list[Measurement]:
-    """Controller.step and closed-loop steps/s (quick: shorter runs, a few seconds)."""
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
+    """Controller.step and closed-loop steps/s (quick: shorter runs, a few seconds).
+
+    ``smoke``: as ``quick`` (the test suite's smoke test, tests/bench)."""
+    quick = quick or smoke
     mech = Mechanism.reference()
     dur = 2.0 if quick else 10.0
     plan = sine_plan(mech, dur)

@@ -37,7 +37,7 @@ from ._common import Measurement, timed
 __all__ = ["run"]
 
 #: (designs, logs, log duration [s], sweep repeats, empty tasks) of each mode.
-SIZES = {False: (80, 6, 60.0, 3, 400), True: (6, 2, 10.0, 1, 100)}
+SIZES = {False: (80, 6, 60.0, 3, 400), True: (6, 2, 10.0, 1, 100), "smoke": (2, 2, 2.0, 1, 20)}
 
 
 def cab_designs(n: int) -> list[Mechanism]:
@@ -124,9 +124,13 @@ def _same(a, b) -> bool:
     return a.values.tobytes() == b.values.tobytes() and a.errors == b.errors
 
 
-def run(quick: bool = False) -> list[Measurement]:
-    """The design sweep on 1 and 2 workers and in this process; overhead and transfer."""
-    n_designs, n_logs, duration, repeat, n_empty = SIZES[quick]
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
+    """The design sweep on 1 and 2 workers and in this process; overhead and transfer.
+
+    ``smoke``: the smallest sizes that still run every code path (the test suite's smoke
+    test, tests/bench): 2 designs x 2 rides of 2 s, as ``quick`` otherwise."""
+    n_designs, n_logs, duration, repeat, n_empty = SIZES["smoke" if smoke else quick]
+    quick = quick or smoke
     designs = cab_designs(n_designs)
     logs = [generate(duration=duration, seed=s) for s in range(1, n_logs + 1)]
     load = "load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
