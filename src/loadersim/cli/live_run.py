@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._core._launch import print_started
 from ..errors import InputError
 
 __all__ = ["LiveRequest", "print_summary", "run_live"]
@@ -231,6 +232,7 @@ def run_live(mech, req: LiveRequest, *, signals=()) -> dict:
     try:
         if not req.quiet:
             print(_banner(req, loop), file=sys.stderr, flush=True)
+            loop.on_first_cycle = print_started  # launch to the first cycle
         summary = loop.run()
     except BaseException as exc:  # keep what was recorded, then let it go on
         failed = exc

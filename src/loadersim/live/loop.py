@@ -114,6 +114,8 @@ class LiveLoop:
         self._arrival = 0
         self._lost_wall = False
         self._inp = np.zeros(6)
+        #: Called once, when the start-up is over: just before the first cycle.
+        self.on_first_cycle = None
 
     def set_status(self, status) -> None:
         """Where the status goes (a callable taking the dict, or None)."""
@@ -162,6 +164,8 @@ class LiveLoop:
         try:
             self._warm_up()
             self.sv.begin()
+            if self.on_first_cycle is not None:
+                self.on_first_cycle()
             t0 = last = time.perf_counter_ns()
             k = 0
             ready = self.source.wait if getattr(self.source, "event_driven", False) else None
