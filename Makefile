@@ -1,9 +1,16 @@
-# Quick start: `make demo` and `make test` each create .venv and install what they need.
+# Quick start: `make demo`, `make check` and `make test` each create .venv and install
+# what they need.
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
+# Test processes (pytest-xdist): one per core; WORKERS=0 runs the tests in this process.
+WORKERS ?= auto
+# The quick tier (docs/testing.md): every stage of the pipeline, no test that takes
+# seconds, drives a browser or runs on the wall clock.
+QUICK   = not slow and not browser and not realtime
+PYTEST  = $(BIN)/python -m pytest -n $(WORKERS) --dist worksteal
 
-.PHONY: demo test lint bench clean
+.PHONY: demo check test lint bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -25,8 +32,13 @@ lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check src tests benchmarks tools
 	$(BIN)/ruff format --check src tests benchmarks tools
 
+# The quick tier, in about a minute: before each commit.
+check: lint
+	$(PYTEST) -m "$(QUICK)"
+
+# The whole suite (what .ci/run runs).
 test: lint
-	$(BIN)/python -m pytest
+	$(PYTEST)
 
 bench: $(VENV)/.installed-dev
 	$(BIN)/loadersim bench

@@ -1,4 +1,9 @@
-"""Shared fixtures: the reference design and seeded random states inside its workspace."""
+"""Shared fixtures: the reference design and seeded random states inside its workspace;
+the check that the quick tier (``make check``) holds every stage of the pipeline.
+
+The tiers (docs/testing.md): ``slow``, ``browser``, ``network`` and ``realtime`` are
+registered markers (pyproject.toml); the quick tier is :data:`QUICK`.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +15,28 @@ import pytest
 
 from loadersim import Mechanism
 from loadersim.mechanism.kinematics import pose_from_angles
+
+
+#: The quick tier (``make check``): no test that takes seconds, drives a browser or runs
+#: on the wall clock.
+QUICK = "not slow and not browser and not realtime"
+#: The test folders, one per stage of the pipeline (and the meta-tests): each must have
+#: tests in the quick tier.
+STAGES = ("mechanism", "motion", "planning", "control", "live", "output", "studies", "cli", "meta")
+TESTS = Path(__file__).resolve().parent
+
+
+def pytest_collection_finish(session):
+    """A run of the quick tier over the whole suite (``make check``) fails at once if a
+    stage of the pipeline has no test in it (its tests all marked slow, say)."""
+    config = session.config
+    whole = [Path(a.split("::")[0]).resolve() for a in config.args] in ([TESTS], [TESTS.parent])
+    if config.option.markexpr != QUICK or not whole:
+        return
+    have = {Path(str(item.path)).relative_to(TESTS).parts[0] for item in session.items}
+    missing = [s for s in STAGES if s not in have]
+    if missing:
+        raise pytest.UsageError(f"the quick tier has no test of {', '.join(missing)}")
 
 
 @pytest.fixture(scope="session")
