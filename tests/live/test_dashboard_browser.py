@@ -20,6 +20,8 @@ from _browser import need_browser as _need_browser
 from _live import check_limits, ride
 
 FS = 500.0
+#: Snapshots the page must draw while the test watches (it is live).
+DRAWN = 10
 
 
 @pytest.fixture
@@ -92,7 +94,10 @@ def test_the_dashboard_shows_the_run_and_its_estop_stops_it(live_run):
         )
         first = page.evaluate("window.loadersimDashboard.state()")
         t0 = time.monotonic()
-        time.sleep(2.0)
+        # Live: ten more snapshots drawn (counted, not a rate: a busy machine draws slower).
+        page.wait_for_function(
+            f"window.loadersimDashboard.state().drawn >= {first['drawn'] + DRAWN}", timeout=30_000
+        )
         later = page.evaluate("window.loadersimDashboard.state()")
         rate = (later["drawn"] - first["drawn"]) / (time.monotonic() - t0)
         assert later["last"]["counters"]["accepted"] > first["last"]["counters"]["accepted"]
@@ -122,4 +127,4 @@ def test_the_dashboard_shows_the_run_and_its_estop_stops_it(live_run):
     # Headless Chromium renders WebGL in software here: the page draws each new snapshot
     # on the next animation frame, dropping older ones; say the rate, require it is live.
     print(f"dashboard frames drawn: {rate:.1f} per second")
-    assert rate > 5.0
+    assert later["drawn"] - first["drawn"] >= DRAWN

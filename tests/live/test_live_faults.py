@@ -114,9 +114,21 @@ def test_wrong_key_is_dropped_and_counted(mech, log):
 
 
 def test_a_burst_of_100000_datagrams_in_a_second(mech, log):
-    """10^5 datagrams from another process as fast as it can (well within a second): the
-    loop reads at most 256 a cycle, keeps its rate, every datagram is counted."""
-    lt = LiveThread(mech, fs=FS, duration_s=6.0).start()
+    """10^5 datagrams from another process as fast as it can (well within a second on a
+    quiet machine): the loop reads at most 256 a cycle, runs every cycle of its duration,
+    every datagram is counted. Counted, not timed: a busy machine sends slower and stalls
+    the process now and then (each stall of more than 20 periods, 40 ms, is a resync)."""
+    lt = LiveThread(mech, fs=FS, duration_s=6.0)
+    per_poll, poll = [], lt.src.poll
+
+    def counted_poll(now_ns):  # the datagrams each cycle's poll read
+        before = lt.src.counters["received"]
+        sample = poll(now_ns)
+        per_poll.append(lt.src.counters["received"] - before)
+        return sample
+
+    lt.src.poll = counted_poll
+    lt.start()
     host, port = lt.address
     code = (
         "import socket, struct, time\n"
@@ -132,15 +144,16 @@ def test_a_burst_of_100000_datagrams_in_a_second(mech, log):
     R = lt.join()
     check_limits(mech, R, FS)
     src = lt.summary["source"]
-    assert took < 1.0
-    assert 0 < src["received"] <= 100000  # the kernel drops what its buffer cannot hold
+    print(f"burst sent in {took:.2f} s; {lt.summary['counters']['resyncs']} resyncs")
+    assert 256 < src["received"] <= 100000  # the kernel drops what its buffer cannot hold
     assert src["received"] == src["accepted"] + sum(src[r] for r in packets.REASONS)
-    # The loop kept its schedule and its rate. A resync is a stall of more than 20
-    # periods (40 ms): alone on this machine the loop had none, but with other work on
-    # its 2 cores (load average 3-6: other test runs, a demo) the OS stalls the process
-    # now and then, 1-5 times in these 6 s. At most 2 are allowed; the rate must hold.
-    assert lt.summary["counters"]["resyncs"] <= 2
-    assert lt.summary["cycles"] >= 0.95 * 6.0 * FS
+    # At most 256 a cycle: the rest waits in the socket for the next cycles.
+    assert len(per_poll) == lt.summary["cycles"] and max(per_poll) <= 256
+    assert sum(per_poll) == src["received"]
+    # Every cycle ran and was recorded, one period apart on the loop's clock (a resync
+    # moves the schedule, it skips no cycle), for the whole duration and the fade.
+    assert np.array_equal(R[:, COL["t"]], np.arange(len(R)) * (1.0 / FS))  # t = k h
+    assert lt.summary["cycles"] >= 6.0 * FS
 
 
 def test_sender_stopping_mid_run_fades_to_neutral_in_time(mech, log):
