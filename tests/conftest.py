@@ -16,7 +16,6 @@ import pytest
 from loadersim import Mechanism
 from loadersim.mechanism.kinematics import pose_from_angles
 
-
 #: The quick tier (``make check``): no test that takes seconds, drives a browser or runs
 #: on the wall clock.
 QUICK = "not slow and not browser and not realtime"
