@@ -77,12 +77,14 @@ def _start_live(tmp_path, *args):
     )
     line = p.stderr.readline()  # the banner, once it listens
     assert line.startswith("live: "), line + p.stderr.read()
+    line = p.stderr.readline()  # the loop's own signal: its first cycle
+    assert line.startswith("live: started in "), line + p.stderr.read()
     return p
 
 
-def _wait_running(status_port: int, timeout_s: float = 30.0) -> None:
+def _wait_running(status_port: int, timeout_s: float = 30.0, accepted: int = 0) -> None:
     """Until the server's status says RUNNING (its warm-up and start-up ramp done; on a
-    busy machine that takes longer than on a quiet one)."""
+    busy machine that takes longer than on a quiet one), with ``accepted`` samples taken."""
     import json
     import urllib.request
 
@@ -91,7 +93,8 @@ def _wait_running(status_port: int, timeout_s: float = 30.0) -> None:
         try:
             url = f"http://127.0.0.1:{status_port}/status"
             with urllib.request.urlopen(url, timeout=2) as r:
-                if json.loads(r.read())["state"] == "RUNNING":
+                st = json.loads(r.read())
+                if st["state"] == "RUNNING" and st["counters"]["accepted"] >= accepted:
                     return
         except (OSError, ValueError, KeyError):
             pass
@@ -112,7 +115,7 @@ def _signalled(tmp_path, signals, seed: int):
         data = datagrams(ride(duration=3.0, fs=500.0, seed=seed))
         sender = threading.Thread(target=send, args=(("127.0.0.1", port), data, 500.0))
         sender.start()
-        time.sleep(1.0)  # in motion, mid-stream
+        _wait_running(status, accepted=500)  # in motion, mid-stream: 1 s of the 3 s taken
         for sig in signals:
             p.send_signal(sig)
             time.sleep(0.05)
