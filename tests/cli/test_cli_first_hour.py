@@ -122,6 +122,7 @@ BAD_VALUES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", BAD_VALUES)
 def test_point_7_a_bad_value_is_named_as_typed(capsys, tmp_path, monkeypatch, files, case):
     """issue 12, point 7: one line naming the argument or option as typed and what to
@@ -157,6 +158,7 @@ def test_point_8_a_mistyped_command_is_suggested_once(capsys):
     assert err == "loadersim: error: No such command 'plann'. Did you mean 'plan'?\n"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "old", "new"),
     [
@@ -195,6 +197,7 @@ def test_point_8_version_from_the_package_metadata(capsys):
     assert out == f"loadersim {importlib.metadata.version('loadersim')}\n"
 
 
+@pytest.mark.slow
 def test_point_8_python_m_loadersim_is_the_command_line(capsys):
     """``python -m loadersim`` prints what ``loadersim`` prints and exits alike."""
     r = subprocess.run(

@@ -138,6 +138,7 @@ BAD = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", BAD)
 def test_bad_input_gives_one_line_and_status_2(capsys, tmp_path, monkeypatch, case):
     monkeypatch.chdir(tmp_path)
@@ -182,6 +183,7 @@ def test_incomplete_or_invalid_design(capsys, tmp_path, mech, case, edit, needle
     assert "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_installed_script_exits_2_without_traceback(tmp_path):
     exe = shutil.which("loadersim") or str(
         __import__("pathlib").Path(sys.executable).with_name("loadersim")

@@ -39,6 +39,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_live_starts_and_parks(mech, tmp_path, capsys):
     """From park (50 mm and 30 mm below neutral) to neutral, a replay, and back to park,
     within every limit. The start-up takes the shortest ramp, 0.5 s: 50 mm at a peak of
@@ -127,6 +128,9 @@ def _signalled(tmp_path, signals, seed: int):
     return p.returncode, out, err, _rows(rec), rec
 
 
+@pytest.mark.slow
+@pytest.mark.network
+@pytest.mark.realtime
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_fades_parks_and_exits_0(mech, tmp_path, sig):
@@ -146,6 +150,9 @@ def _docs_commands() -> list[str]:
     return [ln for b in blocks for ln in b.splitlines() if ln.startswith("loadersim ")]
 
 
+@pytest.mark.slow
+@pytest.mark.network
+@pytest.mark.realtime
 def test_the_two_terminal_example_of_the_docs(mech, tmp_path):
     """The commands of docs/live.md, "Two terminals", with other ports and a shorter ride:
     the server in one process, the sender in another."""
@@ -177,6 +184,7 @@ def test_the_two_terminal_example_of_the_docs(mech, tmp_path):
     assert RUNNING in R[:, COL["state"]] and R[-1, COL["state"]] == PARKED
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "line"),
     [
@@ -208,6 +216,9 @@ def test_an_existing_recording_is_not_replaced(tmp_path, capsys):
     assert code == 2 and "--force" in err and rec.read_text() == "mine\n"
 
 
+@pytest.mark.slow
+@pytest.mark.network
+@pytest.mark.realtime
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_a_second_signal_stops_at_once_and_exits_standing_still(mech, tmp_path):
     """Ctrl-C twice, mid-stream: the first starts the fade, the second an e-stop (each
@@ -220,6 +231,7 @@ def test_a_second_signal_stops_at_once_and_exits_standing_still(mech, tmp_path):
     assert np.all(R[-1, COL["sd1"] : COL["sd1"] + 2] == 0.0)
 
 
+@pytest.mark.slow
 def test_a_recording_is_viewed_in_3d(tmp_path, capsys):
     """``loadersim view`` reads a live recording: the commanded and measured lengths."""
     log = write_sine_log(tmp_path / "sine.csv", 200)

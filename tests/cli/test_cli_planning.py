@@ -33,6 +33,7 @@ def log_path(tmp_path):
     return path
 
 
+@pytest.mark.slow
 def test_plan_writes_csv_summary_and_plots(capsys, tmp_path, log_path):
     out = tmp_path / "p"
     code, text, err = run(capsys, "plan", log_path, "--fgr-hz", "7", "-o", out)
@@ -54,6 +55,7 @@ def test_plan_writes_csv_summary_and_plots(capsys, tmp_path, log_path):
     assert json.loads((out / "summary.json").read_text())["metrics"]["options"]["f_gr_hz"] == 5.0
 
 
+@pytest.mark.slow
 def test_sweep_and_report(capsys, tmp_path, log_path):
     sw, pl = tmp_path / "sw", tmp_path / "pl"
     code, text, err = run(capsys, "sweep", log_path, "--fgr-hz", "2,5,7,15", "-o", sw, "--json")
@@ -81,6 +83,7 @@ def sweep_rows(text: str) -> list[list[str]]:
     return [line.split() for line in lines[first + 1 : last]]
 
 
+@pytest.mark.slow
 def test_sweep_table_has_every_row_and_the_fidelity(capsys, tmp_path, log_path):
     """Issue 12, points 11 and 12: every cut-off of the sweep is printed (40 here, 7 Hz
     among them), with the fidelity per axis, the same numbers as sweep.csv and
@@ -115,6 +118,7 @@ def test_sweep_table_has_every_row_and_the_fidelity(capsys, tmp_path, log_path):
     assert f"{low[10]}, {low[11]} rad/s (correlation {low[8]}, {low[9]})" in line
 
 
+@pytest.mark.slow
 def test_demo_runs_the_whole_job(capsys, tmp_path):
     out = tmp_path / "demo"
     with output_dir(out, "demo") as tmp:  # as an earlier demo left it (issue 12, point 10)
@@ -157,6 +161,7 @@ def test_demo_runs_the_whole_job(capsys, tmp_path):
     assert "<td class='num'>Butterworth order 4" in page
 
 
+@pytest.mark.slow
 def test_demo_series_writes_the_time_series(capsys, tmp_path, monkeypatch):
     """Issue 12, point 15: `demo --series` adds each plan's plan.csv and simulation.csv,
     the latter at the plan's sample times (one row per plan row). On a 10 s ride (the
@@ -181,6 +186,7 @@ def test_demo_series_writes_the_time_series(capsys, tmp_path, monkeypatch):
     assert files["simulation.csv"]["every_servo_step"] is False
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
@@ -198,6 +204,7 @@ def test_plan_bad_options_leave_no_output(capsys, tmp_path, log_path, argv, need
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".p.")]  # no partial dir
 
 
+@pytest.mark.slow
 def test_demand_leaving_the_workspace_is_an_error(capsys, tmp_path):
     t = np.arange(2000) / 200.0
     om = np.zeros((t.size, 3))
@@ -221,6 +228,7 @@ def test_foreign_output_directory_is_refused(capsys, tmp_path, log_path):
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
@@ -239,6 +247,7 @@ def test_other_bad_input(capsys, tmp_path, monkeypatch, log_path, argv, needle):
     assert "Traceback" not in out + err
 
 
+@pytest.mark.slow
 def test_plan_without_the_filter(capsys, tmp_path, log_path):
     out = tmp_path / "p"
     code, text, err = run(capsys, "plan", log_path, "--no-filter", "-o", out, "--json")

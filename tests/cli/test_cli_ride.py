@@ -18,6 +18,7 @@ def run(argv, capsys):
     return code, out, err
 
 
+@pytest.mark.slow
 def test_generate_default_scenario_reads_back_bit_for_bit(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code, out, err = run(["generate", "-o", "ride.csv"], capsys)
@@ -48,6 +49,7 @@ def test_generate_refuses_a_ride_beyond_the_model(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ride.csv"]
 
 
+@pytest.mark.slow
 def test_generate_options(tmp_path, capsys):
     p = tmp_path / "r.parquet"
     pytest.importorskip("pyarrow")
@@ -106,6 +108,7 @@ def test_generate_force_replaces(tmp_path, capsys):
     assert code == 0 and read_log(p).n == 400
 
 
+@pytest.mark.slow
 def test_inspect_prints_table_and_writes_png(tmp_path, capsys):
     log = tmp_path / "r.csv"
     generate(30.0).write(log)
@@ -121,6 +124,7 @@ def test_inspect_prints_table_and_writes_png(tmp_path, capsys):
     assert len(d["paper"]) == 7
 
 
+@pytest.mark.slow
 def test_inspect_converts_units(tmp_path, capsys):
     n = 2000
     t_ms = np.arange(n) * 5.0
@@ -173,6 +177,7 @@ BAD_LOGS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(BAD_LOGS))
 def test_bad_logs_exit_2_with_one_line(tmp_path, capsys, case):
     p = tmp_path / "bad.csv"
@@ -190,6 +195,7 @@ def test_bad_option_exit_2(tmp_path, capsys):
     assert "--terrain-class Z: choose one of A, B, C, D, E, F, G, H" in err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "match"),
     [
@@ -210,6 +216,7 @@ def test_bad_values_exit_2_with_one_line(tmp_path, capsys, argv, match):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.csv"]  # nothing written
 
 
+@pytest.mark.slow
 def test_too_short_a_log_is_refused_by_inspect_plan_and_sweep(tmp_path, capsys):
     log = tmp_path / "short.csv"
     generate(0.01).write(log)  # 2 samples at 200 Hz

@@ -38,6 +38,7 @@ def plan_csv(mech, tmp_path):
     return write_plan(mech, tmp_path / "plan.csv")
 
 
+@pytest.mark.slow
 def test_simulate_writes_the_directory(plan_csv, tmp_path, capsys):
     out = tmp_path / "sim"
     assert main(["simulate", str(plan_csv), "-o", str(out)]) == 0
@@ -73,6 +74,7 @@ def _fails(capsys, argv, match):
     assert err.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_full_rate_writes_every_servo_step(plan_csv, tmp_path, capsys):
     """Issue 12, point 15: --full-rate keeps every control instant: 2 s at 1 kHz, both
     ends, 2001 rows; their metrics are the default run's (the summary is computed from

@@ -35,6 +35,7 @@ def test_generate_prints_one_line_when_not_on_a_terminal(capsys, tmp_path):
     assert re.fullmatch(rf"generate: 400 samples {DONE}\n", err), err
 
 
+@pytest.mark.slow
 def test_sweep_and_plan_print_a_line_per_stage(capsys, tmp_path, log_path):
     code, _, err = run(capsys, "sweep", log_path, "--fgr-hz", "2,5,7", "-o", tmp_path / "S")
     assert code == 0
@@ -49,6 +50,7 @@ def test_sweep_and_plan_print_a_line_per_stage(capsys, tmp_path, log_path):
     assert all(re.fullmatch(rf"[^:]+: 1 block {DONE}", ln) for ln in err.splitlines()), err
 
 
+@pytest.mark.slow
 def test_simulate_prints_its_stage(capsys, tmp_path, log_path):
     assert run(capsys, "plan", log_path, "-o", tmp_path / "P")[0] == 0
     code, _, err = run(capsys, "simulate", tmp_path / "P" / "plan.csv", "-o", tmp_path / "sim")

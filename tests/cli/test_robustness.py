@@ -139,6 +139,8 @@ def _no_survivor(p: subprocess.Popen) -> None:
     _wait(lambda: not group_members(p.pid), 5.0, "every process of the sweep's group to end")
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 def test_issue10_point7_sweep_workers_die_with_a_killed_parent(tmp_path, long_log):
     """Issue 10, point 7: SIGKILL of the parent mid-sweep leaves no worker alive."""
@@ -148,6 +150,8 @@ def test_issue10_point7_sweep_workers_die_with_a_killed_parent(tmp_path, long_lo
         _no_survivor(p)
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 def test_issue10_point7_sigterm_shuts_the_sweep_down_cleanly(tmp_path, long_log):
     """Issue 10, point 7: SIGTERM mid-sweep: status 143, one line, no process, no output."""
@@ -167,6 +171,8 @@ def _numpy_loading(pid: int) -> bool:
         return False
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 def test_issue10_point8_ctrl_c_during_the_imports_is_one_line(tmp_path):
     """Issue 10, point 8: SIGINT while the numerical stack is being imported.
@@ -189,6 +195,8 @@ def test_issue10_point8_ctrl_c_during_the_imports_is_one_line(tmp_path):
     assert p.returncode == 130 and err == "loadersim: interrupted\n", (p.returncode, err)
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 def test_issue10_point8_ctrl_c_in_a_sweep_is_one_line(tmp_path, long_log):
     """Issue 10, point 8: Ctrl-C (SIGINT to the whole group, as a terminal sends it) in
@@ -201,6 +209,7 @@ def test_issue10_point8_ctrl_c_in_a_sweep_is_one_line(tmp_path, long_log):
         assert not (tmp_path / "S").exists()
 
 
+@pytest.mark.realtime
 def test_issue10_point8_a_signal_inside_a_callback_is_not_lost(capsys):
     """Issue 10, points 7-8: Python swallows an exception raised in a weakref callback
     (printing "Exception ignored"); a SIGTERM that lands in one is raised again just
@@ -240,6 +249,7 @@ def test_issue10_point8_the_retry_waits_until_it_is_out_of_the_hook(monkeypatch)
         cli._again(signal.SIGALRM, None)
 
 
+@pytest.mark.slow
 def test_issue10_point8_import_loadersim_is_lazy():
     """Issue 10, point 8: ``import loadersim`` loads no numerical module (so the CLI can
     install its signal handling first), and every name of ``__all__`` still works."""
@@ -256,6 +266,7 @@ def test_issue10_point8_import_loadersim_is_lazy():
 # ---------------------------------------------------------------- bad numbers
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "argv",
     [
@@ -290,6 +301,7 @@ def _gain_error(order: int, wn: float) -> float:
     return err if np.isfinite(err) else np.inf
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("order", range(1, 13))
 def test_issue10_point9_smallest_cutoff_is_realisable(order):
     """Issue 10, point 9: at and above the smallest cut-off of each order the designed
@@ -315,6 +327,7 @@ def test_issue10_point9_the_bound_is_not_arbitrary():
     assert _gain_error(4, MIN_CUTOFF_NYQUIST[4] / 10) > 1e-6
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fgr", ["1:10:1e-9", "1:1e9:1", "0.001:1e300:0.001"])
 def test_issue10_point10_huge_cutoff_ranges_are_counted_first(tmp_path, log_path, fgr):
     """Issue 10, point 10: a range of billions of cut-offs is refused at once (within a
@@ -326,6 +339,7 @@ def test_issue10_point10_huge_cutoff_ranges_are_counted_first(tmp_path, log_path
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ride.csv"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
@@ -342,6 +356,7 @@ def test_issue10_point10_generate_is_bounded(tmp_path, argv, needle):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_issue10_point11_overflowing_fk_is_one_line(tmp_path):
     """Issue 10, point 11: ``fk 1e308 1e308`` is outside the stroke, said on one line
     before anything overflows (no RuntimeWarning on the terminal)."""
@@ -350,6 +365,7 @@ def test_issue10_point11_overflowing_fk_is_one_line(tmp_path):
     assert err.count("\n") == 1 and "outside the stroke" in err, err
 
 
+@pytest.mark.slow
 def test_issue10_point11_no_glyph_warning_on_a_cjk_path(tmp_path):
     """Issue 10, point 11: a log whose name Matplotlib's font lacks glyphs for draws its
     spectra without a warning on the terminal."""
@@ -379,6 +395,7 @@ def test_issue10_point12_implausible_mass_is_refused(capsys, tmp_path, log_path)
     assert not (tmp_path / "p").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("edit", "needle"),
     [
@@ -404,6 +421,7 @@ def test_issue10_point12_every_design_number_is_checked(capsys, tmp_path, edit, 
     assert code == 2 and err.count("\n") == 1 and "bad.toml" in err and needle in err, err
 
 
+@pytest.mark.slow
 def test_issue10_point12_plan_prints_no_nan(capsys, tmp_path):
     """Issue 10, point 12: a log without motion has undefined Pearson coefficients and
     power ratios (0 / 0): the plan prints them as n/a, never nan or inf."""
@@ -454,6 +472,7 @@ def test_issue10_point14_fk_outside_the_stroke(capsys):
     assert err.startswith("loadersim: error: S1 = 0.1 m is outside the stroke 0.35 ... 0.65 m")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("fgr", "needle"),
     [

@@ -159,6 +159,7 @@ def _settings():
     }
 
 
+@pytest.mark.slow
 def test_fast_equals_reference_on_a_10_s_run(mech):
     """Acceptance: fast (q-space, compiled) = reference (actuator space, Python) over 10 s.
 
@@ -183,6 +184,7 @@ def test_fast_equals_reference_on_a_10_s_run(mech):
     assert np.array_equal(fast.t, ref.t)
 
 
+@pytest.mark.slow
 def test_fast_equals_reference_at_end_stops_and_saturation(mech):
     """Short 1 kHz run into the end stop of actuator 1, forces saturated at 4 kN."""
     st = mech.stroke
@@ -240,6 +242,7 @@ def test_sensor_noise_is_seeded(mech):
     assert not np.array_equal(a.s, c.s)
 
 
+@pytest.mark.slow
 def test_result_metrics_plot_and_save(mech, tmp_path):
     p = sine_plan(mech, duration=1.0)
     ctl = Controller.from_bandwidth(mech, 5.0, 1.0)

@@ -19,6 +19,8 @@ from _browser import ARGS, CHROMIUM
 from _browser import need_browser as _need_browser
 from _live import check_limits, ride
 
+pytestmark = [pytest.mark.slow, pytest.mark.browser, pytest.mark.network, pytest.mark.realtime]
+
 FS = 500.0
 #: Snapshots the page must draw while the test watches (it is live).
 DRAWN = 10

@@ -14,6 +14,8 @@ import pytest
 
 from test_dashboard_browser import dashboard_in_browser, running
 
+pytestmark = [pytest.mark.slow, pytest.mark.browser, pytest.mark.network, pytest.mark.realtime]
+
 FS = 200.0
 
 

@@ -220,6 +220,7 @@ def drain(r, want_received, max_polls=10_000):
     return got
 
 
+@pytest.mark.network
 def test_receiver_orders_by_seq_counts_stale_and_lost(receiver, sock):
     receiver.max_per_poll = 1  # one datagram a poll: every accepted one is seen
     for seq in (1, 2, 5, 3, 5, 6, 2**32 - 1, 0):
@@ -235,6 +236,7 @@ def test_receiver_orders_by_seq_counts_stale_and_lost(receiver, sock):
     assert set(c) == set(new_counters())
 
 
+@pytest.mark.network
 def test_receiver_follows_the_wrap_of_seq(receiver, sock):
     receiver.max_per_poll = 1
     for seq in (2**32 - 2, 2**32 - 1, 0, 1):
@@ -243,6 +245,7 @@ def test_receiver_follows_the_wrap_of_seq(receiver, sock):
     assert receiver.counters["lost"] == receiver.counters["stale"] == 0
 
 
+@pytest.mark.network
 def test_receiver_counts_each_reason_and_never_passes_one_on(receiver, sock):
     bad = [data for data, key, _ in BINARY_REFUSALS if key is None and data]
     bad += [C.encode_control(1, *values) for values, _ in VALUE_REFUSALS]
@@ -258,6 +261,7 @@ def test_receiver_counts_each_reason_and_never_passes_one_on(receiver, sock):
     assert receiver.counters == want
 
 
+@pytest.mark.network
 def test_receiver_with_a_key_drops_unsigned_and_wrong_tags():
     r = C.ControlReceiver(port=0, key=KEY, timestamps="poll")
     r.open()
@@ -274,6 +278,7 @@ def test_receiver_with_a_key_drops_unsigned_and_wrong_tags():
     assert [x.seq for x in got] == [3] and r.counters["auth"] == 2
 
 
+@pytest.mark.network
 def test_a_flood_is_drained_a_bounded_number_per_poll(receiver, sock):
     n, bound = 2000, 256
     for seq in range(1, n + 1):
@@ -293,6 +298,7 @@ def test_a_flood_is_drained_a_bounded_number_per_poll(receiver, sock):
     assert polls == -(-n // bound)  # ceil(2000 / 256) = 8 polls
 
 
+@pytest.mark.network
 def test_receiver_refuses_a_remote_address_without_allow_remote():
     with pytest.raises(C.InputError, match=r"^--controls udp:0.0.0.0:9000: listens beyond"):
         C.ControlReceiver("0.0.0.0", 9000, where="--controls udp:0.0.0.0:9000")
@@ -315,6 +321,7 @@ def check_received(got, controls):
     assert rows == controls.values[:, :4].tolist()
 
 
+@pytest.mark.network
 def test_send_controls_is_received_sample_by_sample(tmp_path, receiver):
     controls = read_drive_script(script_file(tmp_path)).resample(100.0)
     assert controls.t.size == 21  # 0 .. 0.2 s at 100 Hz
@@ -334,6 +341,7 @@ def test_send_controls_is_received_sample_by_sample(tmp_path, receiver):
     check_received(got, controls)
 
 
+@pytest.mark.network
 def test_send_controls_json_with_key_and_stop_after(tmp_path):
     controls = read_drive_script(script_file(tmp_path)).resample(100.0)
     r = C.ControlReceiver(port=0, key=KEY, timestamps="poll")
@@ -350,6 +358,7 @@ def test_send_controls_json_with_key_and_stop_after(tmp_path):
     assert [x.t for x in got] == controls.t[:11].tolist()
 
 
+@pytest.mark.network
 def test_cli_send_controls_is_received(tmp_path, receiver, capsys):
     path = script_file(tmp_path)
     receiver.max_per_poll = 1
@@ -417,6 +426,7 @@ def _section(title: str) -> str:
     return text.split(f"## {title}\n", 1)[1].split("\n## ", 1)[0]
 
 
+@pytest.mark.network
 def test_the_pedal_box_example_sends_what_it_says(receiver):
     (code,) = re.findall(r"```python\n(.*?)```", _section("Control datagram"), flags=re.S)
     assert len(code.strip().splitlines()) <= 12

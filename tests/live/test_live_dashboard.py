@@ -16,9 +16,13 @@ from loadersim.errors import InputError
 from loadersim.live.dashboard import DashboardServer
 from loadersim.live.supervisor import ESTOP
 
+pytestmark = [pytest.mark.network]
+
 websockets = pytest.importorskip("websockets.sync.client")
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 def test_status_frames_and_an_emergency_stop_over_the_websocket(mech):
     lt = LiveThread(mech, fs=500.0, duration_s=6.0)
     server = DashboardServer("127.0.0.1", 0, on_command=lt.loop.command)

@@ -14,6 +14,8 @@ import threading
 import time
 from pathlib import Path
 
+import pytest
+
 from loadersim.live.sources import UdpSource, open_source
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,6 +31,8 @@ def _blocks(text: str) -> list[str]:
     return re.findall(r"```python\n(.*?)```", text, flags=re.S)
 
 
+@pytest.mark.network
+@pytest.mark.realtime
 def test_the_example_sender_is_short_stdlib_and_sends_what_it_says():
     (code,) = _blocks(_section("An example sender in plain Python"))
     assert len(code.strip().splitlines()) <= 20

@@ -21,6 +21,8 @@ from _live import COL, LiveThread, check_limits, datagrams, ride, send
 from loadersim.live import packets
 from loadersim.live.supervisor import ESTOP, FADING, PARKED, RUNNING
 
+pytestmark = [pytest.mark.network, pytest.mark.realtime]
+
 FS = 500.0
 
 
@@ -37,6 +39,7 @@ def log():
     return ride(duration=2.0, fs=FS, seed=41)
 
 
+@pytest.mark.slow
 def test_ten_percent_loss(mech, log, rng):
     data = datagrams(log)
     keep = rng.random(len(data)) >= 0.1
@@ -50,6 +53,7 @@ def test_ten_percent_loss(mech, log, rng):
     assert np.all(R[first : last + 1, COL["state"]] == RUNNING)
 
 
+@pytest.mark.slow
 def test_reordered_and_duplicated_datagrams_are_stale(mech, log):
     data = datagrams(log)
     out = []
@@ -65,6 +69,7 @@ def test_reordered_and_duplicated_datagrams_are_stale(mech, log):
     assert src["received"] == len(out)
 
 
+@pytest.mark.slow
 def test_malformed_truncated_oversize_and_wrong_version(mech, log):
     data = datagrams(log)
     bad = {
@@ -87,6 +92,7 @@ def test_malformed_truncated_oversize_and_wrong_version(mech, log):
     assert s["source"]["accepted"] == len(data)
 
 
+@pytest.mark.slow
 def test_nan_inf_and_huge_values_never_reach_the_planner(mech, log):
     data = datagrams(log)
     out = []
@@ -103,6 +109,7 @@ def test_nan_inf_and_huge_values_never_reach_the_planner(mech, log):
     assert s["supervisor"]["no_target"] == 0
 
 
+@pytest.mark.slow
 def test_wrong_key_is_dropped_and_counted(mech, log):
     good = datagrams(log, key=b"right key")
     wrong = datagrams(log, key=b"wrong key")
@@ -113,6 +120,7 @@ def test_wrong_key_is_dropped_and_counted(mech, log):
     assert s["source"]["accepted"] == len(good)
 
 
+@pytest.mark.slow
 def test_a_burst_of_100000_datagrams_in_a_second(mech, log):
     """10^5 datagrams from another process as fast as it can (well within a second on a
     quiet machine): the loop reads at most 256 a cycle, runs every cycle of its duration,
@@ -156,6 +164,7 @@ def test_a_burst_of_100000_datagrams_in_a_second(mech, log):
     assert lt.summary["cycles"] >= 6.0 * FS
 
 
+@pytest.mark.slow
 def test_sender_stopping_mid_run_fades_to_neutral_in_time(mech, log):
     """The sender stops at 60 % of the ride (the platform in motion): after --timeout-s the
     platform stops smoothly and ramps to neutral, then parks (park = neutral), within the
@@ -171,6 +180,7 @@ def test_sender_stopping_mid_run_fades_to_neutral_in_time(mech, log):
     assert np.allclose(R[parked[0], COL["s1"] : COL["s1"] + 2], mech.s_reference, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_emergency_stop_brakes_and_holds_then_a_reset_fades(mech, log):
     data = datagrams(log, flags={400: packets.FLAG_ESTOP})
     rest = datagrams(log, flags={0: packets.FLAG_RESET})

@@ -78,6 +78,9 @@ def test_simulated_clock_gives_the_offline_model_step_for_step(mech):
     np.testing.assert_array_equal(rows[: first + 1, COL["brake"]], 1.0)
 
 
+@pytest.mark.slow
+@pytest.mark.network
+@pytest.mark.realtime
 def test_real_clock_drive_moves_the_platform_and_lost_controls_brake(mech):
     """Real clock, 200 Hz, the virtual platform: the operator holds the accelerator
     (controls every 50 ms) for 2.5 s, then stops sending. The machine speeds up, the
@@ -131,6 +134,9 @@ def test_a_machine_that_tips_fades_and_ends_the_run(mech):
     assert np.array(rows)[-1, COL["state"]] == 0  # parked
 
 
+@pytest.mark.slow
+@pytest.mark.network
+@pytest.mark.realtime
 def test_control_datagrams_drive_it_and_their_estop_stops_the_platform(mech):
     """Control datagrams on loopback UDP (a cab's pedals, docs/live.md): with a shared
     key they drive the machine (its speed rises), a wrong key is refused ("auth"),

@@ -84,6 +84,8 @@ def test_a_log_that_starts_in_motion_is_caught_up_within_the_limits(mech):
     assert summary["supervisor"]["limited"] == last + 1
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 def test_real_clock_replay_tracks_the_plan(mech, ride):
     """On the real clock (a 500 Hz log replayed in real time by a 500 Hz loop): a loop
     that runs a few cycles late catches up, and the replay gives it every sample in turn,

@@ -51,6 +51,7 @@ def log_path(tmp_path):
     return write_sine_log(tmp_path / "ride.csv", 100)  # 0.5 s at 200 Hz
 
 
+@pytest.mark.network
 def test_send_log_in_a_thread_delivers_every_sample(src, log_path):
     log = read_log(log_path)
     result = {}
@@ -68,6 +69,7 @@ def test_send_log_in_a_thread_delivers_every_sample(src, log_path):
     assert src.counters["lost"] == src.counters["stale"] == 0
 
 
+@pytest.mark.network
 def test_send_log_json_with_key_and_stop_flag(log_path):
     log = read_log(log_path)
     src = UdpSource(key=b"k", max_per_poll=1, timestamps="poll")
@@ -84,6 +86,7 @@ def test_send_log_json_with_key_and_stop_flag(log_path):
         src.close()
 
 
+@pytest.mark.network
 def test_the_command_sends_the_log(src, log_path, capsys):
     host, port = src.address
     code, out, err = run_cli(capsys, "send", log_path, "--to", f"udp:{host}:{port}", "--speed", 10)
@@ -94,6 +97,7 @@ def test_the_command_sends_the_log(src, log_path, capsys):
     assert "(speed 10); " in out and out.count("\n") == 1
 
 
+@pytest.mark.network
 def test_the_command_with_a_key_file(tmp_path, log_path, capsys):
     (tmp_path / "key").write_bytes(b"  s3cret\n")
     src = UdpSource(key=b"s3cret", max_per_poll=1, timestamps="poll")  # stripped
@@ -142,6 +146,7 @@ def test_a_missing_log_is_one_line(tmp_path, capsys):
     assert err == f"loadersim: error: {tmp_path / 'no.csv'}: no such file\n"
 
 
+@pytest.mark.network
 def test_remote_needs_allow_remote():
     """--allow-remote lets a non-loopback address through the check (nothing sent:
     the address is TEST-NET-1, RFC 5737, and the log is missing)."""
@@ -150,6 +155,8 @@ def test_remote_needs_allow_remote():
     assert main(["send", "missing.csv", "--to", "udp:192.0.2.1:9000", "--allow-remote"]) == 2
 
 
+@pytest.mark.network
+@pytest.mark.realtime
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_ctrl_c_stops_sending_with_status_130(tmp_path, src):
     """A 20 s log: after the first datagram arrives, SIGINT; the command stops at

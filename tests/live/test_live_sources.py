@@ -65,6 +65,7 @@ def datagram(seq, key=None):
     return P.encode_input(seq, seq * 0.01, (0.001 * k, -0.002 * k, 0.0), key=key)
 
 
+@pytest.mark.network
 def test_a_stream_is_decoded_in_order(src, tx):
     for seq in range(1, 201):
         tx.sendto(datagram(seq), src.address)
@@ -74,6 +75,7 @@ def test_a_stream_is_decoded_in_order(src, tx):
     assert src.counters["accepted"] == 200 and rejected(src.counters) == 0
 
 
+@pytest.mark.network
 def test_loss_is_counted_as_seq_gaps(src, tx):
     """10 % of 500 seq numbers never sent (seeded): every one is counted in "lost"."""
     rng = np.random.default_rng(13)
@@ -87,6 +89,7 @@ def test_loss_is_counted_as_seq_gaps(src, tx):
     assert src.counters["lost"] == 500 - len(sent) == int((~keep).sum())
 
 
+@pytest.mark.network
 def test_reordered_and_repeated_are_stale(tx):
     src = UdpSource(timestamps="poll")  # 256 per poll: one poll takes them all
     src.open()
@@ -107,6 +110,7 @@ def test_reordered_and_repeated_are_stale(tx):
         src.close()
 
 
+@pytest.mark.network
 def test_wrong_key_missing_tag_and_right_key():
     src = UdpSource(key=KEY, max_per_poll=1, timestamps="poll")
     src.open()
@@ -123,6 +127,7 @@ def test_wrong_key_missing_tag_and_right_key():
         src.close()
 
 
+@pytest.mark.network
 def test_every_reason_arrives_counted(src, tx):
     """Malformed datagrams of each kind over the socket, then a good one."""
     good = datagram(1)
@@ -139,6 +144,7 @@ def test_every_reason_arrives_counted(src, tx):
     assert {r: c[r] for r in P.REASONS if c[r]} == want
 
 
+@pytest.mark.network
 def test_a_restarted_sender_is_followed_after_resync(tx):
     src = UdpSource(max_per_poll=1, resync_s=0.5, timestamps="poll")
     src.open()
@@ -160,6 +166,8 @@ def _wall_offset_ns() -> int:
     return time.time_ns() - time.monotonic_ns()
 
 
+@pytest.mark.network
+@pytest.mark.realtime
 def test_kernel_timestamps_give_the_arrival_before_the_poll(tx):
     """A datagram that waited 50 ms in the socket arrived ~50 ms before the poll.
 
@@ -210,6 +218,9 @@ print(sent)
 """
 
 
+@pytest.mark.slow
+@pytest.mark.network
+@pytest.mark.realtime
 def test_a_flood_of_1e5_datagrams_in_one_second():
     """10^5 datagrams from another process as fast as it can send them (at most one
     second): no poll takes more than max_per_poll, and the counters add up."""
@@ -241,6 +252,7 @@ def test_a_flood_of_1e5_datagrams_in_one_second():
         src.close()
 
 
+@pytest.mark.network
 def test_listening_beyond_loopback_is_refused_unless_allowed():
     with pytest.raises(InputError, match="listens beyond this machine"):
         UdpSource("0.0.0.0", 9000)
@@ -416,6 +428,7 @@ def test_linear_at_speed_2_takes_half_the_time():
         InputHold("cubic")
 
 
+@pytest.mark.network
 def test_a_stop_or_estop_is_never_dropped_by_a_newer_datagram_in_the_same_poll(tx):
     """Three datagrams waiting at one poll, the first with ESTOP (or STOP): the poll gives
     the newest, with the flag. A RESET before an ESTOP in one poll is dropped (the e-stop

@@ -11,7 +11,11 @@ from _live import LiveThread, datagrams, ride, send
 from loadersim.errors import InputError
 from loadersim.live.outputs import StatusServer
 
+pytestmark = [pytest.mark.network]
 
+
+@pytest.mark.slow
+@pytest.mark.realtime
 def test_status_and_events_over_http_during_a_run(mech):
     server = StatusServer("127.0.0.1", 0)
     try:

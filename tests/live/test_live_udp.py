@@ -9,12 +9,15 @@ from __future__ import annotations
 import socket
 
 import numpy as np
+import pytest
 
 from _live import COL, LiveThread, check_limits, datagrams, ride, send
 from loadersim import plan
 from loadersim.live import packets
 from loadersim.live.outputs import UdpOutput
 from loadersim.live.supervisor import FLAG_HELD, PARKED, RUNNING
+
+pytestmark = [pytest.mark.network]
 
 #: The issue's bound: 1e-9 of each column's peak (the same kernels: they agree bit for bit).
 RTOL = 1e-9
@@ -37,6 +40,7 @@ def _drain(sock) -> list[dict]:
             return out
 
 
+@pytest.mark.slow
 def test_setpoints_equal_the_offline_causal_plan_on_the_simulated_clock(mech):
     """A sender streams a seeded ride; each datagram is one cycle of the simulated clock;
     the setpoint datagrams received equal the offline causal plan of the ride."""
@@ -64,6 +68,8 @@ def test_setpoints_equal_the_offline_causal_plan_on_the_simulated_clock(mech):
     check_limits(mech, R, 500.0)
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 def test_setpoints_track_the_plan_on_the_real_clock(mech):
     """The same stream in real time into a 500 Hz loop: the planner takes the newest
     datagram each cycle, so the setpoints track the plan (a datagram that arrives in the
@@ -84,6 +90,8 @@ def test_setpoints_track_the_plan_on_the_real_clock(mech):
     check_limits(mech, R, 500.0)
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 def test_operator_commands_go_through_the_supervisor(mech):
     """The dashboard's buttons (LiveLoop.command): a fade parks and stays parked while
     input goes on; start wakes it; e-stop brakes and holds; reset fades and parks."""

@@ -143,6 +143,7 @@ def rec_file(tmp_path_factory, rows):
     return path
 
 
+@pytest.mark.slow
 def test_inspect_and_plan_read_the_input_columns(capsys, rec_file, rows, tmp_path):
     log = read_log(rec_file)
     np.testing.assert_array_equal(log.t, rows[:, 0])
@@ -158,6 +159,7 @@ def test_inspect_and_plan_read_the_input_columns(capsys, rec_file, rows, tmp_pat
     assert s["metrics"]["violations"] == []
 
 
+@pytest.mark.slow
 def test_simulate_reads_the_setpoint_as_a_plan(capsys, rec_file, tmp_path):
     code, _, err = run_cli(capsys, "simulate", rec_file, "-o", str(tmp_path / "S"))
     assert code == 0, err
@@ -166,6 +168,7 @@ def test_simulate_reads_the_setpoint_as_a_plan(capsys, rec_file, tmp_path):
     assert max(s["metrics"]["rms_error_m"]) < 1e-3
 
 
+@pytest.mark.slow
 def test_report_takes_a_recording(capsys, rec_file, tmp_path):
     out = tmp_path / "r.html"
     code, _, err = run_cli(capsys, "report", rec_file, "-o", out)

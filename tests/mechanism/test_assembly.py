@@ -217,6 +217,7 @@ def test_unreachable_lengths_are_flagged_not_raised(mech):
     assembly_forward(asm, s[[0, 2]]).raise_unassembled()  # all assembled: nothing raised
 
 
+@pytest.mark.slow
 def test_edge_of_assembly_is_a_singular_jacobian(mech):
     """Where the loop stops closing (s4 lengthened until actuator 4 and the crank A2C4
     are in line, a fold of the position problem), Phi_q is singular: sigma_min goes to

@@ -121,6 +121,7 @@ def test_servo_plant_and_feedforward_use_the_design_friction(mech_fr):
     assert err_known < 0.05 * err_unknown, (err_known, err_unknown)
 
 
+@pytest.mark.slow
 def test_cli_reports_the_design_friction(mech_fr, tmp_path, capsys):
     design = tmp_path / "d.toml"
     mech_fr.to_toml(design)

@@ -108,6 +108,7 @@ def test_forces_at_rest_are_the_holding_forces(capsys, mech):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [

@@ -68,6 +68,7 @@ def test_singularity_measures_approach_zero_at_a_dead_point(mech):
     assert r2_ref == pytest.approx(-(0.23 * 0.51 + 0.1 * 0.22) / np.hypot(0.51, 0.22), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_plot(wm, tmp_path):
     fig = wm.plot(coverage=coverage(wm.mech))
     path = tmp_path / "ws.png"

@@ -118,6 +118,7 @@ def test_no_import_cycle():
     assert cycles == [], f"import cycles: {cycles}"
 
 
+@pytest.mark.slow
 def test_no_private_name_imported_from_another_module():
     private = [
         f"{name} imports {target}.{imported}"

@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -24,6 +25,7 @@ def test_readme_example_runs_and_matches_its_comments():
     np.testing.assert_allclose(ns["F"], [[422.0, -2758.9], [-208.7, 2889.7]], atol=0.1)
 
 
+@pytest.mark.slow
 def test_readme_own_log_is_planned_with_one_command(tmp_path, monkeypatch, capsys):
     """Issue 12: the README's "With your own log" export is planned by the one command
     shown, which prints what the README shows (lines ending in "..." as prefixes)."""

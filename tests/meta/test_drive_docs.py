@@ -24,6 +24,7 @@ def _session() -> list[str]:
     return re.findall(r"```\n(.*?)```", text, flags=re.S)[0].strip().splitlines()
 
 
+@pytest.mark.slow
 def test_the_example_drive_and_its_plan_print_what_the_page_shows(tmp_path, monkeypatch, capsys):
     for name in ("drive.csv", "yard.toml"):
         shutil.copy(DOCS / "examples" / name, tmp_path / name)

@@ -30,6 +30,7 @@ def _features(*rows):
     return np.array([feature_row(kind, table) for kind, table in rows])
 
 
+@pytest.mark.slow
 def test_compiled_step_equals_the_numpy_reference():
     """Seeded random controls on a rough grid: the compiled kernel and the NumPy reference
     step (written apart: rotation matrices, the site's NumPy heights, the ride model's

@@ -96,6 +96,7 @@ def plans(logs, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_every_variant_is_planned(plans):
     """The acceptance item: each variant planned, on the clean log's 2500 samples at 100 Hz."""
     for name, (cols, summary, _) in plans.items():
@@ -105,6 +106,7 @@ def test_every_variant_is_planned(plans):
         assert (resampled is None) == (name in ("clean", "gyro", "g")), name
 
 
+@pytest.mark.slow
 def test_jittered_plan_agrees_with_the_clean_one(plans):
     """Point 1: +-1 % jitter of the stamps is resampled (no option) and plans the clean
     log's motion.
@@ -134,6 +136,7 @@ def test_jittered_plan_agrees_with_the_clean_one(plans):
     assert plans["jitter"][1]["resampled"]["time_origin_s"] is None  # the origin kept
 
 
+@pytest.mark.slow
 def test_gapped_plan_bridges_only_the_lost_samples(plans, ride):
     """Point 1: with --resample the gaps are bridged, the other samples are the log's.
 
@@ -154,6 +157,7 @@ def test_gapped_plan_bridges_only_the_lost_samples(plans, ride):
         assert d[bridged].max() <= D * 3**2 / 8, c
 
 
+@pytest.mark.slow
 def test_gyro_only_and_g_unit_plans_equal_the_clean_one(plans):
     """Points 4, 5: planning uses t and the rates only; so without accelerations, or
     with them in g, plan.csv is the clean one's bit for bit."""
@@ -165,6 +169,7 @@ def test_gyro_only_and_g_unit_plans_equal_the_clean_one(plans):
     assert any("gyro-only" in n for n in notes)
 
 
+@pytest.mark.slow
 def test_plan_prints_and_reports_the_resampling(capsys, plans, tmp_path):
     """Point 1: the resampling is printed, in summary.json, and in the report."""
     _, summary, d = plans["jitter"]
@@ -176,6 +181,7 @@ def test_plan_prints_and_reports_the_resampling(capsys, plans, tmp_path):
     assert f"Resampled onto {fs} Hz by linear interpolation (steps jitter" in html.read_text()
 
 
+@pytest.mark.slow
 def test_sweep_plans_a_jittered_log(capsys, logs, tmp_path):
     """Point 1: sweep follows the same rule (it refused jittered logs before)."""
     path, _ = logs["jitter"]
@@ -200,6 +206,7 @@ def fails(capsys, tmp_path, argv, *needles):
     return err
 
 
+@pytest.mark.slow
 def test_gaps_need_resample_and_long_ones_are_refused(capsys, logs, ride, tmp_path):
     """Point 1: a gap without --resample, or of more than 10 steps: one line, the line."""
     path, _ = logs["gap"]
@@ -218,6 +225,7 @@ def test_gaps_need_resample_and_long_ones_are_refused(capsys, logs, ride, tmp_pa
     )
 
 
+@pytest.mark.slow
 def test_time_units(capsys, logs, ride, tmp_path):
     """Point 2: ns and us, the allowed values in --help and in the message of a bad
     value, and the advice for a unit that was not passed only."""
@@ -245,6 +253,7 @@ def test_time_units(capsys, logs, ride, tmp_path):
     assert "give a log sampled at 16 Hz or more" in err and "--time-unit" not in err
 
 
+@pytest.mark.slow
 def test_column_mapping(capsys, logs, tmp_path):
     """Point 3: a comma list equals repeated flags; common names are recognised, with a
     note; two names on one column, a name twice, two look-alike columns: one line."""
@@ -300,6 +309,7 @@ def test_column_mapping(capsys, logs, tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_gyro_only_inspect_says_what_it_needs(capsys, logs, tmp_path):
     """Point 4: inspect of a gyro-only log gives the rates' figures and says that the
     accelerations' and the comfort values need accelerations: no zeros stand in."""
@@ -321,6 +331,7 @@ def test_gyro_only_inspect_says_what_it_needs(capsys, logs, tmp_path):
     ]
 
 
+@pytest.mark.slow
 def test_accelerations_in_g(capsys, logs, tmp_path):
     """Point 5: a log in g is refused with the flag to pass; with --accel-unit g its
     ISO 2631-1 values are the clean log's (x / g * g: within 2 ulps)."""
@@ -348,6 +359,7 @@ def test_accelerations_in_g(capsys, logs, tmp_path):
     assert code == 2 and "--acc-unit" in err  # the old name is gone
 
 
+@pytest.mark.slow
 def test_messages_give_the_file_line(capsys, logs, tmp_path):
     """Point 6: one place, the file's line as an editor shows it (header line 1)."""
     path, _ = logs["clean"]

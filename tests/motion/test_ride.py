@@ -153,6 +153,7 @@ def _continuous_reference(p, r, rd, t_end):
     return sol.sol
 
 
+@pytest.mark.slow
 def test_lift_off_converges_to_the_continuous_model():
     # One 0.15 m bump, 0.3 s long, under the front-left tyre only: the machine is
     # thrown (9.7 deg of roll), both front wheels leave the ground, it lands again.

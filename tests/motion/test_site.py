@@ -404,6 +404,7 @@ def test_docs_example_is_a_valid_site_file():
     assert len(site.features) >= 4
 
 
+@pytest.mark.slow
 def test_plot_writes_a_map(tmp_path):
     from matplotlib.figure import Figure
 
@@ -414,6 +415,7 @@ def test_plot_writes_a_map(tmp_path):
     close(fig)
 
 
+@pytest.mark.slow
 def test_docs_figure_script_draws_the_features(tmp_path):
     import runpy
 

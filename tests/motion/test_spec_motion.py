@@ -47,6 +47,7 @@ def test_the_built_in_specification_is_the_papers_figures():
     assert PAPER.name == "paper" and PAPER.duration_s == 180.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_all_seven_figures_within_5_percent_of_the_paper(paper_motions, seed):
     # Acceptance of issue 16, item 3: every figure within +-5 % of the paper's.
@@ -56,6 +57,7 @@ def test_all_seven_figures_within_5_percent_of_the_paper(paper_motions, seed):
         assert getattr(stats, key) == pytest.approx(paper, rel=0.05), key
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_figures_are_met_by_construction(paper_motions, seed):
     """Tighter than the acceptance: what each step of the construction guarantees."""
@@ -79,6 +81,7 @@ def _power(x, fs):
     return np.fft.rfftfreq(x.shape[0], 1 / fs), spec.sum(axis=1)
 
 
+@pytest.mark.slow
 def test_the_rates_lie_in_the_band(paper_motions):
     log = paper_motions[0].log
     f, p = _power(log.omega[:, :2], log.fs)
@@ -107,6 +110,7 @@ def test_band_psd_holds_the_content_fraction_for_any_tilt():
         assert np.all(s[(f < band[0]) | (f >= band[1] * (1 + TAIL_WIDTH))] == 0)
 
 
+@pytest.mark.slow
 def test_reproducible_from_the_seed(paper_motions):
     again = synthesize(PAPER, seed=1)
     a = paper_motions[1].log
@@ -115,6 +119,7 @@ def test_reproducible_from_the_seed(paper_motions):
     assert a.source == "specification envelope paper, not a vehicle (seed 1, 180 s at 200 Hz)"
 
 
+@pytest.mark.slow
 def test_angles_are_the_integral_of_the_rates(paper_motions):
     m = paper_motions[3]
     w, fs = m.log.omega[:, :2], m.log.fs
@@ -157,6 +162,7 @@ def _random_spec(rng) -> MotionSpec:
     )
 
 
+@pytest.mark.slow
 def test_range_control_holds_for_other_specifications():
     """Seeded random specifications at another rate: every figure met as the
     construction says."""
@@ -195,6 +201,7 @@ def test_a_peak_acceleration_below_the_tilt_term_is_refused():
         synthesize(low)
 
 
+@pytest.mark.slow
 def test_generate_spec_writes_the_log(tmp_path, capsys):
     out = tmp_path / "spec.csv"
     argv = ["generate", "--spec", "paper", "--duration-s", 60, "--seed", 3, "-o", out]
@@ -241,6 +248,7 @@ _GOOD = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("change", "message"),
     [

@@ -79,6 +79,7 @@ def test_the_layout_on_examples():
     assert format_rows(np.array([[np.nan, np.inf, -np.inf]])) == b"nan,inf,-inf\n"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_the_compiled_writer_follows_the_rules_and_round_trips(seed):
     """Without pyarrow: every cell is the reference layout of repr's digits (the shortest

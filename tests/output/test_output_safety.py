@@ -80,6 +80,7 @@ def copy_of(planned: Path, dest: Path) -> Path:
 # ---------------------------------------------------------------- point 1
 
 
+@pytest.mark.slow
 def test_point_1_rerun_refuses_user_files_in_its_own_directory(capsys, tmp_path, planned, log_path):
     """issue 10, point 1: L/notes.txt and L/sub/ survive a rerun into L (refused first)."""
     out = copy_of(planned, tmp_path / "L")
@@ -93,6 +94,7 @@ def test_point_1_rerun_refuses_user_files_in_its_own_directory(capsys, tmp_path,
     assert tree(out) == before
 
 
+@pytest.mark.slow
 def test_point_1_an_input_inside_the_output_is_refused(
     capsys, monkeypatch, tmp_path, planned, log_path
 ):
@@ -145,6 +147,7 @@ def test_point_1_plan_refuses_a_log_its_output_lists(capsys, tmp_path):
 # ---------------------------------------------------------------- point 2
 
 
+@pytest.mark.slow
 def test_point_2_a_users_dot_old_sibling_is_never_touched(capsys, tmp_path, planned, log_path):
     """issue 10, point 2: `.K.old/important.txt` stays; a file `.K2.old` is no crash."""
     k = copy_of(planned, tmp_path / "K")
@@ -180,6 +183,7 @@ def _leftovers_of_a_killed_run(tmp_path: Path, planned: Path) -> dict[str, Path]
     return {"old": old, "part": part, "user": user}
 
 
+@pytest.mark.slow
 def test_point_3_the_next_run_removes_leftovers_and_nothing_else(
     capsys, tmp_path, planned, log_path
 ):
@@ -193,6 +197,7 @@ def test_point_3_the_next_run_removes_leftovers_and_nothing_else(
     assert (left["user"] / "keep.txt").read_text() == "mine"
 
 
+@pytest.mark.slow
 def test_point_3_a_missing_output_is_restored_from_its_old_version(tmp_path, planned):
     """issue 10, point 3: K missing and a complete old version beside it -> K restored
     (here by a run that then fails: K is the old version, byte for byte)."""
@@ -205,6 +210,7 @@ def test_point_3_a_missing_output_is_restored_from_its_old_version(tmp_path, pla
     assert siblings(out) == [left["user"].name]
 
 
+@pytest.mark.slow
 def test_point_3_two_renames_where_the_exchange_is_unsupported(monkeypatch, tmp_path, planned):
     """issue 10, point 3: without RENAME_EXCHANGE, a failure between the two renames
     puts the old version back; a complete run leaves no leftover."""
@@ -247,6 +253,7 @@ def test_point_4_a_second_writer_is_refused_with_one_line(capsys, tmp_path, log_
 # ---------------------------------------------------------------- point 5
 
 
+@pytest.mark.slow
 def test_point_5_one_policy_for_single_file_outputs(capsys, tmp_path, planned, log_path):
     """issue 10, point 5: report, workspace, statics, generate, inspect: an existing
     file only with --force, an input never (here through a symbolic link)."""
@@ -281,6 +288,7 @@ def test_point_5_one_policy_for_single_file_outputs(capsys, tmp_path, planned, l
 # ---------------------------------------------------------------- point 6
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "reason"),
     [
@@ -308,6 +316,7 @@ def test_point_6_bad_output_paths_are_one_line(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["existing.txt"]
 
 
+@pytest.mark.slow
 def test_point_6_a_symlink_output_is_followed(capsys, tmp_path, planned, log_path):
     """issue 10, point 6: -o LINK writes where LINK points; the link stays, no .LINK.old;
     a dangling link is refused."""
@@ -480,6 +489,8 @@ def case(a: Arena, stage: str, action: int | None) -> Iterator[None]:
         raise AssertionError(f"{a.argv[0]}, {what} at {stage}: {exc}") from exc
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 def test_harness_kill_race_and_resume_at_every_stage(capsys, arenas):
     """issue 10, points 3 and 4, acceptance harness: plan and sweep side by side.
 
@@ -514,6 +525,8 @@ def test_harness_kill_race_and_resume_at_every_stage(capsys, arenas):
                 a.check_user_files()
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 def test_harness_two_runs_started_at_once(arenas):
     """(d): two writers of one OUT started together (plan and sweep side by side): one
     writes, the other refuses with one line (the winner pauses holding the lock, so
@@ -543,6 +556,8 @@ def _decided(pair: list[Run]) -> tuple[Run, Run] | None:
     return (paused[0], ended[0]) if paused and ended else None
 
 
+@pytest.mark.slow
+@pytest.mark.realtime
 @pytest.mark.skipif(
     len(os.sched_getaffinity(0)) < 2, reason="sweep forks no worker on a single core"
 )
@@ -578,6 +593,7 @@ SINGLE_FILE = {
 FILE_START = {".csv": b"#", ".png": b"\x89PNG", ".html": b"<!DOCTYPE html"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cmd", SINGLE_FILE)
 def test_issue12_point10_every_file_is_replaced_only_with_force(
     capsys, tmp_path, planned, log_path, cmd
@@ -607,6 +623,7 @@ RESULT_DIRECTORY = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cmd", RESULT_DIRECTORY)
 def test_issue12_point10_every_directory_refuses_yours_and_replaces_its_own(
     capsys, tmp_path, planned, log_path, cmd

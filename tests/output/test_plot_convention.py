@@ -225,6 +225,7 @@ def _count_axes(fig) -> int:
     return sum(1 for a in fig.axes if a.get_label() != "<colorbar>")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(FACTORIES))
 def test_each_kind_draws_a_figure_and_ax_where_it_fits(results, name):
     obj = results[name]
@@ -262,6 +263,7 @@ def test_an_unknown_kind_lists_the_kinds(results, name):
     assert all(repr(k) in msg for k in type(obj).PLOT_KINDS)
 
 
+@pytest.mark.slow
 def test_old_call_forms_warn_and_still_work(results, tmp_path):
     """WorkspaceMap.plot(ax) and SimulationResult.plot(path) are deprecated, not gone."""
     from pathlib import Path

@@ -66,6 +66,7 @@ def test_plan_inputs_zoom_on_the_largest_demand(plan7):
     close(fig)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind,rows", [("tracking", 4), ("forces", 2), ("error", 4)])
 def test_simulation_figures_zoom(runs, kind, rows):
     ff, pd = runs
@@ -75,6 +76,7 @@ def test_simulation_figures_zoom(runs, kind, rows):
     close(fig)
 
 
+@pytest.mark.slow
 def test_feedforward_error_on_its_own_axis(runs):
     ff, pd = runs
     fig = ff.plot("error", compare=pd)
@@ -136,6 +138,7 @@ def _title(page: str) -> str:
     return re.search(r"<h1>(.*?)</h1>", page).group(1)
 
 
+@pytest.mark.slow
 def test_title_says_what_the_report_holds(saved):
     assert (
         _title(render_report(saved / "plan")) == "loadersim report: plan"
@@ -147,6 +150,7 @@ def test_title_says_what_the_report_holds(saved):
     assert _title(render_page([saved / "plan"], title="mine")) == "mine"
 
 
+@pytest.mark.slow
 def test_contents_anchors_resolve(saved):
     page = render_page([saved / "sweep", saved / "plan", saved / "sim"])
     links = re.findall(r"href='#([^']+)'", page)
@@ -155,12 +159,14 @@ def test_contents_anchors_resolve(saved):
     assert len(set(links)) == len(links)
 
 
+@pytest.mark.slow
 def test_sweep_filter_is_named(saved):
     page = render_report(saved / "sweep")
     assert "<th>filter</th><td class='num'>Butterworth order 4, zero-phase" in page
     assert "<th>filter</th><td class='num'>none" not in page
 
 
+@pytest.mark.slow
 def test_appendix_collapsible_with_units(saved):
     page = render_report(saved / "plan")
     assert "<details id='r1-plan-appendix'>" in page
@@ -185,6 +191,7 @@ def test_unit_of(key, want):
     assert unit_of(key) == want
 
 
+@pytest.mark.slow
 def test_simulation_section_as_the_terminal(saved, capsys):
     from loadersim.cli.servo import print_simulation
 

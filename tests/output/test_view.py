@@ -53,6 +53,7 @@ def _model(page: str) -> dict:
     return json.loads(m.group(1))
 
 
+@pytest.mark.slow
 def test_view_of_a_plan_dir(capsys, plan_dir, tmp_path):
     from loadersim._core._csv import read_columns
 
@@ -68,6 +69,7 @@ def test_view_of_a_plan_dir(capsys, plan_dir, tmp_path):
     assert [c["id"] for c in m["charts"]] == ["rates", "lengths", "speeds", "forces"]
 
 
+@pytest.mark.slow
 def test_view_of_a_simulation_has_the_tracking_chart(capsys, plan_dir, tmp_path):
     sim = tmp_path / "sim"
     assert run_cli(capsys, "simulate", plan_dir / "plan.csv", "-o", sim)[0] == 0
@@ -77,6 +79,7 @@ def test_view_of_a_simulation_has_the_tracking_chart(capsys, plan_dir, tmp_path)
     assert m["charts"][-1]["id"] == "tracking"
 
 
+@pytest.mark.slow
 def test_decimation_of_a_long_input(mech):
     # 45 001 samples: k = ceil(45001 / 20000) = 3, the rule of output.figures
     from loadersim.cli.view import view_model_of
@@ -97,6 +100,7 @@ def test_decimation_of_a_long_input(mech):
     assert len(m["charts"][0]["x"]) == 3000  # 1500 buckets of two
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "says"),
     [
@@ -115,6 +119,7 @@ def test_bad_input_is_one_line(capsys, plan_dir, tmp_path, args, says):
     assert not out_file.exists()
 
 
+@pytest.mark.slow
 def test_report_links_the_view(capsys, plan_dir, tmp_path):
     view = tmp_path / "views" / "v.html"
     assert run_cli(capsys, "view", plan_dir, "-o", view)[0] == 0

@@ -18,6 +18,8 @@ import pytest
 from _browser import ARGS, CHROMIUM, need_browser
 from conftest import write_sine_log
 
+pytestmark = [pytest.mark.slow, pytest.mark.browser, pytest.mark.network]
+
 #: Speed limit of the test design [m/s]: the sine plan's |sd| peaks near 0.29 m/s on the
 #: reference geometry, so 0.3 puts some samples above 0.9 v_max and most below.
 SLOW_SPEED = 0.3

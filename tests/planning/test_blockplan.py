@@ -106,6 +106,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("which", "f_gr", "opts"), CASES)
 def test_block_plan_equals_the_whole_log_plan(mech, tmp_path, which, f_gr, opts):
     """Issue 10, point 15: the block plan (1000-sample blocks, 4 blocks of the 20 s log;
@@ -128,6 +129,7 @@ def test_block_plan_equals_the_whole_log_plan(mech, tmp_path, which, f_gr, opts)
     assert sorted(p.name for p in (tmp_path / "blocks").iterdir()) == ["plan.csv", "summary.json"]
 
 
+@pytest.mark.slow
 def test_figures_and_files_are_those_of_the_whole_log_plan(mech, tmp_path):
     """Issue 10, point 15: on 30001 samples (the figures take every 2nd) in blocks of 7777
     read from a CSV file, every file but summary.json is byte-identical."""
@@ -150,6 +152,7 @@ def test_figures_and_files_are_those_of_the_whole_log_plan(mech, tmp_path):
     assert_close(ref, json.loads(json.dumps(streamed)))
 
 
+@pytest.mark.slow
 def test_cli_plan_equals_the_whole_log_plan_in_small_blocks(mech, tmp_path, capsys, monkeypatch):
     """Issue 10, point 15: `loadersim plan` (blocks of 512 samples) writes the whole-log
     plan: plan.csv byte for byte, summary.json to RTOL, the same printed figures."""
@@ -187,6 +190,7 @@ def _ride_csv(path, seconds: float) -> None:
             w.write(t, om, acc)
 
 
+@pytest.mark.slow
 def test_cli_plan_memory_does_not_grow_with_the_log(tmp_path):
     """Issue 10, point 15: `loadersim plan` of 700 s at 1 kHz peaks within 150 MB of its
     peak on 70 s (both more than a block, so the blocks are alike). The whole-log
@@ -263,6 +267,7 @@ def _zoo(d):
     return {"units.csv": {"time_unit": "ms", "omega_unit": "deg/s", "acc_unit": "g"}}
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:loadtxt")  # read_log's NumPy reader on a header-only file
 @pytest.mark.parametrize("arrow", [True, False])
 def test_streamed_log_equals_read_log(tmp_path, monkeypatch, arrow):
@@ -307,6 +312,7 @@ def test_streamed_log_equals_read_log(tmp_path, monkeypatch, arrow):
 # ---------------------------------------------------------------------- the statistics
 
 
+@pytest.mark.slow
 def test_exact_order_statistics_out_of_core():
     """The radix selection equals np.partition / np.median bit for bit on seeded data
     with ties, signed zeros, subnormals, infinities and NaN, whether buckets are

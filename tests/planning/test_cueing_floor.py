@@ -50,6 +50,7 @@ def test_the_floor_keeps_the_limits(mech, spec_log):
     np.testing.assert_allclose(fl.omega, om, rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_no_plan_within_the_limits_is_below_the_floor(mech, spec_log):
     """The low-pass plan scaled into the limits and the MPC plan (coarse, 20 ms x 15)
     both have more error than the floor; the floor itself is far from zero (the demand

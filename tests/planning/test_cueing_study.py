@@ -23,6 +23,7 @@ def study(mech, log):
     return cueing_study(mech, log, (3.0, 7.0, 12.0), (0.0, 1.0, 30.0))
 
 
+@pytest.mark.slow
 def test_each_point_is_its_plan_measured(mech, log, study):
     """A low-pass point is plan(log, f_gr) measured by planning.metrics (fidelity against
     the raw rates; median |N| per actuator; eta against the unfiltered plan), recomputed
@@ -68,6 +69,7 @@ def test_the_comparison_at_equal_power_interpolates_in_log_power():
     assert CueingStudy(rows=outside, source="", reference={}).at_equal_power() == {}
 
 
+@pytest.mark.slow
 def test_the_command_writes_the_table_the_summary_and_the_figure(tmp_path, log, capsys):
     from loadersim.cli import main
 
@@ -88,6 +90,7 @@ def test_the_command_writes_the_table_the_summary_and_the_figure(tmp_path, log, 
     assert "--power-weights -1" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_floor_lies_below_every_plan_within_the_limits(mech, capsys, tmp_path):
     """floor_weights=(0,): the floor point (planning/cueing_floor.py) has less error than
     every low-pass and MPC point that keeps the limits (the floor is a relaxation of

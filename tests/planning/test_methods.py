@@ -84,6 +84,7 @@ def _close(a, b, rtol_of_peak, what):
     np.testing.assert_allclose(a, b, rtol=0, atol=rtol_of_peak * peak, err_msg=what)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("zero_phase", [True, False], ids=["zero-phase", "causal"])
 @pytest.mark.parametrize("on_limit", ["report", "scale", "clip"])
 def test_plan_compiled_equals_reference(design, ride, on_limit, zero_phase):
@@ -116,6 +117,7 @@ def _sine(mech, duration=2.0, fs=100.0):
     return Trajectory.from_angles(mech, t, q, qd, qdd)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("feedforward", [True, False], ids=["feed-forward", "PD"])
 def test_simulate_compiled_equals_reference(design, feedforward):
     # 2 s (1 s) at 100 Hz, one RK4 step per period: the reference loop costs ~1.5 ms a

@@ -258,6 +258,7 @@ def test_compiled_certificate_equals_the_numpy_one(mech):
 # ---------------------------------------------------------------------- plans in the limits
 
 
+@pytest.mark.slow
 def test_mpc_on_the_default_ride_is_within_the_limits(mech):
     """The default ride (180 s at 200 Hz), the demand raw (f_gr None)."""
     log = generate()
@@ -294,6 +295,7 @@ def test_mpc_on_a_chirp_is_within_the_limits(mech):
     assert_within_limits(mech, p)
 
 
+@pytest.mark.slow
 def test_mpc_on_a_ride_scaled_until_the_lowpass_violates(mech):
     """The default ride's first 20 s, scaled up until the low-pass plan at 7 Hz violates
     (scaled_until_violating takes any log: the specification motion too)."""
@@ -306,6 +308,7 @@ def test_mpc_on_a_ride_scaled_until_the_lowpass_violates(mech):
     assert_within_limits(mech, plan(mech, further, 7.0, **COARSE))
 
 
+@pytest.mark.slow
 def test_mpc_on_the_specification_motion_and_scaled_up(mech):
     """The paper's specification motion (20 s at 200 Hz, seed 3): its low-pass plan at
     7 Hz already leaves the speed limit (k = 1), and the MPC plan of it, and of it scaled
@@ -618,6 +621,7 @@ def test_cli_cueing_choices_are_the_library_s():
     assert CLI_CUEING == CUEING
 
 
+@pytest.mark.slow
 def test_cli_plan_cueing_mpc(tmp_path, capsys):
     log = write_sine_log(tmp_path / "sine.csv", 800)
     out_dir = tmp_path / "p"

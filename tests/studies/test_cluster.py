@@ -35,6 +35,8 @@ def local_scheduler():
         yield cluster.scheduler_address
 
 
+@pytest.mark.slow
+@pytest.mark.network
 def test_two_local_workers_give_the_serial_results_bit_for_bit():
     shared = np.random.default_rng(7).standard_normal(500)
     seeds = list(range(40))
@@ -45,6 +47,8 @@ def test_two_local_workers_give_the_serial_results_bit_for_bit():
     assert dask == serial
 
 
+@pytest.mark.slow
+@pytest.mark.network
 def test_a_scheduler_by_address_gives_the_serial_results(local_scheduler):
     shared = np.arange(10.0)
     seeds = [5, 1, 4]
@@ -52,11 +56,14 @@ def test_a_scheduler_by_address_gives_the_serial_results(local_scheduler):
     assert got == [_noisy_sum(shared, s) for s in seeds]
 
 
+@pytest.mark.network
 def test_a_task_error_reaches_the_caller_as_itself(local_scheduler):
     with pytest.raises(InputError, match="task 3: refused"):
         run_tasks(_refuse, range(6), cluster=Cluster(scheduler=local_scheduler))
 
 
+@pytest.mark.slow
+@pytest.mark.network
 def test_no_scheduler_at_the_address_is_one_line():
     # Port 9 (discard) on loopback: nothing listens there in the test machines.
     with pytest.raises(InputError, match="no Dask scheduler answered within 1 s"):
@@ -81,6 +88,8 @@ def test_chunk_must_be_positive():
         run_tasks(_noisy_sum, [1], shared=np.ones(2), cluster=Cluster(workers=0), chunk=0)
 
 
+@pytest.mark.slow
+@pytest.mark.network
 def test_a_runner_keeps_its_cluster_for_several_rounds():
     shared = np.linspace(0.0, 1.0, 50)
     with Runner(Cluster(workers=2)) as runner:
@@ -89,6 +98,7 @@ def test_a_runner_keeps_its_cluster_for_several_rounds():
     assert rounds[0] + rounds[1] == [_noisy_sum(shared, s) for s in range(12)]
 
 
+@pytest.mark.network
 def test_the_same_shared_data_in_two_rounds(local_scheduler):
     """Two rounds each sharing equal data (a tuple) anew: the second is not confused with
     the first's copy on the workers (Dask would name both by their content's hash)."""

@@ -49,6 +49,8 @@ def serial(designs, logs):
     return design_sweep(designs, logs, cluster=Cluster(workers=0))
 
 
+@pytest.mark.slow
+@pytest.mark.network
 def test_two_workers_give_the_serial_table_bit_for_bit(designs, logs, serial):
     # One embedded cluster of 2 workers for two rounds: a pair per Dask task, and
     # chunks of 4 pairs (a chunk spans two designs); both equal the in-process loop.
@@ -116,6 +118,7 @@ def test_the_summary_counts_and_each_design_s_worst_case(serial):
     assert np.isnan(s["per_design"][2]["worst_force_use"])
 
 
+@pytest.mark.slow
 def test_write_puts_the_table_the_summary_and_the_heat_maps(tmp_path, serial):
     from loadersim._core._csv import read_columns
 
@@ -162,6 +165,7 @@ def files(tmp_path_factory, designs, logs):
     return d
 
 
+@pytest.mark.slow
 def test_the_command_writes_the_sweep_and_prints_each_design(files, tmp_path, capsys):
     out = tmp_path / "out"
     args = [str(files / "d0.toml"), str(files / "d1.toml"), "--log", str(files / "r0.csv")]

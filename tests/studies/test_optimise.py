@@ -69,6 +69,7 @@ def _assessed(design, ref, logs):
     return [assess(design, [lg], reference=ref) for lg in logs]
 
 
+@pytest.mark.slow
 def test_the_optimised_design_is_better_on_held_out_logs(run, ref, tmp_path):
     assert run.best is not None
     run.best.to_toml(tmp_path / "best.toml")
@@ -90,6 +91,7 @@ def test_the_optimised_design_is_better_on_held_out_logs(run, ref, tmp_path):
         assert d["min_sine"] >= 0.3  # the default min_singularity (measured 0.651)
 
 
+@pytest.mark.slow
 def test_the_records_the_pareto_set_and_the_best(run):
     recs = run.records
     assert len(recs) == 4 * 18 + 18  # the first population and 4 generations of 2 x 9
@@ -121,6 +123,8 @@ def _same(a: dict, b: dict) -> bool:
     )
 
 
+@pytest.mark.slow
+@pytest.mark.network
 def test_two_workers_give_the_serial_optimisation_bit_for_bit(ref, train):
     kw = dict(catalogue=example_catalogue(), generations=1, popsize=1, seed=7)
     serial = optimise(ref, train, cluster=Cluster(workers=0), **kw)
@@ -169,6 +173,7 @@ def test_cli_bad_input_is_one_line_and_writes_nothing(capsys, tmp_path, ride_csv
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_cli_writes_its_files_and_plan_takes_best_toml(capsys, tmp_path, ride_csv):
     out = tmp_path / "opt"
     cat = tmp_path / "cat.toml"

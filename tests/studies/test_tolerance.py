@@ -118,6 +118,8 @@ def _bits(rows):
     return [{k: repr(v) if isinstance(v, float) else v for k, v in r.items()} for r in rows]
 
 
+@pytest.mark.slow
+@pytest.mark.network
 def test_serial_and_dask_bit_for_bit(mech, log):
     """The same seed gives the same samples and sensitivities, to the bit, in this
     process and on an embedded cluster of two workers."""
@@ -239,6 +241,7 @@ def test_cli_bad_spec_is_one_line_and_writes_nothing(capsys, tmp_path):
     assert code == 2 and "give a tolerance file and at least one LOG" in err
 
 
+@pytest.mark.slow
 def test_cli_run_writes_its_files(capsys, tmp_path):
     tol = tmp_path / "tol.toml"
     tol.write_text("format = 1\n[points.C4]\ny_mm = 1\n[axes.A2]\nz_deg = 0.2\n")

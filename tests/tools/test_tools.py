@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from conftest import load_tool
 from loadersim.motion import ride
@@ -12,6 +13,7 @@ def _load():
     return load_tool("calibrate_ride")
 
 
+@pytest.mark.slow
 def test_calibration_script_runs_and_starts_from_the_defaults(capsys):
     cal = _load()
     # The defaults lie inside the ranges the script searches (each bound is the
