@@ -14,6 +14,7 @@ survives, and that no file of the user's was lost.
 from __future__ import annotations
 
 import errno
+import itertools
 import json
 import os
 import shutil
@@ -468,15 +469,12 @@ def arenas(tmp_path_factory, log_path) -> list[Arena]:
 KILL, RESUME, TERM = signal.SIGKILL, None, signal.SIGTERM
 
 
-def _schedule(resume_first: bool) -> list[tuple[str, int | None]]:
-    """(stage, what to do there) for one command: at every stage a run SIGKILLed, then
-    (every other stage, alternating between the commands) a run that resumes, then a
-    run SIGTERMed. Two such lists of equal length run side by side."""
-    steps = []
-    for i, stage in enumerate(STAGES):
-        resume = [(stage, RESUME)] if (i % 2 == 0) == resume_first else []
-        steps += [(stage, KILL), *resume, (stage, TERM)]
-    return steps
+def _schedule(resume_first: bool, stage: str) -> list[tuple[str, int | None]]:
+    """(stage, what to do there) for one command at ``stage``: a run SIGKILLed, then (at
+    every other stage, alternating between the commands) a run that resumes, then a run
+    SIGTERMed. The two commands' lists run side by side (the shorter one waits a step)."""
+    resume = [(stage, RESUME)] if (STAGES.index(stage) % 2 == 0) == resume_first else []
+    return [(stage, KILL), *resume, (stage, TERM)]
 
 
 @contextmanager
@@ -491,29 +489,33 @@ def case(a: Arena, stage: str, action: int | None) -> Iterator[None]:
 
 @pytest.mark.slow
 @pytest.mark.realtime
-def test_harness_kill_race_and_resume_at_every_stage(capsys, arenas):
+@pytest.mark.parametrize("stage", STAGES)
+def test_harness_kill_race_and_resume_at_every_stage(capsys, arenas, stage):
     """issue 10, points 3 and 4, acceptance harness: plan and sweep side by side.
 
-    At every stage of writing, for both commands: (a) a run SIGKILLed there leaves a
-    complete OUT, and the next run (paused at the same stage) has removed its
-    leftovers; (c) a second writer racing a paused run exits 2 with one line and
-    touches nothing; (b) a run SIGTERMed there cleans up (exit 143, one line, no
-    leftover); (e) no process of a killed run survives; (f) the user's files stay. A
-    run that resumes and completes, leaving no leftover, follows the SIGKILL at every
-    stage for one of the two commands (alternating: each run costs ~3 s of CPU, and
-    the module must stay under a minute).
+    At every stage of writing (one test each, so that they run in parallel), for both
+    commands: (a) a run SIGKILLed there leaves a complete OUT, and the next run (paused
+    at the same stage) has removed its leftovers; (c) a second writer racing a paused run
+    exits 2 with one line and touches nothing; (b) a run SIGTERMed there cleans up (exit
+    143, one line, no leftover); (e) no process of a killed run survives; (f) the user's
+    files stay. A run that resumes and completes, leaving no leftover, follows the
+    SIGKILL at every stage for one of the two commands (alternating: each run costs ~3 s
+    of CPU). Each stage starts from a complete OUT and leaves one (the SIGTERMed run
+    cleans up), so the stages need no order.
     """
-    for step in zip(_schedule(True), _schedule(False), strict=True):
-        runs = [a.start(stage) for a, (stage, _) in zip(arenas, step, strict=True)]
-        for a, r, (stage, action) in zip(arenas, runs, step, strict=True):
+    plan_steps, sweep_steps = _schedule(True, stage), _schedule(False, stage)
+    for step in itertools.zip_longest(plan_steps, sweep_steps):
+        here = [(a, st) for a, st in zip(arenas, step, strict=True) if st is not None]
+        runs = [a.start(st[0]) for a, st in here]
+        for (a, (stage, action)), r in zip(here, runs, strict=True):
             with case(a, stage, action):
                 r.wait_paused()
                 a.check_paused(r, stage)
                 if action is not TERM:
                     a.race(r, capsys)
-        for r, (_, action) in zip(runs, step, strict=True):
+        for r, (_, (_, action)) in zip(runs, here, strict=True):
             r.resume() if action is RESUME else r.kill(action)
-        for a, r, (stage, action) in zip(arenas, runs, step, strict=True):
+        for (a, (stage, action)), r in zip(here, runs, strict=True):
             with case(a, stage, action):
                 if action is not RESUME:
                     a.check_killed(r, action)
