@@ -51,6 +51,7 @@ def naive_forward(mech: Mechanism, s: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
+    mech : Mechanism
     s : ndarray, shape (n, 2) [m]
 
     Returns

@@ -237,6 +237,8 @@ class Controller:
     friction : Friction, optional
         Friction the feed-forward compensates (its model of the plant's); None: the
         design's (``mech.friction``).
+    rate_hz : float, optional
+        The deprecated old name of ``fs`` (it warns).
 
     Notes
     -----

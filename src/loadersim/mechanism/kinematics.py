@@ -42,6 +42,8 @@ class Pose:
 
     Attributes
     ----------
+    mech : Mechanism
+        The design the configuration is of.
     roll, pitch : ndarray, shape (...) [rad]
         R = Rx(roll) @ Ry(pitch).
     s : ndarray, shape (..., 2) [m]

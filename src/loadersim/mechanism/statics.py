@@ -48,6 +48,8 @@ class StaticsMap:
 
     Attributes
     ----------
+    mech : Mechanism
+        The design.
     roll, pitch : ndarray, shape (n_roll,), (n_pitch,) [rad]
         Grid axes.
     F : ndarray, shape (n_pitch, n_roll, 2) [N]

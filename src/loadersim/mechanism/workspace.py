@@ -74,6 +74,8 @@ class WorkspaceMap:
 
     Attributes
     ----------
+    mech : Mechanism
+        The design.
     roll, pitch : ndarray, shape (n_roll,), (n_pitch,) [rad]
         Grid axes.
     s : ndarray, shape (n_pitch, n_roll, 2) [m]

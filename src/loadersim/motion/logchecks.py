@@ -69,6 +69,13 @@ GRAVITY_LIKE = (0.8, 1.25)
 
 
 def check_file(path: Path) -> None:
+    """Refuse ``path`` (:class:`LogError`, one line) unless it is a file.
+
+    Parameters
+    ----------
+    path : Path
+        The log's path.
+    """
     if not path.is_file():
         raise LogError(f"{path}: no such file" if not path.exists() else f"{path}: not a file")
 

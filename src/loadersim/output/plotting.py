@@ -60,6 +60,8 @@ def plot_plan(plan, kind: str | None = None, *, ax=None, workspace=None, coverag
         For "angles" and "path": draw into it.
     workspace : WorkspaceMap
         For "path" (the caller computes it), with the measured box of ``coverage``.
+    coverage : optional
+        For "path": the coverage of the measured ranges (:func:`loadersim.coverage`).
     """
     kind, ax = plot_kind(type(plan).__name__, PLAN_KINDS, ("angles", "path"), kind, ax)
     if kind == "inputs":

@@ -51,6 +51,14 @@ def unit_of(key: str) -> tuple[str, str]:
 
 
 def fmt(v) -> str:
+    """A summary's value as the report prints it (yes/no, 6 significant digits, short
+    lists joined).
+
+    Parameters
+    ----------
+    v : object
+        A value of summary.json.
+    """
     if isinstance(v, bool):
         return "yes" if v else "no"
     if isinstance(v, float):
@@ -63,6 +71,13 @@ def fmt(v) -> str:
 
 
 def table(rows) -> str:
+    """An HTML table of (name, value) rows, the values by :func:`fmt`, escaped.
+
+    Parameters
+    ----------
+    rows : iterable of (str, object)
+        The rows.
+    """
     body = "".join(
         f"<tr><th>{html.escape(str(k))}</th><td class='num'>{fmt(v)}</td></tr>" for k, v in rows
     )
@@ -70,6 +85,15 @@ def table(rows) -> str:
 
 
 def flatten(d: dict, prefix: str = "") -> list[tuple[str, object]]:
+    """The leaves of the nested dict ``d`` as (dotted name, value) rows.
+
+    Parameters
+    ----------
+    d : dict
+        A summary (summary.json), nested.
+    prefix : str
+        Put before every name (the parent keys and a dot).
+    """
     out = []
     for k, v in d.items():
         key = f"{prefix}{k}"

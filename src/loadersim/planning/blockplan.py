@@ -134,6 +134,9 @@ def plan_to_directory(
     progress : bool
         Show the progress of each pass on standard error: a bar on a terminal, else
         one line when done (:mod:`loadersim._core._progress`).
+    read_options : dict, optional
+        Options of the log's reader (columns, units, resampling), as ``stream_log``
+        takes them.
     method : {"compiled", "reference"}, default "compiled"
         The compiled kernel or the NumPy reference (:mod:`loadersim.planning.method`).
     **options

@@ -24,6 +24,8 @@ class Plan:
 
     Attributes
     ----------
+    mech : Mechanism
+        The design planned for.
     t : (n,) [s]
     omega_raw : (n, 2) [rad/s]
         (omega_x, omega_y) of the log, unfiltered.
@@ -33,6 +35,8 @@ class Plan:
         The platform's angular velocity in base axes, omega_z included (Eq. 3.2).
     q : (n, 2) [rad]
         (roll, pitch); ``qd``, ``qdd`` their rates and accelerations.
+    qd, qdd : (n, 2) [rad/s, rad/s^2]
+        The rates and accelerations of (roll, pitch).
     s, sd, sdd : (n, 2) [m, m/s, m/s^2]
     v_Ok, a_Ok : (n, 3) [m/s, m/s^2]
         Velocity and acceleration of the cab's mass centre (Eq. 3.4).

@@ -113,6 +113,8 @@ class SweepResult:
 
     Attributes
     ----------
+    mech : Mechanism
+        The design planned for.
     f_gr : ndarray, shape (k,) [Hz]
     pearson : ndarray, shape (k, 2, 2)
         P[i, j] = corr(omega_i, sdot_j), rows omega_x, omega_y; columns sd1, sd4.
