@@ -1,4 +1,4 @@
-"""Helpers of the kill-and-race harness (tests/test_output_safety.py).
+"""Helpers of the kill-and-race harness (tests/output/test_output_safety.py).
 
 A run of ``.venv/bin/loadersim`` is started in its own session (so its process
 group is its own), stopped at a stage of writing its output directory through the

@@ -107,7 +107,7 @@ def test_sweep_table_has_every_row_and_the_fidelity(capsys, tmp_path, log_path):
         np.testing.assert_array_equal(from_csv, from_json)  # CSV at full precision
     # A 7 Hz cut-off loses most of the log's 11 and 13 Hz ripple, 20 Hz keeps it: the
     # error is larger at 7 Hz (in steady state 0.0735, 0.0442 against 0.0649, 0.0269
-    # rad/s, from the washout's and the filter's responses; tests/test_planning.py).
+    # rad/s, from the washout's and the filter's responses; tests/planning/test_planning.py).
     low, high = rows[f_gr.index(7.0)], rows[f_gr.index(20.0)]
     assert float(low[10]) > float(high[10]) and float(low[11]) > float(high[11])
     assert float(low[8]) < float(high[8]) and float(low[9]) < float(high[9])

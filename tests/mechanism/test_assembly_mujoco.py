@@ -29,7 +29,7 @@ SEEDS = (101, 102, 103)
 #: recomputes the sites through its kinematic tree (a few products of metre-sized
 #: numbers, ~1e-16 m each); measured <= 7.3e-16 m with mujoco 4.0.1.
 TOL_POS_M = 1e-13
-#: Forces: 1e-9 of each array's peak or 1e-6 N (as tests/test_crosscheck_mujoco.py):
+#: Forces: 1e-9 of each array's peak or 1e-6 N (as tests/mechanism/test_crosscheck_mujoco.py):
 #: both sides are exact up to the model's link masses (1e-10 kg, forces ~1e-9 N) and
 #: rounding; measured <= 3.8e-12 (F) and 3.5e-11 (joints) of each sample's largest
 #: component with mujoco 4.0.1.

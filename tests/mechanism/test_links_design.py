@@ -110,7 +110,7 @@ def test_dynamics_use_the_design_links(mech, mech_l, states):
 
 
 def test_the_mujoco_model_takes_the_design_links(mech, mech_l):
-    # The independent model of tests/test_crosscheck_mujoco.py: the same MJCF text.
+    # The independent model of tests/mechanism/test_crosscheck_mujoco.py: the same MJCF text.
     assert mjcf_from_mechanism(mech_l) == mjcf_from_mechanism(mech, links=_explicit())
     assert mjcf_from_mechanism(mech_l, links=LinkInertia()) == mjcf_from_mechanism(mech)
 

@@ -124,7 +124,7 @@ def _drive(mech):
 
 
 def _cueing_study(mech):
-    """A study's points built directly (the study itself: tests/test_cueing_study.py)."""
+    """A study's points built directly (the study itself: tests/planning/test_cueing_study.py)."""
     from loadersim.planning.cueing_study import COLUMNS, CueingStudy
 
     def row(method, value, power, err):
@@ -138,7 +138,7 @@ def _cueing_study(mech):
 
 
 def _optimisation(mech):
-    """An optimisation's records built directly (the optimiser: tests/test_optimise.py)."""
+    """An optimisation's records built directly (the optimiser: tests/studies/test_optimise.py)."""
     from loadersim.studies.optimisation import COLUMNS, Optimisation, pareto_front
 
     def row(i, force, power, feasible):
@@ -154,7 +154,7 @@ def _optimisation(mech):
 
 def _tolerance_study(mech):
     """3 assemblies at 1 mm and 0.1 deg along 4 s of sines, in this process (the study
-    itself: tests/test_tolerance.py)."""
+    itself: tests/studies/test_tolerance.py)."""
     from loadersim.studies.cluster import Cluster
     from loadersim.studies.tolerance import tolerance_study
     from loadersim.studies.tolerance_file import ToleranceSpec
@@ -165,7 +165,7 @@ def _tolerance_study(mech):
 
 def _design_sweep(mech):
     """A sweep's table built directly, 2 designs x 3 logs, one pair outside the strokes
-    (the sweep itself: tests/test_design_sweep.py)."""
+    (the sweep itself: tests/studies/test_design_sweep.py)."""
     from loadersim.planning.options import PlanOptions
     from loadersim.studies.sweep_result import COLUMNS, DesignSweep
 

@@ -1,5 +1,5 @@
 """The viewer page without a browser: its data model, decimation, files and command line
-(the page in a browser: tests/test_view_browser.py)."""
+(the page in a browser: tests/output/test_view_browser.py)."""
 
 from __future__ import annotations
 

@@ -45,7 +45,7 @@ def sine_log(amp: float = 1.0, n: int = 4000, fs: float = FS, source: str = "sin
 
 def fast_roll_log() -> CabLog:
     """8 Hz, 3 rad/s of roll rate at 400 Hz (6 s): about 100 spans beyond the speed limit
-    (tests/test_planning.py), many of them across the block boundaries below."""
+    (tests/planning/test_planning.py), many of them across the block boundaries below."""
     t = np.arange(2400) / 400.0
     om = np.zeros((t.size, 3))
     om[:, 0] = 3.0 * np.cos(2 * np.pi * 8.0 * t)

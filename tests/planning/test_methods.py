@@ -36,7 +36,7 @@ SIM_ARRAYS = ("t", "s", "sd", "s_des", "sd_des", "q", "qd", "F_cmd", "F", "F_sto
 #: peak leaves a 25x margin and is still 1e6 below any physical tolerance.
 PLAN_RTOL_OF_PEAK = 1e-11
 #: Servo: the two loops integrate the same ODE in other coordinates (q against s), so
-#: they differ by the difference of their discretisation errors: tests/test_servo.py
+#: they differ by the difference of their discretisation errors: tests/control/test_servo.py
 #: measured 7.5e-9 m over 10 s; here (2 s, 100 Hz, one RK4 step) <= 6.5e-9 m, with or
 #: without link masses. 1e-7 m is 1/10 of a 1 um encoder count. (A compiled plant and
 #: feed-forward that left the links out would be 3.8e-6 m off with feed-forward, 3.1e-4

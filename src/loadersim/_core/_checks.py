@@ -104,7 +104,7 @@ def check_mechanism(mech, name: str = "mech"):
 #: singular matrix). Measured with scipy.signal.butter(..., output="sos") over
 #: 1e-12 ... 1e-1: the gain error first exceeds 1e-6 below 3e-11 (order 1) and
 #: 5e-6 (orders 2 to 12); the bounds keep a factor of 2 to 3 above those
-#: (tests/test_robustness.py checks them).
+#: (tests/cli/test_robustness.py checks them).
 MIN_CUTOFF_NYQUIST = {1: 1e-10, **{order: 1e-5 for order in range(2, 13)}}
 
 

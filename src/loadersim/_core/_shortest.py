@@ -7,7 +7,7 @@ interval of the double is scaled to a decimal power with 128-bit products of
 tabulated powers of 5 (computed here with Python's integers), then digits are
 removed while the interval still holds a shorter number. :func:`format_block` lays
 them out as Arrow's CSV writer does (see :mod:`loadersim._core._csv`), so both paths
-write the same bytes; ``tests/test_csv_numbers.py`` checks the digits against ``repr``
+write the same bytes; ``tests/output/test_csv_numbers.py`` checks the digits against ``repr``
 and the bytes against Arrow's on seeded random doubles of every kind.
 """
 

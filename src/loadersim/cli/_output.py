@@ -45,7 +45,7 @@ The policy every command follows:
 Test hook: ``LOADERSIM_TEST_PAUSE_AT=STAGE`` and ``LOADERSIM_TEST_PAUSE_FILE=PATH``
 stop a run at a stage of writing a directory (``part-created``, ``files-written``,
 ``swapped``, ``removing``) until PATH disappears (:func:`loadersim.output._files.pause`);
-the kill-and-race tests (tests/test_output_safety.py) use it.
+the kill-and-race tests (tests/output/test_output_safety.py) use it.
 """
 
 from __future__ import annotations

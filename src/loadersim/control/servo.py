@@ -222,7 +222,7 @@ def fast_loop(mech, ctl, act, sensor_noise, res, n_ctrl, nsub, continuous, y0):
     pp, g = loop_parameters(mech, ctl, act, continuous)
     plan = ctl.plan
     # Feed-forward of the plan's samples, compiled (the reference uses Controller.ff,
-    # NumPy inverse_dynamics; the two agree to rounding, tests/test_servo.py).
+    # NumPy inverse_dynamics; the two agree to rounding, tests/control/test_servo.py).
     rows = np.zeros((plan.t.size, 6))
     rows[:, 0:2], rows[:, 2:4] = plan.s, plan.sd
     if ctl.feedforward:

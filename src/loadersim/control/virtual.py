@@ -10,7 +10,7 @@ platform's dynamics (Eqs. 3.6-3.7) integrated by ``nsub`` RK4 sub-steps. It is
 calls the function that each period of a whole run calls
 (:func:`loadersim.control._fast_servo.control_period`), through the allocation-free
 kernel :func:`loadersim.control._fast_virtual.virtual_step`. Stepping a plan's rows
-gives what ``simulate`` of that plan gives (``tests/test_virtual.py``).
+gives what ``simulate`` of that plan gives (``tests/control/test_virtual.py``).
 """
 
 from __future__ import annotations

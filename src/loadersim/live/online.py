@@ -17,9 +17,10 @@ The same mathematics as :func:`loadersim.planning.planner.plan` with
    forces of Eq. 3.7 (with the design's links and friction), by the kernels of
    :mod:`loadersim.mechanism._kernels` that the offline planner's compiled path uses.
 
-So replaying a log sample by sample gives the offline causal plan (``tests/test_live_online.py``:
-to 1e-12 of each column's peak; the filters' coefficients are computed from the loop's rate,
-the offline ones from the log's time base, which may differ in the last bits).
+So replaying a log sample by sample gives the offline causal plan
+(``tests/live/test_live_online.py``: to 1e-12 of each column's peak; the filters'
+coefficients are computed from the loop's rate, the offline ones from the log's time
+base, which may differ in the last bits).
 """
 
 from __future__ import annotations

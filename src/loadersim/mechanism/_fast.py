@@ -4,7 +4,7 @@ A thin wrapper of :func:`loadersim.mechanism._kernels.motion_kernel` (Numba). Wi
 :data:`AVAILABLE` is False and the planner uses the NumPy reference
 (:func:`loadersim.planning.planner._motion` and
 :func:`loadersim.mechanism.dynamics.inverse_dynamics`);
-``tests/test_fast.py`` checks the two against each other.
+``tests/mechanism/test_fast.py`` checks the two against each other.
 """
 
 from __future__ import annotations

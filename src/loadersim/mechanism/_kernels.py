@@ -6,8 +6,8 @@ The same formulas as :mod:`loadersim.mechanism.kinematics`,
 one loop without temporaries. They serve the planner (:func:`motion_kernel`, through
 :mod:`loadersim.mechanism._fast`) and the servo loop
 (:mod:`loadersim.control._fast_servo`); the NumPy
-implementations stay the reference they are tested against (``tests/test_fast.py``,
-``tests/test_servo.py``). The design is the vector ``c`` of
+implementations stay the reference they are tested against (``tests/mechanism/test_fast.py``,
+``tests/control/test_servo.py``). The design is the vector ``c`` of
 :mod:`loadersim.mechanism._design_vector`, read by name (``C_*``); with link masses
 (``c[C_LINKS]`` = 1.0), :func:`links_q` adds the links' generalized force
 (:mod:`loadersim.mechanism._link_kernels`) to :func:`genforces` and :func:`mass_q`.

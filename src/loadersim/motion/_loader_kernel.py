@@ -2,7 +2,7 @@
 
 Kept apart so that ``import loadersim`` does not import Numba. The NumPy reference of
 the same step is :func:`loadersim.motion.loader_reference.reference_step`
-(``tests/test_loader.py`` holds the two together). The layouts of the parameter,
+(``tests/motion/test_loader.py`` holds the two together). The layouts of the parameter,
 state and output vectors are the ``P_*``, ``S_*`` and ``O_*`` indices below.
 """
 

@@ -1,7 +1,7 @@
 """The ride generator's compiled switched recursion (Numba), see :mod:`loadersim.motion.ride`.
 
 Kept apart so that ``import loadersim`` does not import Numba; the NumPy reference
-is :meth:`loadersim.motion.ride_model.RideModel.simulate_reference` (``tests/test_ride.py``).
+is :meth:`loadersim.motion.ride_model.RideModel.simulate_reference` (``tests/motion/test_ride.py``).
 """
 
 from __future__ import annotations

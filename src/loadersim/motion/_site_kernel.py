@@ -1,7 +1,7 @@
 """The site's height at a point, compiled (Numba), for the vehicle model's step.
 
 Kept apart so that ``import loadersim`` does not import Numba. The same numbers as the
-NumPy reference :meth:`loadersim.motion.site.Site.height` (``tests/test_site.py``): the
+NumPy reference :meth:`loadersim.motion.site.Site.height` (``tests/motion/test_site.py``): the
 grid bilinear between nodes and clamped to its edge outside, plus every feature
 (:mod:`loadersim.motion.site_features`, whose docstring gives the table's columns).
 No allocation; a coordinate that is not finite gives NaN.

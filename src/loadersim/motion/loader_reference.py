@@ -5,7 +5,7 @@ LoaderModel` and updates it as :func:`loadersim.motion._loader_kernel.loader_ste
 written with vectors and rotation matrices, the site's NumPy heights
 (:meth:`~loadersim.motion.site.Site.height`) and the ride model's NumPy recursion
 (:func:`~loadersim.motion.ride_model.reference_loop`). Slow and clear; the benchmark
-``loadersim bench loader`` runs both, ``tests/test_loader.py`` holds them together.
+``loadersim bench loader`` runs both, ``tests/motion/test_loader.py`` holds them together.
 """
 
 from __future__ import annotations

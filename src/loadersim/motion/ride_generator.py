@@ -57,7 +57,7 @@ def generate_chunks(
         front-right and the rear contact are off the ground is added to it.
     method : {"compiled", "reference"}
         The model's loop: the compiled kernel (default) or its plain NumPy reference
-        (slow; equal to 1.4e-12 of the peak, ``tests/test_ride.py``).
+        (slow; equal to 1.4e-12 of the peak, ``tests/motion/test_ride.py``).
 
     Yields
     ------

@@ -387,7 +387,7 @@ class RideModel:
         (a fourth element). ``method`` chooses the loop: ``"compiled"`` (default, the
         Numba kernel :func:`loadersim.motion._ride_kernel.contact_loop`) or
         ``"reference"`` (:func:`reference_loop`, the same recursion in plain NumPy,
-        slow and clear; ``tests/test_ride.py`` holds the two to 1.4e-12 of the peak).
+        slow and clear; ``tests/motion/test_ride.py`` holds the two to 1.4e-12 of the peak).
 
         Returns
         -------

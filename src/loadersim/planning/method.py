@@ -9,7 +9,7 @@ the keyword ``method``:
 * ``"compiled"`` (default): the Numba kernels (:mod:`loadersim.mechanism._fast`,
   :mod:`loadersim.control._fast_servo`) where Numba is installed, else the reference;
 * ``"reference"``: the plain NumPy / Python path, the clear definition the kernels are
-  tested against (``tests/test_methods.py``).
+  tested against (``tests/planning/test_methods.py``).
 """
 
 from __future__ import annotations

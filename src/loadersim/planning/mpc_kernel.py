@@ -7,7 +7,7 @@ What :func:`loadersim.planning.mpc.linearise_reference` computes with the NumPy 
 :func:`~loadersim.mechanism.dynamics.actuator_space_dynamics`), from the kernels of
 :mod:`loadersim.mechanism._kernels` (the planner's and the servo loop's), in one call of
 a few microseconds instead of a millisecond: the MPC linearises once per step.
-``tests/test_mpc.py`` checks one against the other at seeded random states.
+``tests/planning/test_mpc.py`` checks one against the other at seeded random states.
 """
 
 from __future__ import annotations

@@ -41,7 +41,7 @@ __all__ = ["IntegratedTilt", "perceived_tilt", "tilt_target"]
 
 #: Periods of the tilt's cut-off in the zero-phase filter's odd extension at each end
 #: (scipy's default of a few samples leaves a start-up of seconds at 0.5 Hz: 0.8 deg on
-#: a shaken cab; with four periods 5e-6 deg, ``tests/test_mpc.py``).
+#: a shaken cab; with four periods 5e-6 deg, ``tests/planning/test_mpc.py``).
 TILT_PAD_PERIODS = 4
 
 

@@ -30,7 +30,7 @@ friction, the link masses and (unless given) the actuator limits are the base de
 
 A base design is a member when the family can reproduce it exactly: A2 and A3, B2 and
 B3 symmetric about y = 0, B1 at the height of B2B3 and A1 at B1's x. The reference
-design is one (``tests/test_optimise.py``: the family at its parameters gives
+design is one (``tests/studies/test_optimise.py``: the family at its parameters gives
 ``Mechanism.reference()`` exactly).
 """
 
