@@ -79,7 +79,7 @@ def _write_log(path: Path, seconds: float = 60.0, rate: float = 200.0) -> Path:
 
 @pytest.fixture(scope="module")
 def long_log(tmp_path_factory) -> Path:
-    """60 s at 200 Hz: each cut-off's plan takes about 0.1 s, so 196 take > 3 s on 2 workers."""
+    """60 s at 200 Hz: each cut-off's plan takes about 0.1 s (1951 take a minute on 2 workers)."""
     return _write_log(tmp_path_factory.mktemp("long") / "ride.csv")
 
 
@@ -106,12 +106,14 @@ def _expected_workers(k: int) -> int:
     return max(1, min(len(os.sched_getaffinity(0)), 8, k // 2))
 
 
-SWEEP_FGR = "0.5:20:0.1"  # 196 cut-offs
+#: 1951 cut-offs (about a minute of planning): a sweep the tests interrupt is still in
+#: flight when the signal lands, however slowly a busy machine lets the test look.
+SWEEP_FGR = "0.5:20:0.01"
 
 
 @contextmanager
 def _sweep_in_flight(log: Path, out: Path):
-    """A running sweep of 196 cut-offs, yielded once its workers are forked; whatever
+    """A running sweep of 1951 cut-offs, yielded once its workers are forked; whatever
     of its process group is left afterwards (only if a test failed) is SIGKILLed."""
     p = subprocess.Popen(
         [CONSOLE, "sweep", str(log), "--fgr-hz", SWEEP_FGR, "-o", str(out)],
@@ -123,7 +125,7 @@ def _sweep_in_flight(log: Path, out: Path):
         env=_env(),
     )
     try:
-        n = 1 + _expected_workers(196)
+        n = 1 + _expected_workers(1951)
         _wait(lambda: len(group_members(p.pid)) >= n, 60.0, f"{n} processes of the sweep")
         assert p.poll() is None, "the sweep ended before it could be interrupted"
         yield p
@@ -163,12 +165,25 @@ def test_issue10_point7_sigterm_shuts_the_sweep_down_cleanly(tmp_path, long_log)
         assert sorted(x.name for x in tmp_path.iterdir()) == []  # no output, no leftover
 
 
-def _numpy_loading(pid: int) -> bool:
-    """True once NumPy's compiled core is mapped into ``pid`` (its import has begun)."""
-    try:
-        return "_multiarray_umath" in Path(f"/proc/{pid}/maps").read_text()
-    except OSError:
-        return False
+#: A sitecustomize that holds the process inside NumPy's import: when NumPy's compiled
+#: core is about to load, it touches HELD and waits (at most 30 s) for RELEASE or a
+#: signal (which runs the console script's handler right there, inside the import).
+_HOLD_IMPORT = """
+import os, sys, time
+
+
+class _Hold:
+    def find_spec(self, name, path=None, target=None):
+        if name == "numpy._core._multiarray_umath":
+            open({held!r}, "w").close()
+            end = time.monotonic() + 30.0
+            while not os.path.exists({release!r}) and time.monotonic() < end:
+                time.sleep(0.01)
+        return None
+
+
+sys.meta_path.insert(0, _Hold())
+"""
 
 
 @pytest.mark.slow
@@ -178,18 +193,28 @@ def test_issue10_point8_ctrl_c_during_the_imports_is_one_line(tmp_path):
     """Issue 10, point 8: SIGINT while the numerical stack is being imported.
 
     NumPy is first imported after the console script's ``main`` has installed its
-    handlers (``import loadersim`` is lazy), so the moment NumPy's core appears in the
-    process's memory map is inside the imports, some 50 ms after the start.
+    handlers (``import loadersim`` is lazy). The run is held inside that import (a
+    ``sitecustomize`` of this test's own on PYTHONPATH: its import hook, on NumPy's
+    core, says so and waits) until the signal is sent, so the SIGINT lands inside the
+    imports however busy the machine (a fast run used to finish first).
     """
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    held, release = tmp_path / "held", tmp_path / "release"
+    text = _HOLD_IMPORT.format(held=str(held), release=str(release))
+    (hook / "sitecustomize.py").write_text(text)
+    env = _env()
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(hook), env.get("PYTHONPATH")]))
     p = subprocess.Popen(
         [CONSOLE, "fk", "0.5", "0.55"],
         cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env=_env(),
+        env=env,
     )
-    _wait(lambda: _numpy_loading(p.pid) or p.poll() is not None, 30.0, "NumPy's import")
+    _wait(lambda: held.exists() or p.poll() is not None, 60.0, "NumPy's import")
+    assert held.exists(), "the run was not held in its imports"
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=20)
     assert p.returncode == 130 and err == "loadersim: interrupted\n", (p.returncode, err)
