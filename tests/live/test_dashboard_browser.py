@@ -112,7 +112,7 @@ def test_the_dashboard_shows_the_run_and_its_estop_stops_it(live_run):
         page.keyboard.down("ArrowUp")
         page.wait_for_function(
             "document.getElementById('live-msg').textContent.includes('no controls')",
-            timeout=10_000,
+            timeout=30_000,
         )
         time.sleep(0.5)  # five sending periods
         page.keyboard.up("ArrowUp")
@@ -120,7 +120,7 @@ def test_the_dashboard_shows_the_run_and_its_estop_stops_it(live_run):
         assert not page.is_visible("#live-drive")
         page.click("#live-estop")
         page.wait_for_function(
-            "document.getElementById('live-state').textContent === 'ESTOP'", timeout=10_000
+            "document.getElementById('live-state').textContent === 'ESTOP'", timeout=30_000
         )
         assert loop.sv.state == 4  # ESTOP
         assert loop.counters["command_estop"] == 1

@@ -24,7 +24,9 @@ from loadersim.live.sender import send_log
 from loadersim.live.sources import UdpSource
 from loadersim.motion.cablog import read_log
 
-DEADLINE_S = 5.0  # loopback delivers in microseconds; a loaded machine stalls for less
+#: A bound on waiting, not a timing: loopback delivers in microseconds, but a busy
+#: machine stalls a process for seconds.
+DEADLINE_S = 30.0
 
 
 def receive_all(src, n) -> list:

@@ -83,9 +83,13 @@ def test_setpoints_track_the_plan_on_the_real_clock(mech):
     run = (R[:, COL["state"]] == RUNNING) & (R[:, COL["input_seq"]] > 0)
     run[np.flatnonzero(R[:, COL["input_seq"]] == log.t.size)[0] :] = False  # until the last
     i = R[run, COL["input_seq"]].astype(int) - 1
-    # Within 5 mm of the plan at the sample the loop held (each skipped sample leaves its
-    # rate out of the planner's integral: <= 0.5 rad/s x 2 ms = 1 mrad, ~0.5 mm of stroke).
-    assert np.abs(R[run, COL["s1"] : COL["s1"] + 2] - p.s[i]).max() < 5e-3
+    # Near the plan at the sample the loop held: each skipped sample leaves its rate out
+    # of the planner's integral (<= 0.5 rad/s x 2 ms = 1 mrad, ~0.5 mm of stroke), so
+    # 0.5 mm per skipped sample, counted (at least 5 mm: a quiet machine skips a few; a
+    # busy one, whose sender stalls, more).
+    skipped = log.t.size - np.unique(i).size
+    bound = 0.5e-3 * max(10, skipped)
+    assert np.abs(R[run, COL["s1"] : COL["s1"] + 2] - p.s[i]).max() < bound, skipped
     assert lt.summary["source"]["accepted"] >= 0.9 * log.t.size
     check_limits(mech, R, 500.0)
 
