@@ -51,6 +51,9 @@ LOSS = 0.1
 #: The sender (a fresh interpreter, standard library only): version-1 datagrams at argv
 #: rate for argv seconds, each dropped with probability loss (seeded; seq counts on),
 #: paced as ``send_log``: sleep until 0.3 ms before each send, then spin.
+#: Longest wait for the sender's process to send its first datagram [s] (its start-up,
+#: on a busy machine seconds, is left out of every figure).
+SENDER_START_S = 30.0
 _SENDER = """
 import math, random, socket, struct, sys, time
 host, port, fs, seconds, loss, seed = sys.argv[1:7]
@@ -300,6 +303,7 @@ def echo_floor(seconds: float) -> Histogram:
         buf, anc_size = bytearray(2048), socket.CMSG_SPACE(_TIMESPEC.size)
         reply, to = bytes(96), sink.getsockname()
         proc = _sender(sock.getsockname()[1], seconds)
+        select.select([sock], [], [], SENDER_START_S)  # from its first datagram on
         end = time.perf_counter_ns() + round(seconds * 1e9)
         while (now := time.perf_counter_ns()) < end:
             if not select.select([sock], [], [], min(0.05, (end - now) * 1e-9))[0]:
@@ -341,6 +345,7 @@ def live_run(mech: Mechanism, seconds: float, loss: float = 0.0, spin: bool = Fa
         loop = LiveLoop(mech, source, settings, outputs=[output], platform=platform)
         source.open()
         proc = _sender(source.address[1], seconds, loss)
+        source.wait(SENDER_START_S)  # the loop starts at the sender's first datagram
         summary = loop.run()
         rate = (summary["cycles"] - 1) / ((time.perf_counter_ns() - source.first_ns) * 1e-9)
     finally:
