@@ -12,7 +12,7 @@ leaves them two gaps:
   writeable again.
 
 :class:`ValueRecord` fills both, so that Dask and ``multiprocessing`` can ship these
-objects as they are (``tests/test_pickling.py``).
+objects as they are (``tests/meta/test_pickling.py``).
 """
 
 from __future__ import annotations

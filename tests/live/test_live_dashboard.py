@@ -1,0 +1,184 @@
+"""The live dashboard's server (loadersim.live.dashboard): the page, the status over a
+WebSocket, the operator's buttons through the supervisor (a WebSocket client here; the
+page itself in a browser: test_view_browser.py)."""
+
+from __future__ import annotations
+
+import json
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+
+from _live import LiveThread, check_limits, datagrams, ride, send
+from loadersim.errors import InputError
+from loadersim.live.dashboard import DashboardServer
+from loadersim.live.supervisor import ESTOP
+
+pytestmark = [pytest.mark.network]
+
+websockets = pytest.importorskip("websockets.sync.client")
+
+
+@pytest.mark.slow
+@pytest.mark.realtime
+def test_status_frames_and_an_emergency_stop_over_the_websocket(mech):
+    lt = LiveThread(mech, fs=500.0, duration_s=6.0)
+    server = DashboardServer("127.0.0.1", 0, on_command=lt.loop.command)
+    lt.loop.set_status(server.publish)
+    try:
+        page = urllib.request.urlopen(server.url, timeout=5).read()
+        assert b"EMERGENCY STOP" in page and b"<script" in page
+        lt.start()
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
+            send(lt.address, datagrams(ride(duration=1.0, fs=500.0, seed=71)), fs=500.0)
+            frames = [json.loads(ws.recv(timeout=5)) for _ in range(20)]
+            assert frames[-1]["state"] == "RUNNING"
+            assert frames[-1]["counters"]["accepted"] > frames[0]["counters"]["accepted"]
+            ws.send(json.dumps({"cmd": "estop"}))
+            end = time.monotonic() + 5
+            while lt.loop.sv.state != ESTOP:
+                assert time.monotonic() < end
+                ws.recv(timeout=5)
+            ws.send(json.dumps({"cmd": "launch"}))  # not a command: answered, not passed on
+            replies = [json.loads(ws.recv(timeout=5)) for _ in range(60)]
+        assert any("error" in r for r in replies) and server.rejected_commands == 1
+        R = lt.join()
+    finally:
+        server.close()
+    check_limits(mech, R, 500.0)
+    assert lt.summary["counters"]["command_estop"] == 1
+
+
+def test_the_dashboard_stays_on_this_machine_unless_allowed():
+    with pytest.raises(InputError, match="beyond this machine"):
+        DashboardServer("192.0.2.1", 0, on_command=print)
+
+
+# ------------------------------------------------------------------ the driver's controls
+
+
+def _control(a=0.5, b=0.0, s=0.0, d=1, **extra) -> str:
+    return json.dumps({"control": {"accelerator": a, "brake": b, "steering": s, "direction": d,
+                                   **extra}})  # fmt: skip
+
+
+def _wait_for(cond, what: str, timeout_s: float = 5.0) -> None:
+    end = time.monotonic() + timeout_s
+    while not cond():
+        assert time.monotonic() < end, what
+        time.sleep(0.005)
+
+
+def test_valid_controls_reach_the_source_as_sent():
+    # Seeded random controls over the whole of each range, its ends included: each reaches
+    # on_control with the values sent (JSON carries the doubles exactly: repr round-trips).
+    rng = np.random.default_rng(151)
+    sent = [(0.0, 1.0, -1.0, -1), (1.0, 0.0, 1.0, 0)]
+    sent += [(float(rng.uniform(0, 1)), float(rng.uniform(0, 1)), float(rng.uniform(-1, 1)),
+              int(rng.integers(-1, 2))) for _ in range(30)]  # fmt: skip
+    got = []
+    server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=lambda *c: got.append(c))
+    try:
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
+            for c in sent:
+                ws.send(_control(*c))
+            _wait_for(lambda: len(got) == len(sent), "the controls did not all arrive")
+    finally:
+        server.close()
+    assert got == sent
+    assert all(type(c[3]) is int for c in got)  # direction as a whole number
+    assert server.controls == len(sent) and server.rejected_controls == 0
+
+
+BAD_CONTROLS = [
+    ({"a": 1.01}, "accelerator = 1.01"),
+    ({"a": -0.01}, "accelerator = -0.01"),
+    ({"b": 2}, "brake = 2"),
+    ({"s": -1.5}, "steering = -1.5"),
+    ({"s": float("nan")}, "steering = NaN"),
+    ({"a": float("inf")}, "accelerator = Infinity"),
+    ({"a": "0.5"}, 'accelerator = "0.5"'),
+    ({"a": True}, "accelerator = true"),
+    ({"b": None}, "brake = null"),
+    ({"d": 2}, "direction = 2"),
+    ({"d": 0.5}, "direction = 0.5"),
+    ({"d": "forward"}, 'direction = "forward"'),
+]
+
+
+def test_invalid_controls_are_answered_counted_and_not_passed_on():
+    got = []
+    server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=lambda *c: got.append(c))
+    messages = [(_control(**bad), want) for bad, want in BAD_CONTROLS]
+    missing = json.dumps({"control": {"accelerator": 0.5, "brake": 0.0, "steering": 0.0}})
+    messages += [
+        (missing, "direction is missing"),
+        (_control(gear=2), "unknown key 'gear'"),
+        (json.dumps({"control": [0.5, 0, 0, 1]}), "give an object"),
+    ]
+    try:
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
+            for text, want in messages:
+                ws.send(text)
+                reply = json.loads(ws.recv(timeout=5))
+                assert reply.get("refused") == "control" and want in reply["error"], (text, reply)
+            ws.send(_control(0.25))  # the connection goes on: a valid one still passes
+            _wait_for(lambda: got, "a valid control after the bad ones did not arrive")
+    finally:
+        server.close()
+    assert got == [(0.25, 0.0, 0.0, 1)]
+    assert server.rejected_controls == len(messages) and server.rejected_commands == 0
+
+
+def test_a_source_that_is_not_driven_refuses_controls():
+    server = DashboardServer("127.0.0.1", 0, on_command=print)  # no on_control
+    try:
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
+            ws.send(_control())
+            reply = json.loads(ws.recv(timeout=5))
+    finally:
+        server.close()
+    assert reply == {"error": "this source takes no controls", "refused": "control"}
+    assert server.rejected_controls == 1 and server.controls == 0
+
+
+def test_a_source_that_refuses_controls_is_heard():
+    # set_controls raising (a source's own refusal) is answered and counted like a bad value;
+    # the connection goes on.
+    def refuse(*controls):
+        raise ValueError("the parking brake is on")
+
+    server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=refuse)
+    try:
+        with websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws:
+            replies = []
+            for _ in range(2):
+                ws.send(_control())
+                replies.append(json.loads(ws.recv(timeout=5)))
+    finally:
+        server.close()
+    assert replies == [{"error": "the parking brake is on", "refused": "control"}] * 2
+    assert server.rejected_controls == 2 and server.controls == 0
+
+
+def test_the_control_socket_takes_controls_and_sends_no_snapshots():
+    # /ws/controls (the page's sender worker): the same messages as /ws, but the snapshots
+    # go only to /ws. A snapshot published before both connect: /ws gets it at once.
+    got = []
+    server = DashboardServer("127.0.0.1", 0, on_command=print, on_control=lambda *c: got.append(c))
+    server.publish({"t": 1.5, "state": "RUNNING"})
+    try:
+        with (
+            websockets.connect(server.ws_url("/ws/controls"), open_timeout=5) as ctl,
+            websockets.connect(server.ws_url("/ws"), open_timeout=5) as ws,
+        ):
+            assert json.loads(ws.recv(timeout=5)) == {"t": 1.5, "state": "RUNNING"}
+            ctl.send(_control(0.75))
+            ctl.send(_control(a=7))
+            first = json.loads(ctl.recv(timeout=5))  # the refusal, not a snapshot
+    finally:
+        server.close()
+    assert got == [(0.75, 0.0, 0.0, 1)]
+    assert first["refused"] == "control" and "accelerator = 7" in first["error"]
