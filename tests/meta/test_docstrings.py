@@ -22,9 +22,10 @@ from pathlib import Path
 import pytest
 
 import loadersim
+from loadersim._core._moved import MOVED
 
 SUBPACKAGES = ("mechanism", "motion", "planning", "control", "live", "output", "studies")
-SUBPACKAGES += ("testing", "bench")
+SUBPACKAGES += ("testing", "bench", "vehicle", "site")
 #: ``module.qualname`` of each public object whose Parameters section is missing or
 #: incomplete (the debt of issue 25, item 4; it only shrinks).
 UNDOCUMENTED = frozenset(
@@ -45,8 +46,9 @@ def public_objects() -> dict[str, object]:
         pkg = importlib.import_module(f"loadersim.{sub}")
         modules.append(pkg)
         for info in pkgutil.iter_modules(pkg.__path__):
-            if not info.name.startswith("_"):
-                modules.append(importlib.import_module(f"loadersim.{sub}.{info.name}"))
+            name = f"loadersim.{sub}.{info.name}"
+            if not info.name.startswith("_") and name not in MOVED:  # an old path's alias
+                modules.append(importlib.import_module(name))
     for mod in modules:
         for name in getattr(mod, "__all__", ()):
             obj = getattr(mod, name)

@@ -41,7 +41,7 @@ from ..live.outputs import UdpOutput
 from ..live.sources import UdpSource
 from ..mechanism.geometry import Mechanism
 from ._common import Measurement
-from .live import FS, load_note, sink_socket, start_sender, stop_process
+from ._live_io import FS, load_note, sink_socket, start_sender, stop_process
 
 __all__ = ["attacked_run", "realtime_allowed", "rows", "run"]
 
@@ -173,9 +173,26 @@ def _viewer(url: str, stop: threading.Event) -> None:
 
 def attacked_run(mech: Mechanism, seconds: float, churn: int, attack: bool,
                  spin: bool = True, realtime: bool = False) -> dict:  # fmt: skip
-    """``seconds`` of the loop with its dashboard (``spin``: ``--spin``, ``realtime``:
-    ``--realtime``), attacked or not: the loop's summary, the dashboard's report, the
-    attacker's (None without), RSS before and after [MB]."""
+    """``seconds`` of the loop with its dashboard, attacked or not.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    seconds : float
+        The run's loop time [s].
+    churn : int
+        Connect/close cycles of the attack.
+    attack : bool
+        Whether the attacker runs.
+    spin, realtime : bool
+        ``--spin``, ``--realtime``.
+
+    Returns
+    -------
+    dict
+        "summary" (the loop's), "dashboard" (its report), "attacker" (what it saw; only
+        with ``attack``), "rss_before_mb", "rss_after_mb" (this process's).
+    """
     from ..cli.live_run import dashboard_view
 
     source = UdpSource("127.0.0.1", 0)
@@ -244,7 +261,17 @@ def realtime_allowed() -> bool:
 
 def rows(mech: Mechanism, seconds: float, churn: int, spin: bool,
          realtime: bool = False) -> list[Measurement]:  # fmt: skip
-    """The three figures of one pair of runs (without, then under attack)."""
+    """The three figures of one pair of runs (without, then under attack).
+
+    Parameters
+    ----------
+    mech, seconds, churn, spin, realtime
+        As :func:`attacked_run`.
+
+    Returns
+    -------
+    list of Measurement
+    """
     load0 = load_note()
     base = attacked_run(mech, seconds, churn, attack=False, spin=spin, realtime=realtime)
     hit = attacked_run(mech, seconds, churn, attack=True, spin=spin, realtime=realtime)
@@ -302,7 +329,17 @@ def run(quick: bool = False) -> list[Measurement]:
     """The pairs of runs (quick: 8 s each, 1 000 churn cycles, with --spin and, where
     allowed, --realtime; full: 40 s each, 10 000, with --spin, --spin --realtime where
     allowed, and sleeping). A short run of the loop first loads the compiled kernels,
-    so that no measured run pays for it."""
+    so that no measured run pays for it.
+
+    Parameters
+    ----------
+    quick : bool
+        The short runs.
+
+    Returns
+    -------
+    list of Measurement
+    """
     mech = Mechanism.reference()
     attacked_run(mech, 1.0, 0, attack=False)  # warm-up: kernels, imports
     seconds, churn = (8.0, 1000) if quick else (40.0, 10_000)

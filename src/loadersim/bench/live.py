@@ -16,11 +16,9 @@ Numba's compilation is excluded; the machine's load is in the notes; no goal is 
 
 from __future__ import annotations
 
-import os
 import select
 import socket
 import struct
-import subprocess
 import sys
 import time
 
@@ -42,55 +40,15 @@ from ..motion.ride import generate
 from ..planning.filters import washout_design
 from ..planning.options import PlanOptions
 from ._common import Measurement
+from ._live_io import FS, SENDER_START_S, load_note, sink_socket, start_sender, stop_process
 
-__all__ = [
-    "NumpyCycle",
-    "echo_floor",
-    "live_run",
-    "load_note",
-    "run",
-    "sink_socket",
-    "start_sender",
-    "stop_process",
-]
+__all__ = ["NumpyCycle", "echo_floor", "live_run", "run"]
 
-FS = 1000.0
 #: The share of datagrams the lossy sender drops.
 LOSS = 0.1
-#: The sender (a fresh interpreter, standard library only): version-1 datagrams at argv
-#: rate for argv seconds, each dropped with probability loss (seeded; seq counts on),
-#: paced as ``send_log``: sleep until 0.3 ms before each send, then spin.
-#: Longest wait for the sender's process to send its first datagram [s] (its start-up,
-#: on a busy machine seconds, is left out of every figure).
-SENDER_START_S = 30.0
-_SENDER = """
-import math, random, socket, struct, sys, time
-host, port, fs, seconds, loss, seed = sys.argv[1:7]
-rng, packet, fs = random.Random(int(seed)), struct.Struct("<4sHHIId6d"), float(fs)
-sock, to = socket.socket(socket.AF_INET, socket.SOCK_DGRAM), (host, int(port))
-clock, step, start = time.perf_counter_ns, round(1e9 / fs), time.perf_counter_ns()
-try:
-    for i in range(round(float(seconds) * fs)):
-        target = start + i * step
-        time.sleep(max(0.0, (target - clock()) * 1e-9 - 3e-4))
-        while clock() < target:
-            pass
-        if rng.random() >= float(loss):
-            t = i / fs
-            w = (0.1 * math.sin(math.pi * t), 0.08 * math.sin(1.3 * math.pi * t))
-            sock.sendto(packet.pack(b"LSIM", 1, 0, i + 1, 0, t, *w, 0.0, 0.0, 0.0, 9.81), to)
-except OSError:
-    pass
-"""
-#: Seconds the sender goes on after the measured time (stopped when the run ends).
-_SENDER_EXTRA_S = 5.0
 #: Linux's SO_TIMESTAMPNS, as the UdpSource reads it (CLOCK_REALTIME, a timespec).
 _SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform == "linux" else None)
 _TIMESPEC = struct.Struct("@ll")
-
-
-def load_note() -> str:
-    return "load average {:.2f} / {:.2f} / {:.2f} (1 / 5 / 15 min)".format(*os.getloadavg())
 
 
 # ---------------------------------------------------------------------------- compute
@@ -266,29 +224,6 @@ def compute_rows(mech: Mechanism, seconds: float, paced_s: float) -> list[Measur
 
 
 # ---------------------------------------------------------------------------- transport
-
-
-def start_sender(port: int, seconds: float, loss: float = 0.0):
-    """The paced sender (:data:`_SENDER`) in its own process, to 127.0.0.1:port."""
-    args = ["127.0.0.1", port, FS, seconds + _SENDER_EXTRA_S, loss, 13]
-    return subprocess.Popen([sys.executable, "-c", _SENDER, *map(str, args)])
-
-
-def stop_process(proc: subprocess.Popen) -> None:
-    """Stop the sender and reap it (killed if it does not end within a second)."""
-    proc.terminate()  # nothing if it has ended
-    try:
-        proc.wait(timeout=1.0)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
-
-
-def sink_socket() -> socket.socket:
-    """A bound UDP socket on 127.0.0.1 that nobody reads (where setpoints go)."""
-    sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sink.bind(("127.0.0.1", 0))
-    return sink
 
 
 def _arrival(anc, now_ns: int, wall_ns: int) -> int:

@@ -151,6 +151,11 @@ def check_command(msg) -> str:
     A reset must be confirmed, ``{"cmd": "reset", "confirm": true}`` (the page asks
     first): an e-stop is left only on purpose.
 
+    Parameters
+    ----------
+    msg : object
+        The message as parsed from JSON.
+
     Raises
     ------
     ValueError

@@ -48,6 +48,17 @@ def read_token_file(path, option: str = "--token-file") -> str | None:
     Refused in one line naming ``option``: an unreadable file, an empty one, or one
     whose token is shorter than 16 characters or not URL-safe (letters, digits, ``-``,
     ``_``, ``.`` and ``~``: it goes into a URL as it is).
+
+    Parameters
+    ----------
+    path : path-like or None
+        The token file (``--token-file``).
+    option : str
+        The option, for the message.
+
+    Returns
+    -------
+    str or None
     """
     if path is None:
         return None

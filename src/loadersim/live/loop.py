@@ -34,6 +34,7 @@ import numpy as np
 from ..errors import InputError
 from ..planning.options import PlanOptions
 from .hold import InputHold
+from .loop_report import loop_status, loop_summary
 from .online import OnlinePlanner
 from .packets import FLAG_ESTOP, FLAG_RESET, FLAG_STOP
 from .settings import (
@@ -49,7 +50,6 @@ from .supervisor import (
     FLAG_HELD,
     PARKED,
     RUNNING,
-    STATE_NAMES,
     Supervisor,
 )
 from .timing import (
@@ -406,53 +406,11 @@ class LiveLoop:
     # ------------------------------------------------------------------ reports
 
     def status(self, t: float) -> dict:
-        """The status the browser view shows: state, pose, actuator use, counters, timing."""
-        sv, m = self.sv, self.mech
-        out = sv.out
-        st = m.stroke
-        mid, half = st.mean(axis=1), 0.5 * (st[:, 1] - st[:, 0])
-        vehicle = getattr(self.source, "status", None)
-        extra = {"vehicle": vehicle()} if callable(vehicle) else {}
-        return {
-            **extra,
-            "t": t,
-            "state": STATE_NAMES[sv.state],
-            "reason": sv.reason,
-            "s": out[:2].tolist(),
-            "sd": out[2:4].tolist(),
-            "F": out[6:8].tolist(),
-            "q_plan": self.planner.out[:2].tolist() if self._active else None,
-            "use": {
-                "stroke": (np.abs(out[:2] - mid) / half).tolist(),
-                "speed": (np.abs(out[2:4]) / m.speed_max).tolist(),
-                "accel": (np.abs(out[4:6]) / m.accel_max).tolist(),
-                "force": (np.abs(out[6:8]) / m.force_max).tolist(),
-            },
-            "counters": {**self.counters, **self.source.counters, **sv.counters},
-            "latency_p99_us": self.latency.quantile(0.99),
-            "latency_hist_50us": self.latency.coarse(50, 2000),
-            "compute_p99_us": self.compute.quantile(0.99),
-        }
+        """The status the browser view shows: state, pose, actuator use, counters, timing
+        (:func:`loadersim.live.loop_report.loop_status`)."""
+        return loop_status(self, t)
 
     def summary(self) -> dict:
-        """Counters, timing and the states' durations of the run."""
-        n = max(self.counters["cycles"], 1)
-        return {
-            "rate_hz": self.settings.fs,
-            "clock": self.settings.clock,
-            "ended_by": self.ending,
-            "cycles": self.counters["cycles"],
-            "loop_time_s": self.counters["cycles"] * self.h,
-            "counters": dict(self.counters),
-            "source": dict(self.source.counters),
-            "supervisor": dict(self.sv.counters),
-            "state_s": {
-                name: self.sv.counters[f"cycles_{name.lower()}"] * self.h for name in STATE_NAMES
-            },
-            "timing": {
-                "compute": self.compute.summary(),
-                "latency": self.latency.summary(),
-                "late": self.late.summary(),
-                "deadline_miss_fraction": self.counters["deadline_misses"] / n,
-            },
-        }
+        """Counters, timing and the states' durations of the run
+        (:func:`loadersim.live.loop_report.loop_summary`)."""
+        return loop_summary(self)

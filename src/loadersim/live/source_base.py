@@ -15,7 +15,19 @@ def carried_flags(before: int, flags: int) -> int:
     """The flags a poll gives when a datagram with ``flags`` follows accepted ones whose
     flags were ``before``: every STOP and ESTOP is kept (a newer datagram in the same poll
     must not drop them); a RESET is dropped by a later ESTOP (the e-stop wins), and a
-    RESET after an ESTOP stays (the loop takes the e-stop first, then the reset)."""
+    RESET after an ESTOP stays (the loop takes the e-stop first, then the reset).
+
+    Parameters
+    ----------
+    before : int
+        The flags carried so far in this poll.
+    flags : int
+        The newer datagram's flags.
+
+    Returns
+    -------
+    int
+    """
     if flags & FLAG_ESTOP:
         before &= ~FLAG_RESET
     return before | flags

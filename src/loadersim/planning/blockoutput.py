@@ -24,7 +24,20 @@ __all__ = ["PlanOutput"]
 
 class PlanOutput:
     """The sink of the plan's blocks: plan.csv as it comes, the statistics, the figures'
-    samples; :meth:`finish` writes summary.json and the figures."""
+    samples; :meth:`finish` writes summary.json and the figures.
+
+    Parameters
+    ----------
+    directory : Path
+        The result directory (plan.csv is opened there at once).
+    job : object
+        The block plan's job (:mod:`loadersim.planning.blockplan`): its source and its
+        number of samples.
+    opts : PlanOptions
+        The plan's options (for the summary).
+    plots : bool
+        Whether :meth:`finish` draws the figures.
+    """
 
     def __init__(self, directory: Path, job, opts, plots: bool) -> None:
         self.d, self.job, self.opts, self.plots = directory, job, opts, plots

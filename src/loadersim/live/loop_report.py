@@ -1,0 +1,84 @@
+"""What a live run reports: its status snapshot (50 a second) and its end-of-run summary
+(:meth:`loadersim.live.loop.LiveLoop.status`, :meth:`~loadersim.live.loop.LiveLoop.summary`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .supervisor import STATE_NAMES
+
+__all__ = ["loop_status", "loop_summary"]
+
+
+def loop_status(loop, t: float) -> dict:
+    """The status the browser view shows: state, pose, actuator use, counters, timing.
+
+    Parameters
+    ----------
+    loop : LiveLoop
+    t : float
+        The loop time [s].
+
+    Returns
+    -------
+    dict
+    """
+    sv, m = loop.sv, loop.mech
+    out = sv.out
+    st = m.stroke
+    mid, half = st.mean(axis=1), 0.5 * (st[:, 1] - st[:, 0])
+    vehicle = getattr(loop.source, "status", None)
+    extra = {"vehicle": vehicle()} if callable(vehicle) else {}
+    return {
+        **extra,
+        "t": t,
+        "state": STATE_NAMES[sv.state],
+        "reason": sv.reason,
+        "s": out[:2].tolist(),
+        "sd": out[2:4].tolist(),
+        "F": out[6:8].tolist(),
+        "q_plan": loop.planner.out[:2].tolist() if loop._active else None,
+        "use": {
+            "stroke": (np.abs(out[:2] - mid) / half).tolist(),
+            "speed": (np.abs(out[2:4]) / m.speed_max).tolist(),
+            "accel": (np.abs(out[4:6]) / m.accel_max).tolist(),
+            "force": (np.abs(out[6:8]) / m.force_max).tolist(),
+        },
+        "counters": {**loop.counters, **loop.source.counters, **sv.counters},
+        "latency_p99_us": loop.latency.quantile(0.99),
+        "latency_hist_50us": loop.latency.coarse(50, 2000),
+        "compute_p99_us": loop.compute.quantile(0.99),
+    }
+
+
+def loop_summary(loop) -> dict:
+    """Counters, timing and the states' durations of the run.
+
+    Parameters
+    ----------
+    loop : LiveLoop
+
+    Returns
+    -------
+    dict
+    """
+    n = max(loop.counters["cycles"], 1)
+    return {
+        "rate_hz": loop.settings.fs,
+        "clock": loop.settings.clock,
+        "ended_by": loop.ending,
+        "cycles": loop.counters["cycles"],
+        "loop_time_s": loop.counters["cycles"] * loop.h,
+        "counters": dict(loop.counters),
+        "source": dict(loop.source.counters),
+        "supervisor": dict(loop.sv.counters),
+        "state_s": {
+            name: loop.sv.counters[f"cycles_{name.lower()}"] * loop.h for name in STATE_NAMES
+        },
+        "timing": {
+            "compute": loop.compute.summary(),
+            "latency": loop.latency.summary(),
+            "late": loop.late.summary(),
+            "deadline_miss_fraction": loop.counters["deadline_misses"] / n,
+        },
+    }
