@@ -54,6 +54,28 @@ def timed(fn: Callable[[], object], repeat: int = 3) -> float:
     return best
 
 
+def proc_status_mb(field: str) -> float:
+    """A memory figure of this process from Linux's /proc/self/status [MB] (NaN elsewhere).
+
+    Parameters
+    ----------
+    field : str
+        ``"VmRSS"`` (resident now), ``"VmHWM"`` (its peak) ...
+
+    Returns
+    -------
+    float
+    """
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith(field + ":"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
 def peak_memory_mb() -> float:
     """Peak resident memory of this process so far [MB] (Linux ru_maxrss is in KiB)."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0

@@ -40,7 +40,7 @@ from ..live.loop import LiveLoop, LiveSettings
 from ..live.outputs import UdpOutput
 from ..live.sources import UdpSource
 from ..mechanism.geometry import Mechanism
-from ._common import Measurement
+from ._common import Measurement, proc_status_mb
 from ._live_io import FS, load_note, sink_socket, start_sender, stop_process
 
 __all__ = ["attacked_run", "realtime_allowed", "rows", "run"]
@@ -146,14 +146,7 @@ print(json.dumps(seen))
 
 def _rss_mb() -> float:
     """This process's resident memory [MB] (Linux /proc; NaN elsewhere)."""
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return float("nan")
+    return proc_status_mb("VmRSS")
 
 
 def _viewer(url: str, stop: threading.Event) -> None:
@@ -325,7 +318,7 @@ def rows(mech: Mechanism, seconds: float, churn: int, spin: bool,
     ]
 
 
-def run(quick: bool = False) -> list[Measurement]:
+def run(quick: bool = False, smoke: bool = False) -> list[Measurement]:
     """The pairs of runs (quick: 8 s each, 1 000 churn cycles, with --spin and, where
     allowed, --realtime; full: 40 s each, 10 000, with --spin, --spin --realtime where
     allowed, and sleeping). A short run of the loop first loads the compiled kernels,
@@ -335,12 +328,17 @@ def run(quick: bool = False) -> list[Measurement]:
     ----------
     quick : bool
         The short runs.
+    smoke : bool
+        The smallest that runs every code path (the test suite's smoke test): 1.5 s
+        runs, 50 churn cycles, no warm-up.
 
     Returns
     -------
     list of Measurement
     """
     mech = Mechanism.reference()
+    if smoke:
+        return rows(mech, 1.5, 50, spin=True)
     attacked_run(mech, 1.0, 0, attack=False)  # warm-up: kernels, imports
     seconds, churn = (8.0, 1000) if quick else (40.0, 10_000)
     rt = realtime_allowed()

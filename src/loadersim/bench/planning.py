@@ -30,7 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ._common import Measurement
+from ._common import Measurement, proc_status_mb
 
 __all__ = ["cli_peak", "run"]
 
@@ -82,13 +82,9 @@ def _child(kind: str, seconds: float, n_cut: int, fast: bool, queue) -> None:
 def _peak_mb() -> float:
     """Peak resident memory of this process [MB]: VmHWM, which a new program image (exec)
     starts afresh; ru_maxrss would carry over the parent's resident size at fork."""
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmHWM:"):
-                    return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
+    peak = proc_status_mb("VmHWM")
+    if peak == peak:  # not NaN: Linux
+        return peak
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
