@@ -79,8 +79,10 @@ def _write_log(path: Path, seconds: float = 60.0, rate: float = 200.0) -> Path:
 
 @pytest.fixture(scope="module")
 def long_log(tmp_path_factory) -> Path:
-    """60 s at 200 Hz: each cut-off's plan takes about 0.1 s (1951 take a minute on 2 workers)."""
-    return _write_log(tmp_path_factory.mktemp("long") / "ride.csv")
+    """300 s at 200 Hz: each cut-off's plan takes about 0.5 s, so 196 take most of a
+    minute on 2 workers: a sweep the tests interrupt is still in flight when the signal
+    lands, however slowly a busy machine lets the test look."""
+    return _write_log(tmp_path_factory.mktemp("long") / "ride.csv", seconds=300.0)
 
 
 @pytest.fixture
@@ -106,14 +108,12 @@ def _expected_workers(k: int) -> int:
     return max(1, min(len(os.sched_getaffinity(0)), 8, k // 2))
 
 
-#: 1951 cut-offs (about a minute of planning): a sweep the tests interrupt is still in
-#: flight when the signal lands, however slowly a busy machine lets the test look.
-SWEEP_FGR = "0.5:20:0.01"
+SWEEP_FGR = "0.5:20:0.1"  # 196 cut-offs
 
 
 @contextmanager
 def _sweep_in_flight(log: Path, out: Path):
-    """A running sweep of 1951 cut-offs, yielded once its workers are forked; whatever
+    """A running sweep of 196 cut-offs, yielded once its workers are forked; whatever
     of its process group is left afterwards (only if a test failed) is SIGKILLed."""
     p = subprocess.Popen(
         [CONSOLE, "sweep", str(log), "--fgr-hz", SWEEP_FGR, "-o", str(out)],
@@ -125,7 +125,7 @@ def _sweep_in_flight(log: Path, out: Path):
         env=_env(),
     )
     try:
-        n = 1 + _expected_workers(1951)
+        n = 1 + _expected_workers(196)
         _wait(lambda: len(group_members(p.pid)) >= n, 60.0, f"{n} processes of the sweep")
         assert p.poll() is None, "the sweep ended before it could be interrupted"
         yield p
@@ -216,6 +216,7 @@ def test_issue10_point8_ctrl_c_during_the_imports_is_one_line(tmp_path):
     _wait(lambda: held.exists() or p.poll() is not None, 60.0, "NumPy's import")
     assert held.exists(), "the run was not held in its imports"
     p.send_signal(signal.SIGINT)
+    release.touch()  # the handler may wait until the run is out of the import hook
     _, err = p.communicate(timeout=20)
     assert p.returncode == 130 and err == "loadersim: interrupted\n", (p.returncode, err)
 
