@@ -29,16 +29,17 @@ DRAWN = 10
 
 @pytest.fixture
 def live_run(mech):
-    """A real-clock live loop replaying a 20 s ride at 500 Hz, with the dashboard."""
+    """A real-clock live loop replaying a 90 s ride at 500 Hz, with the dashboard (the
+    test ends it; a loaded machine may take a minute to get the page to its e-stop)."""
     from loadersim.cli.live_run import dashboard_view
     from loadersim.live.dashboard import DashboardServer, dashboard_page
     from loadersim.live.loop import LiveLoop, LiveSettings
     from loadersim.live.sources import ReplaySource
 
     rows = []
-    src = ReplaySource(ride(duration=20.0, fs=FS, seed=81))
+    src = ReplaySource(ride(duration=90.0, fs=FS, seed=81))
     loop = LiveLoop(
-        mech, src, LiveSettings(fs=FS, duration_s=30.0), rows=lambda r: rows.append(r.copy())
+        mech, src, LiveSettings(fs=FS, duration_s=120.0), rows=lambda r: rows.append(r.copy())
     )
     viewer, scene = dashboard_view(mech)
     server = DashboardServer("127.0.0.1", 0, on_command=loop.command,

@@ -109,9 +109,9 @@ def test_keys_on_the_page_drive_the_loader_and_move_the_platform(driven):
         end = t0 + 30.0  # a bound on waiting: the model's own speed, then the page's
         while loop.source.status()["speed_m_s"] * 3.6 <= 3.0 and time.monotonic() < end:
             time.sleep(0.005)
-        page.wait_for_function(f"({SPEED_SHOWN}) > 1", timeout=30_000)
         took = time.monotonic() - t0
-        page.keyboard.up("ArrowUp")
+        page.keyboard.up("ArrowUp")  # at 3 km/h: coast (a page slow to show it must not
+        page.wait_for_function(f"({SPEED_SHOWN}) > 1", timeout=30_000)  # keep accelerating)
         speed = _shown(page, "speed")
         _hold(page, 1.0, frames)
         gaps = _gaps(server, 1.0)  # the key held, steering at its end: the repeats only
