@@ -114,6 +114,15 @@ def run_cli(capsys, *argv):
     return code, out, err
 
 
+def default_sigint() -> None:
+    """``preexec_fn`` of a subprocess a test sends Ctrl-C to: SIGINT at its default, as in
+    a terminal's foreground job (a test run started in the background of a shell, ``make
+    test &``, passes SIGINT on ignored, and the command line keeps an ignored SIGINT)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def load_tool(name: str):
     """The module of the script ``tools/NAME.py`` (the tools are not a package)."""
     path = Path(__file__).resolve().parents[1] / "tools" / f"{name}.py"

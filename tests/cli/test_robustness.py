@@ -25,6 +25,7 @@ import pytest
 from scipy import signal as sps
 
 from _killrace import group_members  # the /proc scan of the kill-and-race harness
+from conftest import default_sigint
 from conftest import run_cli as run
 from loadersim import InputError, Mechanism, forward, inverse_dynamics
 from loadersim._core._checks import MIN_CUTOFF_NYQUIST, min_cutoff_hz
@@ -123,6 +124,7 @@ def _sweep_in_flight(log: Path, out: Path):
         text=True,
         start_new_session=True,  # its own process group: pgid = its pid
         env=_env(),
+        preexec_fn=default_sigint,
     )
     try:
         n = 1 + _expected_workers(196)
@@ -212,6 +214,7 @@ def test_issue10_point8_ctrl_c_during_the_imports_is_one_line(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         env=env,
+        preexec_fn=default_sigint,
     )
     _wait(lambda: held.exists() or p.poll() is not None, 60.0, "NumPy's import")
     assert held.exists(), "the run was not held in its imports"

@@ -18,7 +18,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import run_cli, write_sine_log
+from conftest import default_sigint, run_cli, write_sine_log
 from loadersim.live import packets as P
 from loadersim.live.sender import send_log
 from loadersim.live.sources import UdpSource
@@ -167,7 +167,8 @@ def test_ctrl_c_stops_sending_with_status_130(tmp_path, src):
     to = "udp:{}:{}".format(*src.address)
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     cmd = [sys.executable, "-m", "loadersim", "send", str(log), "--to", to]
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                         preexec_fn=default_sigint)  # fmt: skip
     try:
         end = time.monotonic() + 30  # the subprocess imports NumPy and reads the log
         while src.counters["received"] == 0 and time.monotonic() < end and p.poll() is None:
