@@ -83,29 +83,42 @@ def _start_live(tmp_path, *args):
     return p
 
 
-def _wait_running(status_port: int, timeout_s: float = 30.0, accepted: int = 0) -> None:
-    """Until the server's status says RUNNING (its warm-up and start-up ramp done; on a
-    busy machine that takes longer than on a quiet one), with ``accepted`` samples taken."""
+def _wait_status(status_port: int, cond, what: str, timeout_s: float = 30.0) -> None:
+    """Until the server's status satisfies ``cond(status)`` (a bound on waiting, not a
+    timing: on a busy machine the warm-up and start-up take longer)."""
     import json
     import urllib.request
 
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
         try:
-            url = f"http://127.0.0.1:{status_port}/status"
-            with urllib.request.urlopen(url, timeout=2) as r:
-                st = json.loads(r.read())
-                if st["state"] == "RUNNING" and st["counters"]["accepted"] >= accepted:
+            with urllib.request.urlopen(f"http://127.0.0.1:{status_port}/status", timeout=2) as r:
+                if cond(json.loads(r.read())):
                     return
         except (OSError, ValueError, KeyError):
             pass
-        time.sleep(0.05)
-    raise AssertionError("the live server did not reach RUNNING")
+        time.sleep(0.005)
+    raise AssertionError(f"the live server did not reach {what}")
+
+
+def _wait_running(status_port: int, timeout_s: float = 30.0, accepted: int = 0) -> None:
+    """Until the server's status says RUNNING with ``accepted`` samples taken."""
+
+    def running(st: dict) -> bool:
+        return st["state"] == "RUNNING" and st["counters"]["accepted"] >= accepted
+
+    _wait_status(status_port, running, "RUNNING", timeout_s)
+
+
+def _wait_state(status_port: int, state: str, timeout_s: float = 30.0) -> None:
+    """Until the server's status says ``state``."""
+    _wait_status(status_port, lambda st: st["state"] == state, state, timeout_s)
 
 
 def _signalled(tmp_path, signals, seed: int):
     """A live server, once RUNNING, fed a 3 s ride in real time and sent ``signals``
-    mid-stream (50 ms apart): (exit status, stdout, stderr, the recording's rows)."""
+    mid-stream, each after the one before was taken: (exit status, stdout, stderr, the
+    recording's rows)."""
     port, status = _free_port(), _free_port()
     rec = tmp_path / "rec.csv"
     p = _start_live(tmp_path, "--source", f"udp:127.0.0.1:{port}", "--rate-hz", 500,
@@ -117,9 +130,10 @@ def _signalled(tmp_path, signals, seed: int):
         sender = threading.Thread(target=send, args=(("127.0.0.1", port), data, 500.0))
         sender.start()
         _wait_running(status, accepted=500)  # in motion, mid-stream: 1 s of the 3 s taken
-        for sig in signals:
+        for i, sig in enumerate(signals):
             p.send_signal(sig)
-            time.sleep(0.05)
+            if i + 1 < len(signals):  # the next once this one is taken (the fade began):
+                _wait_state(status, "FADING")  # two signals before the handler ran are one
         out, err = p.communicate(timeout=DEADLINE_S)
         sender.join(10)
     finally:
