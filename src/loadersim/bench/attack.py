@@ -22,7 +22,8 @@ only as CPU time taken on the machine: ``--realtime`` keeps the loop's core for 
 Reported: the deadline-miss rate of each run (goal: under attack within 0.5 percentage
 points of the baseline), the longest cycle stall under attack (the latest start or the
 longest compute, goal <= 20 ms), the dashboard's counters, and the live process's
-resident memory before and after the churn (goal: 10 000 cycles grow it by under 5 MB).
+resident memory after each run, and how much it grew during it (goal: 10 000 cycles
+grow it by under 5 MB).
 No goal is asserted.
 """
 
@@ -303,13 +304,14 @@ def rows(mech: Mechanism, seconds: float, churn: int, spin: bool,
             f"({base['summary']['counters']['resyncs']} without)",
         ),
         Measurement(
-            f"resident memory grown over {a.get('churned', 0)} connect/close cycles ({mode})",
-            grown,
+            f"resident memory after {a.get('churned', 0)} connect/close cycles ({mode})",
+            hit["rss_after_mb"],
             "MB",
-            baseline="the same run without the attack",
-            baseline_value=grown_b,
-            goal="< 5 MB for 10 000 cycles",
-            note=f"dashboard: {d['connections']} connections, refused {refused}, "
+            baseline="after the same run without the attack",
+            baseline_value=base["rss_after_mb"],
+            goal="grown < 5 MB over 10 000 cycles",
+            note=f"grown by {grown:+.2f} MB over the attacked run ({grown_b:+.2f} MB over the "
+            f"baseline run); dashboard: {d['connections']} connections, refused {refused}, "
             f"{d['snapshots_skipped']} snapshots skipped to clients behind, "
             f"{d['slow_dropped']} slow readers dropped, {d['messages_ignored']} messages "
             f"ignored, {d['flood_closed']} floods closed, {d['rejected_commands']} commands "
