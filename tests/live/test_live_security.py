@@ -147,6 +147,9 @@ def _until(cond, what: str, timeout_s: float = 10.0) -> None:
 
 @pytest.fixture
 def board():
+    """A dashboard whose commands are kept in ``board.calls``; its counters (and
+    :meth:`stats`) are a round trip to its process, after which every command that the
+    process sent before has been handed on."""
     calls = []
     server = DashboardServer("127.0.0.1", 0, on_command=calls.append, slow_s=0.5)
     server.calls = calls
@@ -168,13 +171,14 @@ def test_a_foreign_page_cannot_drive(board):
     with pytest.raises(Exception, match="403"):
         websockets.connect(board.ws_url(), origin="http://evil.example", open_timeout=5)
     assert board.refused == {"host": 1, "origin": 3, "token": 3, "full": 0, "method": 0}
-    assert board.calls == [] and board.counters["connections"] == 0
+    assert board.counters["connections"] == 0 and board.calls == []  # counters: synced
     # The server's own page works, with its origin, and so does a script with the token.
     own = f"http://127.0.0.1:{board.address[1]}"
     assert _raw(board, origin=own)[0] == 101
     with websockets.connect(board.ws_url(), origin=own, open_timeout=5) as ws:
         ws.send(json.dumps({"cmd": "start"}))
         assert json.loads(ws.recv(timeout=5)) == {"ack": "start"}
+    board.stats()  # a round trip to the server's process: what it sent before is handled
     assert board.calls == ["start"]
 
 
@@ -194,7 +198,7 @@ def test_a_reset_needs_a_confirmation(board):
         assert "confirm" in json.loads(ws.recv(timeout=5))["error"]
         ws.send(json.dumps({"cmd": "reset", "confirm": True}))
         assert json.loads(ws.recv(timeout=5)) == {"ack": "reset"}
-    assert board.calls == ["reset"] and board.counters["rejected_commands"] == 1
+    assert board.counters["rejected_commands"] == 1 and board.calls == ["reset"]
 
 
 def test_messages_that_do_not_parse_however_deep_are_answered_and_counted(board):
@@ -255,6 +259,7 @@ def test_a_slow_reader_is_dropped_and_a_flood_closed(board):
     assert c["flood_closed"] == 1 and c["messages_ignored"] == FLOOD_LIMIT
     assert c["snapshots_skipped"] > 0
     # Passed on: at most the burst and the rate over the flood's time, the e-stop too.
+    board.stats()  # synced: every command the server sent before is handled
     assert "estop" in board.calls and len(board.calls) <= 2 * MESSAGE_RATE_HZ + 1
 
 
