@@ -85,8 +85,6 @@ MESSAGE_RATE_HZ = 200.0
 FLOOD_LIMIT = 1000
 #: How often the server looks for a new snapshot [s]: a fifth of the 20 ms between them.
 POLL_S = 0.004
-#: How long the server process may take to bind its port [s] (a loaded machine).
-START_TIMEOUT_S = 30.0
 
 
 class DashboardError(OSError):
